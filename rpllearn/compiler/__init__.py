@@ -1,0 +1,1 @@
+"""The compiler: checked spec project -> resolved IR -> generated plan package."""

@@ -1,0 +1,138 @@
+"""DuckDB DDL of the episode database, built from a typed table model and rendered once."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from rpllearn.compiler.ir import ProjectIR
+
+__all__ = ["SCHEMA_VERSION", "Column", "Table", "render_ddl", "tables"]
+
+SCHEMA_VERSION = 1
+
+
+@dataclass(frozen=True)
+class Column:
+    name: str
+    type: str
+    nullable: bool = True
+    comment: str | None = None
+
+
+@dataclass(frozen=True)
+class Table:
+    name: str
+    columns: tuple[Column, ...]
+    primary_key: tuple[str, ...] = ()
+    comment: str | None = None
+
+    @property
+    def column_names(self) -> tuple[str, ...]:
+        return tuple(c.name for c in self.columns)
+
+
+def _q(name: str) -> str:
+    return '"' + name.replace('"', '""') + '"'
+
+
+def _lit(text: str) -> str:
+    return "'" + text.replace("'", "''") + "'"
+
+
+def tables(ir: ProjectIR) -> tuple[Table, ...]:
+    """Every table of the project's episode database, in creation order."""
+    units = {v.name: v.unit for v in ir.variables}
+    params = {p.name: p.unit for d in ir.distributions for p in d.parameters}
+    out = [
+        Table(
+            "schema_version",
+            (Column("version", "INTEGER", False), Column("spec_sha256", "VARCHAR", False)),
+            comment="version of this schema",
+        ),
+        Table(
+            "runs",
+            (
+                Column("run_id", "VARCHAR", False, "run key: class, distribution, seed"),
+                Column("spec_sha256", "VARCHAR", False),
+                Column("rpllearn_version", "VARCHAR", False),
+                Column("experience_class", "VARCHAR", False),
+                Column("distribution", "VARCHAR", False),
+                Column("seed", "BIGINT", False),
+                Column("mode", "VARCHAR", False, "active or passive"),
+                Column("source", "VARCHAR", True, "log file of a passive run"),
+            ),
+            ("run_id",),
+            "provenance of each collection run",
+        ),
+        Table(
+            "episodes",
+            (
+                Column("episode_id", "BIGINT", False),
+                Column("run_id", "VARCHAR", False),
+                Column("experience_class", "VARCHAR", False),
+                Column("param_index", "BIGINT", False, "index in the distribution's enumeration"),
+                *(
+                    Column(f"param_{name}", "DOUBLE", True, f"parameter {name} [{unit or '1'}]")
+                    for name, unit in params.items()
+                ),
+                Column("status", "VARCHAR", False, "succeeded, aborted or failed"),
+                Column("failure", "VARCHAR", True, "failure condition or simulator fault"),
+                Column("attempts", "INTEGER", False),
+                Column("informative", "BOOLEAN", False),
+                Column("n_steps", "INTEGER", False),
+                Column("duration", "DOUBLE", False, "episode duration [s]"),
+            ),
+            ("episode_id",),
+            "one row per raw experience",
+        ),
+        Table(
+            "raw_steps",
+            (
+                Column("episode_id", "BIGINT", False),
+                Column("step", "INTEGER", False),
+                Column("t", "DOUBLE", False, "time since the episode started [s]"),
+                *(Column(n, "DOUBLE", False, f"{n} [{units[n]}]") for n in ir.raw_columns),
+            ),
+            ("episode_id", "step"),
+            "the percept and control signal vectors of each recorded cycle",
+        ),
+    ]
+    for cls in ir.classes:
+        for ab in cls.abstractions:
+            out.append(
+                Table(
+                    cls.abstract_table(ab.name),
+                    (
+                        Column("episode_id", "BIGINT", False),
+                        Column("step", "INTEGER", False),
+                        *(
+                            Column(e.name, "DOUBLE", False, f"{e.name} [{e.unit or '1'}]")
+                            for e in ab.elements
+                        ),
+                    ),
+                    ("episode_id", "step"),
+                    f"abstract experiences of {cls.name}, abstraction {ab.name}",
+                )
+            )
+    return tuple(out)
+
+
+def render_ddl(ir: ProjectIR, header: str) -> str:
+    """The `schema.sql` text: CREATE TABLE IF NOT EXISTS statements with unit comments."""
+    parts = [header.replace("#", "--", 1), ""]
+    for table in tables(ir):
+        cols = [
+            f"    {_q(c.name)} {c.type}{'' if c.nullable else ' NOT NULL'}" for c in table.columns
+        ]
+        if table.primary_key:
+            cols.append(f"    PRIMARY KEY ({', '.join(_q(k) for k in table.primary_key)})")
+        parts.append(f"CREATE TABLE IF NOT EXISTS {_q(table.name)} (\n" + ",\n".join(cols) + "\n);")
+        if table.comment:
+            parts.append(f"COMMENT ON TABLE {_q(table.name)} IS {_lit(table.comment)};")
+        for c in table.columns:
+            if c.comment:
+                parts.append(
+                    f"COMMENT ON COLUMN {_q(table.name)}.{_q(c.name)} IS {_lit(c.comment)};"
+                )
+        parts.append("")
+    return "\n".join(parts)

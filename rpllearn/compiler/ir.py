@@ -1,0 +1,351 @@
+"""The resolved intermediate representation: every name bound, every quantity in SI.
+
+The IR is what code generation, the runtime and the learner read; none of them looks at
+YAML or pydantic models again. All values are SI (metres, radians, seconds); the declared
+unit of each element is kept, with the factor that converts it to SI, for the edges
+(database columns, logs, reports).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Protocol, TypeVar
+
+from rpllearn.errors import CompileError
+
+__all__ = [
+    "AbstractionIR",
+    "ControlTaskIR",
+    "DetectIR",
+    "DistributionIR",
+    "ElementIR",
+    "ExperienceClassIR",
+    "ExprIR",
+    "FailureIR",
+    "FeatureIR",
+    "GoalIR",
+    "LanguageIR",
+    "LearningElementIR",
+    "LearningProblemIR",
+    "ParameterIR",
+    "PlanIR",
+    "ProjectIR",
+    "RobotIR",
+    "RoutineIR",
+    "SelectionIR",
+    "ValuesIR",
+    "VariableIR",
+]
+
+
+@dataclass(frozen=True)
+class ExprIR:
+    """A checked expression: its source, the names it reads and its numpy form."""
+
+    source: str
+    python: str  # numpy source over SI values; names spelled as in `names`
+    names: tuple[str, ...]
+    initial_names: tuple[str, ...]
+    unit: str  # result unit as declared/inferred; "" for conditions
+    is_bool: bool
+    file: str
+    line: int
+
+
+@dataclass(frozen=True)
+class VariableIR:
+    """A scalar state variable."""
+
+    name: str
+    quantity: str  # position, orientation, velocity, command, ...
+    entity: str  # robot, ball, ...
+    dim: str | None
+    unit: str
+    si_factor: float  # value_si = value * si_factor
+    observable: bool
+    controllable: bool
+    bounds_si: tuple[float, float] | None
+    role: str | None  # the simulator quantity it denotes (x, y, theta, v, omega, cmd_v, cmd_omega)
+
+
+@dataclass(frozen=True)
+class FeatureIR:
+    name: str
+    unit: str
+    si_factor: float
+    expr: ExprIR
+
+
+@dataclass(frozen=True)
+class LanguageIR:
+    name: str
+    features: tuple[FeatureIR, ...]
+
+
+@dataclass(frozen=True)
+class ElementIR:
+    """A column of an abstract experience: a state variable or a feature."""
+
+    name: str
+    unit: str
+    si_factor: float
+    source: str  # "state" or "feature"
+
+
+@dataclass(frozen=True)
+class AbstractionIR:
+    name: str
+    inputs: tuple[str, ...]
+    outputs: tuple[str, ...]
+    keep: tuple[str, ...]
+    elements: tuple[ElementIR, ...]  # inputs, outputs, keep, in that order
+    reflect_when: ExprIR | None
+    negate: tuple[str, ...]
+
+    def element(self, name: str) -> ElementIR:
+        return next(e for e in self.elements if e.name == name)
+
+
+@dataclass(frozen=True)
+class ParameterIR:
+    name: str
+    unit: str
+    si_factor: float
+    constant_si: float | None
+    range_si: tuple[float, float] | None
+
+
+@dataclass(frozen=True)
+class ValuesIR:
+    """How one varied parameter takes its values (all SI)."""
+
+    param: str
+    kind: str  # systematic | random | list
+    lo: float = 0.0
+    hi: float = 0.0
+    step: float = 0.0
+    n: int = 0
+    seed: int = 0
+    values: tuple[float, ...] = ()
+
+    @property
+    def count(self) -> int:
+        if self.kind == "systematic":
+            return int((self.hi - self.lo) / self.step + 1e-9) + 1
+        if self.kind == "random":
+            return self.n
+        return len(self.values)
+
+
+@dataclass(frozen=True)
+class DistributionIR:
+    """A distribution of parameterizations: groups of values, crossed; joint groups zipped."""
+
+    name: str
+    of: str
+    parameters: tuple[ParameterIR, ...]
+    values: tuple[ValuesIR, ...]
+    groups: tuple[tuple[str, ...], ...]  # each group varies together; groups are crossed
+
+    @property
+    def size(self) -> int:
+        n = 1
+        by_name = {v.param: v for v in self.values}
+        for g in self.groups:
+            n *= by_name[g[0]].count
+        return n
+
+
+@dataclass(frozen=True)
+class FailureIR:
+    name: str
+    when: ExprIR
+    handler: str  # restart | abort
+
+
+@dataclass(frozen=True)
+class DetectIR:
+    parameters: tuple[str, ...]
+    start: ExprIR
+    end: ExprIR
+    failures: tuple[FailureIR, ...]
+    informative: ExprIR | None
+    max_attempts: int
+    perturb_si: tuple[tuple[str, float], ...]
+
+
+@dataclass(frozen=True)
+class PlanIR:
+    """A collect plan node: seq, go_to, drive or wait."""
+
+    op: str
+    children: tuple[PlanIR, ...] = ()
+    bindings: tuple[tuple[str, ExprIR], ...] = ()  # variable -> value (go_to, drive)
+    duration: ExprIR | None = None  # wait
+    via: str = "teleport"
+    tolerance_si: float = 0.0
+
+
+@dataclass(frozen=True)
+class ExperienceClassIR:
+    name: str
+    learning_tasks: tuple[str, ...]
+    language: str
+    parameters: str
+    distribution: str
+    abstractions: tuple[AbstractionIR, ...]
+    detect: DetectIR
+    plan: PlanIR
+
+    def abstraction(self, name: str) -> AbstractionIR:
+        return next(a for a in self.abstractions if a.name == name)
+
+    def abstract_table(self, abstraction: str) -> str:
+        return f"abstract_{self.name}__{abstraction}"
+
+
+@dataclass(frozen=True)
+class GoalIR:
+    name: str
+    binds: str
+    unit: str
+    si_factor: float
+
+
+@dataclass(frozen=True)
+class RoutineIR:
+    name: str
+    programmed: str | None
+    learned_from: tuple[str, ...]
+    subtask: str | None
+
+
+@dataclass(frozen=True)
+class ControlTaskIR:
+    name: str
+    goal: tuple[GoalIR, ...]
+    percepts: tuple[str, ...]
+    controls: tuple[str, ...]
+    success: tuple[tuple[str, ExprIR], ...]
+    failure: tuple[tuple[str, ExprIR], ...]
+    routines: tuple[RoutineIR, ...]
+
+
+@dataclass(frozen=True)
+class LearningElementIR:
+    name: str
+    system: str
+    hidden_units: tuple[int, ...]
+    cycles: int
+    activation: str
+    function: str
+    delta0: float
+    delta_max: float
+    delta_min: float
+    eta_minus: float
+    eta_plus: float
+    alpha: float
+    learning_rate: float
+    validation_fraction: float
+    seed: int
+
+
+@dataclass(frozen=True)
+class SelectionIR:
+    where: ExprIR | None
+    by: str | None
+    cells_si: tuple[tuple[str, float], ...]
+
+
+@dataclass(frozen=True)
+class LearningProblemIR:
+    name: str
+    control_task: str
+    experience_class: str
+    abstraction: str
+    distribution: str
+    selection: SelectionIR
+    learning_element: str
+
+
+@dataclass(frozen=True)
+class RobotIR:
+    """Simulator parameters, SI."""
+
+    name: str
+    control_cycle: float
+    wheel_base: float
+    max_wheel_speed: float
+    max_trans_accel: float
+    max_rot_accel: float
+    latency_cycles: int
+    actuation_noise: float
+    perception_noise_xy: float
+    perception_noise_theta: float
+    perception_noise_v: float
+    perception_noise_omega: float
+    field_x: tuple[float, float]
+    field_y: tuple[float, float]
+
+
+@dataclass(frozen=True)
+class ProjectIR:
+    """A whole compiled spec project."""
+
+    name: str
+    sha256: str
+    files: tuple[str, ...]
+    state_name: str
+    variables: tuple[VariableIR, ...]
+    percept: tuple[str, ...]
+    control: tuple[str, ...]
+    languages: tuple[LanguageIR, ...]
+    classes: tuple[ExperienceClassIR, ...]
+    distributions: tuple[DistributionIR, ...]
+    tasks: tuple[ControlTaskIR, ...]
+    elements: tuple[LearningElementIR, ...]
+    problems: tuple[LearningProblemIR, ...]
+    robot: RobotIR
+    extra: dict[str, str] = field(default_factory=dict, compare=False)
+
+    def variable(self, name: str) -> VariableIR:
+        return next(v for v in self.variables if v.name == name)
+
+    def language(self, name: str) -> LanguageIR:
+        return next(x for x in self.languages if x.name == name)
+
+    def experience_class(self, name: str) -> ExperienceClassIR:
+        return _find(self.classes, name, "experience class")
+
+    def distribution(self, name: str) -> DistributionIR:
+        return _find(self.distributions, name, "distribution")
+
+    def task(self, name: str) -> ControlTaskIR:
+        return _find(self.tasks, name, "control task")
+
+    def element(self, name: str) -> LearningElementIR:
+        return _find(self.elements, name, "learning element")
+
+    def problem(self, name: str) -> LearningProblemIR:
+        return _find(self.problems, name, "learning problem")
+
+    @property
+    def raw_columns(self) -> tuple[str, ...]:
+        """Columns of a raw experience step: the percept vector, then the control vector."""
+        return (*self.percept, *self.control)
+
+
+class _Named(Protocol):
+    @property
+    def name(self) -> str: ...
+
+
+N = TypeVar("N", bound=_Named)
+
+
+def _find(items: tuple[N, ...], name: str, what: str) -> N:
+    for item in items:
+        if item.name == name:
+            return item
+    names = ", ".join(i.name for i in items)
+    raise CompileError(f"no {what} named '{name}' (known: {names or 'none'})")

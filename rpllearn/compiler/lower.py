@@ -1,0 +1,492 @@
+"""Lower a checked spec project to the resolved IR (SI units, names bound)."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import pint
+
+from rpllearn.compiler.ir import (
+    AbstractionIR,
+    ControlTaskIR,
+    DetectIR,
+    DistributionIR,
+    ElementIR,
+    ExperienceClassIR,
+    ExprIR,
+    FailureIR,
+    FeatureIR,
+    GoalIR,
+    LanguageIR,
+    LearningElementIR,
+    LearningProblemIR,
+    ParameterIR,
+    PlanIR,
+    ProjectIR,
+    RobotIR,
+    RoutineIR,
+    SelectionIR,
+    ValuesIR,
+    VariableIR,
+)
+from rpllearn.spec import models as m
+from rpllearn.spec.check import Checked, SpecProject, parse_quantity
+from rpllearn.spec.expr import check_expr, emit_numpy, initial_names_used, names_used
+from rpllearn.spec.units import format_unit, parse_unit, si_factor, ureg
+
+__all__ = ["ROLES", "lower", "name_map"]
+
+# (quantity, dim) -> the simulator quantity a state variable denotes.
+ROLES: dict[tuple[str, str | None], str] = {
+    ("position", "x"): "x",
+    ("position", "y"): "y",
+    ("orientation", None): "theta",
+    ("orientation", "yaw"): "theta",
+    ("velocity", "translational"): "v",
+    ("velocity", "rotational"): "omega",
+    ("command", "translational"): "cmd_v",
+    ("command", "rotational"): "cmd_omega",
+}
+
+_SECOND = ureg.parse_units("s")
+
+
+def name_map(
+    state: Sequence[str],
+    params: Sequence[str] = (),
+    features: Sequence[str] = (),
+    goal: Sequence[str] = (),
+    feature_prefix: str = "f.",
+) -> dict[str, str]:
+    """How generated code spells each name: `s.x`, `s0.x` for initial(x), `p.x`, `f.d`, `g.x`."""
+    names: dict[str, str] = {"t": "t", "t_start": "t_start"}
+    for n in state:
+        names[n] = f"s.{n}"
+        names[f"initial({n})"] = f"s0.{n}"
+    names["initial(t)"] = "t_start"
+    names.update({n: f"p.{n}" for n in params})
+    names.update({n: f"{feature_prefix}{n}" for n in features})
+    names.update({n: f"g.{n}" for n in goal})
+    return names
+
+
+class _Lowerer:
+    def __init__(self, project: SpecProject) -> None:
+        self.p = project
+        sv_doc = project.one(m.StateVariables)
+        assert sv_doc is not None  # the checker requires one
+        self.sv = sv_doc
+        self.units: dict[str, pint.Unit] = {
+            v.name: parse_unit(v.unit) for v in sv_doc.model.variables
+        }
+        self.units["t"] = _SECOND
+        self.units["t_start"] = _SECOND
+        self.state_names = [v.name for v in sv_doc.model.variables]
+        self.feature_units: dict[str, dict[str, pint.Unit]] = {}
+
+    def expr(
+        self,
+        doc: Checked[Any],
+        path: Sequence[str | int],
+        env: Mapping[str, pint.Unit],
+        names: Mapping[str, str],
+    ) -> ExprIR:
+        parsed = self.p.expr(doc, path)
+        typ = check_expr(parsed, env)
+        source = _get(doc.model, path)
+        pos = doc.raw.pos(tuple(path))
+        return ExprIR(
+            source=source,
+            python=emit_numpy(parsed, env, names),
+            names=tuple(names_used(parsed)),
+            initial_names=tuple(initial_names_used(parsed)),
+            unit="" if typ.is_bool or typ.unit is None else format_unit(typ.unit),
+            is_bool=typ.is_bool,
+            file=pos.file,
+            line=pos.line,
+        )
+
+    def variables(self) -> tuple[VariableIR, ...]:
+        out = []
+        for v in self.sv.model.variables:
+            quantity, _, rest = v.meaning.partition("(")
+            quantity = quantity.strip()
+            entity = rest.rstrip(") ").strip()
+            unit = self.units[v.name]
+            f = si_factor(unit)
+            out.append(
+                VariableIR(
+                    name=v.name,
+                    quantity=quantity,
+                    entity=entity,
+                    dim=v.dim,
+                    unit=v.unit,
+                    si_factor=f,
+                    observable=v.observable,
+                    controllable=v.controllable,
+                    bounds_si=(v.bounds[0] * f, v.bounds[1] * f) if v.bounds else None,
+                    role=ROLES.get((quantity, v.dim)) if entity == "robot" else None,
+                )
+            )
+        return tuple(out)
+
+    def languages(self) -> tuple[LanguageIR, ...]:
+        out = []
+        for doc in self.p.of_kind(m.FeatureLanguage).values():
+            env = dict(self.units)
+            feats: list[FeatureIR] = []
+            done: list[str] = []
+            for i, feat in enumerate(doc.model.features):
+                names = name_map(self.state_names, features=done, feature_prefix="f_")
+                e = self.expr(doc, ("features", i, "expr"), env, names)
+                unit = parse_unit(feat.unit)
+                feats.append(FeatureIR(feat.name, feat.unit, si_factor(unit), e))
+                env[feat.name] = unit
+                done.append(feat.name)
+            self.feature_units[doc.name] = {f.name: parse_unit(f.unit) for f in doc.model.features}
+            out.append(LanguageIR(doc.name, tuple(feats)))
+        return tuple(out)
+
+    def param_units(self, name: str) -> dict[str, pint.Unit]:
+        doc = self.p.get(m.DistributionParameters, name)
+        return {n: parse_unit(s.unit) for n, s in doc.model.parameters.items()}
+
+    def parameters(self, name: str) -> tuple[ParameterIR, ...]:
+        doc = self.p.get(m.DistributionParameters, name)
+        out = []
+        for n, spec in doc.model.parameters.items():
+            f = si_factor(parse_unit(spec.unit))
+            out.append(
+                ParameterIR(
+                    name=n,
+                    unit=spec.unit,
+                    si_factor=f,
+                    constant_si=None if spec.constant is None else spec.constant * f,
+                    range_si=None if spec.range is None else (spec.range[0] * f, spec.range[1] * f),
+                )
+            )
+        return tuple(out)
+
+    def distributions(self) -> tuple[DistributionIR, ...]:
+        out = []
+        for doc in self.p.of_kind(m.Distribution).values():
+            params = self.parameters(doc.model.of)
+            by_name = {p.name: p for p in params}
+            values = []
+            for name, spec in doc.model.values.items():
+                par = by_name[name]
+                f = par.si_factor
+                assert par.range_si is not None
+                lo, hi = par.range_si
+                if spec.systematic is not None:
+                    r = spec.systematic.range
+                    values.append(
+                        ValuesIR(
+                            name,
+                            "systematic",
+                            lo=r[0] * f if r else lo,
+                            hi=r[1] * f if r else hi,
+                            step=spec.systematic.step * f,
+                        )
+                    )
+                elif spec.random is not None:
+                    r = spec.random.range
+                    values.append(
+                        ValuesIR(
+                            name,
+                            "random",
+                            lo=r[0] * f if r else lo,
+                            hi=r[1] * f if r else hi,
+                            n=spec.random.n,
+                            seed=spec.random.seed or 0,
+                        )
+                    )
+                else:
+                    assert spec.list is not None
+                    values.append(ValuesIR(name, "list", values=tuple(v * f for v in spec.list)))
+            joint = {n: tuple(g) for g in doc.model.joint for n in g}
+            groups: list[tuple[str, ...]] = []
+            for name in doc.model.values:
+                group = joint.get(name, (name,))
+                if group not in groups:
+                    groups.append(group)
+            out.append(DistributionIR(doc.name, doc.model.of, params, tuple(values), tuple(groups)))
+        return tuple(out)
+
+    def element_ir(self, name: str, features: Mapping[str, pint.Unit]) -> ElementIR:
+        if name in features:
+            u = features[name]
+            text = self._feature_unit_text(name)
+            return ElementIR(name, text, si_factor(u), "feature")
+        var = next(v for v in self.sv.model.variables if v.name == name)
+        return ElementIR(name, var.unit, si_factor(self.units[name]), "state")
+
+    def _feature_unit_text(self, name: str) -> str:
+        for doc in self.p.of_kind(m.FeatureLanguage).values():
+            for f in doc.model.features:
+                if f.name == name:
+                    return f.unit
+        raise KeyError(name)
+
+    def classes(self) -> tuple[ExperienceClassIR, ...]:
+        out = []
+        for doc in self.p.of_kind(m.ExperienceClass).values():
+            cls = doc.model
+            features = self.feature_units[cls.feature_language]
+            punits = self.param_units(cls.parameters)
+            abstractions = []
+            for i, ab in enumerate(cls.abstractions):
+                elements = tuple(
+                    self.element_ir(e, features) for e in (*ab.inputs, *ab.outputs, *ab.keep)
+                )
+                reflect = None
+                if ab.reflect is not None:
+                    env = {**self.units, **features}
+                    names = name_map(self.state_names, features=list(features))
+                    reflect = self.expr(doc, ("abstractions", i, "reflect", "when"), env, names)
+                abstractions.append(
+                    AbstractionIR(
+                        ab.name,
+                        tuple(ab.inputs),
+                        tuple(ab.outputs),
+                        tuple(ab.keep),
+                        elements,
+                        reflect,
+                        tuple(ab.reflect.negate) if ab.reflect else (),
+                    )
+                )
+            det = cls.detect
+            denv = {**self.units, **{n: punits[n] for n in det.parameters}}
+            dnames = name_map(self.state_names, params=det.parameters)
+            failures = tuple(
+                FailureIR(
+                    f.name,
+                    self.expr(doc, ("detect", "failures", j, "when"), denv, dnames),
+                    f.handler,
+                )
+                for j, f in enumerate(det.failures)
+            )
+            detect = DetectIR(
+                parameters=tuple(det.parameters),
+                start=self.expr(doc, ("detect", "start"), denv, dnames),
+                end=self.expr(doc, ("detect", "end"), denv, dnames),
+                failures=failures,
+                informative=(
+                    self.expr(doc, ("detect", "informative"), denv, dnames)
+                    if det.informative is not None
+                    else None
+                ),
+                max_attempts=det.restart.max_attempts,
+                perturb_si=tuple((n, parse_quantity(q).si) for n, q in det.restart.perturb.items()),
+            )
+            plan = self.plan(doc, cls.collect.plan, ("collect", "plan"), punits)
+            out.append(
+                ExperienceClassIR(
+                    name=cls.name,
+                    learning_tasks=tuple(cls.learning_tasks),
+                    language=cls.feature_language,
+                    parameters=cls.parameters,
+                    distribution=cls.distribution,
+                    abstractions=tuple(abstractions),
+                    detect=detect,
+                    plan=plan,
+                )
+            )
+        return tuple(out)
+
+    def plan(
+        self,
+        doc: Checked[Any],
+        node: m.PlanNode,
+        path: tuple[str | int, ...],
+        punits: Mapping[str, pint.Unit],
+    ) -> PlanIR:
+        names = name_map((), params=list(punits))
+        env = dict(punits)
+        if node.seq is not None:
+            children = tuple(
+                self.plan(doc, c, (*path, "seq", i), punits) for i, c in enumerate(node.seq)
+            )
+            return PlanIR("seq", children=children)
+        if node.go_to is not None:
+            bindings = tuple(
+                (var, self.expr(doc, (*path, "go_to", "pose", var), env, names))
+                for var in node.go_to.pose
+            )
+            return PlanIR(
+                "go_to",
+                bindings=bindings,
+                via=node.go_to.via,
+                tolerance_si=parse_quantity(node.go_to.tolerance).si,
+            )
+        if node.drive is not None:
+            bindings = tuple(
+                (var, self.expr(doc, (*path, "drive", var), env, names)) for var in node.drive
+            )
+            return PlanIR("drive", bindings=bindings)
+        return PlanIR("wait", duration=self.expr(doc, (*path, "wait"), env, names))
+
+    def tasks(self) -> tuple[ControlTaskIR, ...]:
+        out = []
+        for doc in self.p.of_kind(m.ControlTask).values():
+            task = doc.model
+            goal = tuple(
+                GoalIR(n, g.binds, g.unit, si_factor(parse_unit(g.unit)))
+                for n, g in task.goal.items()
+            )
+            env = {**self.units, **{g.name: parse_unit(g.unit) for g in goal}}
+            names = name_map(self.state_names, goal=[g.name for g in goal])
+            conds = {
+                part: tuple(
+                    (c.name, self.expr(doc, (part, j, "when"), env, names))
+                    for j, c in enumerate(getattr(task, part))
+                )
+                for part in ("success", "failure")
+            }
+            routines = tuple(
+                RoutineIR(r.name, r.programmed, tuple(r.learned_from or ()), r.subtask)
+                for r in task.routines
+            )
+            out.append(
+                ControlTaskIR(
+                    task.name,
+                    goal,
+                    tuple(task.percepts),
+                    tuple(task.controls),
+                    conds["success"],
+                    conds["failure"],
+                    routines,
+                )
+            )
+        return tuple(out)
+
+    def elements(self) -> tuple[LearningElementIR, ...]:
+        out = []
+        for doc in self.p.of_kind(m.LearningElement).values():
+            le = doc.model
+            lf = le.learning_function
+            hidden = le.hidden_units if isinstance(le.hidden_units, list) else [le.hidden_units]
+            out.append(
+                LearningElementIR(
+                    le.name,
+                    le.system,
+                    tuple(hidden),
+                    le.cycles,
+                    le.activation,
+                    lf.name,
+                    lf.delta0,
+                    lf.delta_max,
+                    lf.delta_min,
+                    lf.eta_minus,
+                    lf.eta_plus,
+                    lf.alpha,
+                    lf.learning_rate,
+                    le.validation_fraction,
+                    le.seed,
+                )
+            )
+        return tuple(out)
+
+    def problems(self) -> tuple[LearningProblemIR, ...]:
+        out = []
+        for doc in self.p.of_kind(m.LearningProblem).values():
+            lp = doc.model
+            exp = lp.experiences
+            cls = self.p.get(m.ExperienceClass, exp.experience_class).model
+            ab = next(a for a in cls.abstractions if a.name == exp.abstraction)
+            features = self.feature_units[cls.feature_language]
+            elements = [*ab.inputs, *ab.outputs, *ab.keep]
+            env = {e: features.get(e, self.units.get(e)) for e in elements}
+            env_units = {k: v for k, v in env.items() if v is not None}
+            where = None
+            if exp.selection.where is not None:
+                names = {e: e for e in elements}
+                where = self.expr(doc, ("experiences", "selection", "where"), env_units, names)
+            me = exp.selection.most_efficient
+            out.append(
+                LearningProblemIR(
+                    name=lp.name,
+                    control_task=lp.control_task,
+                    experience_class=exp.experience_class,
+                    abstraction=exp.abstraction,
+                    distribution=exp.distribution or cls.distribution,
+                    selection=SelectionIR(
+                        where=where,
+                        by=me.by if me else None,
+                        cells_si=tuple((n, parse_quantity(q).si) for n, q in me.cells.items())
+                        if me
+                        else (),
+                    ),
+                    learning_element=lp.learning_element,
+                )
+            )
+        return tuple(out)
+
+    def robot(self) -> RobotIR:
+        robot = self.p.one(m.Robot)
+        world = self.p.one(m.World)
+        r = robot.model if robot else m.Robot(kind="Robot", name="pioneer_default")
+        w = world.model if world else m.World(kind="World", name="field_default")
+
+        def si(text: str) -> float:
+            return parse_quantity(text).si
+
+        cycle = si(r.control_cycle)
+        return RobotIR(
+            name=r.name,
+            control_cycle=cycle,
+            wheel_base=si(r.wheel_base),
+            max_wheel_speed=si(r.max_wheel_speed),
+            max_trans_accel=si(r.max_trans_accel),
+            max_rot_accel=si(r.max_rot_accel),
+            latency_cycles=round(si(r.command_latency) / cycle),
+            actuation_noise=r.actuation_noise,
+            perception_noise_xy=si(r.perception_noise_xy),
+            perception_noise_theta=si(r.perception_noise_theta),
+            perception_noise_v=si(r.perception_noise_v),
+            perception_noise_omega=si(r.perception_noise_omega),
+            field_x=(si(w.x_range[0]), si(w.x_range[1])),
+            field_y=(si(w.y_range[0]), si(w.y_range[1])),
+        )
+
+    def project(self, name: str) -> ProjectIR:
+        variables = self.variables()
+        languages = self.languages()
+        return ProjectIR(
+            name=name,
+            sha256=self.p.sha256,
+            files=self.p.files,
+            state_name=self.sv.name,
+            variables=variables,
+            percept=tuple(self.sv.model.percept_vector),
+            control=tuple(self.sv.model.control_vector),
+            languages=languages,
+            classes=self.classes(),
+            distributions=self.distributions(),
+            tasks=self.tasks(),
+            elements=self.elements(),
+            problems=self.problems(),
+            robot=self.robot(),
+        )
+
+
+def _get(model: Any, path: Sequence[str | int]) -> str:
+    obj = model
+    for part in path:
+        obj = obj[part] if isinstance(part, int) or isinstance(obj, dict) else getattr(obj, part)
+    return str(obj)
+
+
+def project_name(paths: Sequence[Path]) -> str:
+    """The project's name: its directory name, as a Python identifier."""
+    base = paths[0].resolve()
+    stem = base.name if base.is_dir() else base.stem
+    ident = "".join(c if c.isalnum() else "_" for c in stem).strip("_").lower() or "project"
+    return ident if not ident[0].isdigit() else f"p_{ident}"
+
+
+def lower(project: SpecProject, name: str) -> ProjectIR:
+    """The resolved IR of a checked project."""
+    return _Lowerer(project).project(name)

@@ -1,0 +1,35 @@
+"""Simulator of Pioneer I differential-drive soccer robots, where experiences are collected.
+
+:class:`PioneerSim` is the vectorized model (struct-of-arrays, lane axis first) and
+:class:`PioneerReference` its plain-Python single-robot reference. The Gymnasium adapters
+live in :mod:`rpllearn.sim.gym`, imported explicitly so that ``gymnasium`` is not imported
+with this package.
+"""
+
+from __future__ import annotations
+
+from rpllearn.sim.pioneer import (
+    FAILURE_NONE,
+    FAILURE_NONFINITE_COMMAND,
+    FAILURE_NONFINITE_STATE,
+    FAILURE_REASONS,
+    Percept,
+    PioneerParams,
+    PioneerSim,
+    wrap_angle,
+)
+from rpllearn.sim.reference import PioneerReference, ScalarPercept, wrap_angle_scalar
+
+__all__ = [
+    "FAILURE_NONE",
+    "FAILURE_NONFINITE_COMMAND",
+    "FAILURE_NONFINITE_STATE",
+    "FAILURE_REASONS",
+    "Percept",
+    "PioneerParams",
+    "PioneerReference",
+    "PioneerSim",
+    "ScalarPercept",
+    "wrap_angle",
+    "wrap_angle_scalar",
+]

@@ -1,0 +1,274 @@
+"""Gymnasium adapters of the Pioneer I simulator.
+
+:class:`PioneerEnv` is a single-robot ``gymnasium.Env``; :class:`PioneerVectorEnv` is a
+``gymnasium.vector.VectorEnv`` over one :class:`~rpllearn.sim.pioneer.PioneerSim` whose
+lanes are the sub-environments, with next-step autoreset (like Gymnasium's
+``CartPoleVectorEnv``). Nothing is registered with Gymnasium at import.
+
+Observation: the perceived ``(x, y, theta, v, omega)`` as ``float64``. The perceived values
+are clipped into the observation box, which extends the field by
+:data:`OBSERVATION_MARGIN` metres and allows twice the reachable speeds; the clip only
+matters for a robot stepped long after leaving the field. Action: ``(translational m/s,
+rotational rad/s)`` within ``±max_wheel_speed`` and ``±2 max_wheel_speed / wheel_base``.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import gymnasium
+import numpy as np
+from gymnasium import spaces
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+from numpy.typing import NDArray
+
+from rpllearn.errors import SimError
+from rpllearn.sim.pioneer import FAILURE_REASONS, PioneerParams, PioneerSim
+
+__all__ = ["GOAL_RADIUS", "OBSERVATION_MARGIN", "PioneerEnv", "PioneerVectorEnv"]
+
+#: A goal counts as reached closer than this (m).
+GOAL_RADIUS = 0.1
+#: How far beyond the field the observation box reaches (m).
+OBSERVATION_MARGIN = 1.0
+
+
+def _spaces(params: PioneerParams) -> tuple[spaces.Box, spaces.Box]:
+    """The single-robot observation and action boxes for ``params``."""
+    vmax = params.max_wheel_speed
+    wmax = 2.0 * vmax / params.wheel_base
+    (x0, x1), (y0, y1) = params.field_x, params.field_y
+    m = OBSERVATION_MARGIN
+    obs_low = np.array([x0 - m, y0 - m, -math.pi, -2.0 * vmax, -2.0 * wmax], dtype=np.float64)
+    obs_high = np.array([x1 + m, y1 + m, math.pi, 2.0 * vmax, 2.0 * wmax], dtype=np.float64)
+    act_high = np.array([vmax, wmax], dtype=np.float64)
+    return (
+        spaces.Box(obs_low, obs_high, dtype=np.float64),
+        spaces.Box(-act_high, act_high, dtype=np.float64),
+    )
+
+
+def _check_goal(goal: tuple[float, float] | None) -> tuple[float, float] | None:
+    if goal is None:
+        return None
+    gx, gy = (float(g) for g in goal)
+    if not (math.isfinite(gx) and math.isfinite(gy)):
+        raise SimError(f"goal must be finite, got {goal!r}")
+    return gx, gy
+
+
+def _check_max_steps(max_episode_steps: int) -> int:
+    if isinstance(max_episode_steps, bool) or int(max_episode_steps) < 1:
+        raise SimError(f"max_episode_steps must be >= 1, got {max_episode_steps!r}")
+    return int(max_episode_steps)
+
+
+class PioneerEnv(gymnasium.Env[NDArray[Any], NDArray[Any]]):
+    """One Pioneer I robot as a Gymnasium environment.
+
+    Reward is ``0.0``, or the negative true distance to ``goal`` when one is given;
+    ``terminated`` once the goal is closer than :data:`GOAL_RADIUS`; ``truncated`` after
+    ``max_episode_steps`` steps, on leaving the field, or when the simulated robot fails
+    (``info["failure"]`` then names the reason).
+    """
+
+    metadata: dict[str, Any] = {"render_modes": []}  # noqa: RUF012 - Gymnasium convention
+
+    def __init__(
+        self,
+        params: PioneerParams | None = None,
+        goal: tuple[float, float] | None = None,
+        max_episode_steps: int = 600,
+    ) -> None:
+        """Create the environment; call :meth:`reset` before :meth:`step`."""
+        self.params = params if params is not None else PioneerParams()
+        self.params.validate()
+        self.goal = _check_goal(goal)
+        self.max_episode_steps = _check_max_steps(max_episode_steps)
+        self._obs_box, self._act_box = _spaces(self.params)
+        self.observation_space = self._obs_box
+        self.action_space = self._act_box
+        self._sim: PioneerSim | None = None
+        self._steps = 0
+        self._all = np.ones(1, dtype=np.bool_)
+
+    @property
+    def sim(self) -> PioneerSim:
+        """The 1-lane simulator behind the environment (after the first reset)."""
+        if self._sim is None:
+            raise SimError("call reset() before using the environment")
+        return self._sim
+
+    def _observation(self) -> NDArray[np.float64]:
+        p = self.sim.observe()
+        obs = np.array([p.x[0], p.y[0], p.theta[0], p.v[0], p.omega[0]], dtype=np.float64)
+        np.clip(obs, self._obs_box.low, self._obs_box.high, out=obs)
+        return obs
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[NDArray[np.float64], dict[str, Any]]:
+        """Start an episode at ``options["pose"] = (x, y, theta)`` or a random field pose."""
+        super().reset(seed=seed)
+        rng = self.np_random
+        if self._sim is None or self._sim.rng is not rng:
+            self._sim = PioneerSim(1, self.params, rng)
+        pose = (options or {}).get("pose")
+        if pose is None:
+            (x0, x1), (y0, y1) = self.params.field_x, self.params.field_y
+            pose = (
+                rng.uniform(x0, x1),
+                rng.uniform(y0, y1),
+                rng.uniform(-math.pi, math.pi),
+            )
+        x, y, theta = pose
+        self._sim.reset(self._all, x, y, theta)
+        self._steps = 0
+        return self._observation(), {}
+
+    def step(
+        self, action: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], float, bool, bool, dict[str, Any]]:
+        """Apply ``action = (translational, rotational)`` for one control cycle."""
+        sim = self.sim
+        a = np.asarray(action, dtype=np.float64).reshape(2)
+        sim.step(a[0:1], a[1:2])
+        self._steps += 1
+        reward = 0.0
+        terminated = False
+        if self.goal is not None:
+            dist = math.hypot(float(sim.x[0]) - self.goal[0], float(sim.y[0]) - self.goal[1])
+            reward = -dist
+            terminated = dist < GOAL_RADIUS
+        info: dict[str, Any] = {}
+        failed = bool(sim.failed[0])
+        if failed:
+            info["failure"] = FAILURE_REASONS[int(sim.failure[0])]
+        truncated = self._steps >= self.max_episode_steps or bool(sim.outside_field()[0]) or failed
+        return self._observation(), reward, terminated, truncated, info
+
+
+class PioneerVectorEnv(VectorEnv[NDArray[np.float64], NDArray[np.float64], NDArray[Any]]):
+    """``num_envs`` Pioneer I robots in one vectorized :class:`PioneerSim`.
+
+    Same rewards, terminations and truncations per lane as :class:`PioneerEnv`. Autoreset
+    is :attr:`AutoresetMode.NEXT_STEP`: the step after a lane terminates or truncates resets
+    that lane to a random field pose (its action is ignored) and reports reward 0 and no
+    termination or truncation for it.
+    """
+
+    metadata: dict[str, Any] = {  # noqa: RUF012 - Gymnasium convention
+        "render_modes": [],
+        "autoreset_mode": AutoresetMode.NEXT_STEP,
+    }
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        params: PioneerParams | None = None,
+        goal: tuple[float, float] | None = None,
+        max_episode_steps: int = 600,
+    ) -> None:
+        """Create the vector environment; call :meth:`reset` before :meth:`step`."""
+        if isinstance(num_envs, bool) or int(num_envs) < 1:
+            raise SimError(f"num_envs must be >= 1, got {num_envs!r}")
+        self.num_envs = int(num_envs)
+        self.params = params if params is not None else PioneerParams()
+        self.params.validate()
+        self.goal = _check_goal(goal)
+        self.max_episode_steps = _check_max_steps(max_episode_steps)
+        self._obs_box, self._act_box = _spaces(self.params)
+        self.single_observation_space = self._obs_box
+        self.single_action_space = self._act_box
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self._sim: PioneerSim | None = None
+        self._steps = np.zeros(self.num_envs, dtype=np.int64)  # (n,)
+        self._prev_done = np.zeros(self.num_envs, dtype=np.bool_)  # (n,)
+
+    @property
+    def sim(self) -> PioneerSim:
+        """The simulator whose lanes are the sub-environments (after the first reset)."""
+        if self._sim is None:
+            raise SimError("call reset() before using the environment")
+        return self._sim
+
+    def _random_poses(
+        self, mask: NDArray[np.bool_]
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """Uniform field poses for every lane (shape ``(n,)``; only masked ones drawn)."""
+        k = int(mask.sum())
+        (x0, x1), (y0, y1) = self.params.field_x, self.params.field_y
+        rng = self.np_random
+        draws = rng.uniform(
+            low=[[x0], [y0], [-math.pi]], high=[[x1], [y1], [math.pi]], size=(3, k)
+        )  # (3, k)
+        full = np.zeros((3, self.num_envs), dtype=np.float64)
+        full[:, mask] = draws
+        return full[0], full[1], full[2]
+
+    def _observation(self) -> NDArray[np.float64]:
+        p = self.sim.observe()
+        obs = np.stack([p.x, p.y, p.theta, p.v, p.omega], axis=1)  # (n, 5)
+        np.clip(obs, self._obs_box.low, self._obs_box.high, out=obs)
+        return obs
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[NDArray[np.float64], dict[str, Any]]:
+        """Reset all lanes, to ``options["pose"] = (x, y, theta)`` (scalars or ``(n,)``)."""
+        super().reset(seed=seed)
+        rng = self.np_random
+        if self._sim is None or self._sim.rng is not rng:
+            self._sim = PioneerSim(self.num_envs, self.params, rng)
+        all_lanes = np.ones(self.num_envs, dtype=np.bool_)
+        pose = (options or {}).get("pose")
+        if pose is None:
+            pose = self._random_poses(all_lanes)
+        x, y, theta = pose
+        self._sim.reset(all_lanes, x, y, theta)
+        self._steps[:] = 0
+        self._prev_done[:] = False
+        return self._observation(), {}
+
+    def step(
+        self, actions: NDArray[np.float64]
+    ) -> tuple[
+        NDArray[np.float64],
+        NDArray[np.float64],
+        NDArray[np.bool_],
+        NDArray[np.bool_],
+        dict[str, Any],
+    ]:
+        """Apply ``actions`` of shape ``(n, 2)`` to all lanes for one control cycle."""
+        sim = self.sim
+        a = np.asarray(actions, dtype=np.float64).reshape(self.num_envs, 2)
+        sim.step(a[:, 0], a[:, 1])
+        self._steps += 1
+
+        # Next-step autoreset: the lanes that finished last step start over now.
+        done_before = self._prev_done
+        if done_before.any():
+            x, y, theta = self._random_poses(done_before)
+            sim.reset(done_before, x, y, theta)
+            self._steps[done_before] = 0
+
+        if self.goal is not None:
+            dist = np.hypot(sim.x - self.goal[0], sim.y - self.goal[1])  # (n,)
+            rewards = -dist
+            terminated = dist < GOAL_RADIUS
+        else:
+            rewards = np.zeros(self.num_envs, dtype=np.float64)
+            terminated = np.zeros(self.num_envs, dtype=np.bool_)
+        truncated = (self._steps >= self.max_episode_steps) | sim.outside_field() | sim.failed
+        rewards[done_before] = 0.0
+        terminated[done_before] = False
+        truncated[done_before] = False
+        info: dict[str, Any] = {}
+        if sim.failed.any():
+            info["failure"] = np.array([FAILURE_REASONS[int(c)] for c in sim.failure], dtype=object)
+            info["_failure"] = sim.failed.copy()
+        self._prev_done = terminated | truncated
+        return self._observation(), rewards, terminated, truncated, info

@@ -1,0 +1,1 @@
+"""Spec documents: loading, models, expressions and units."""

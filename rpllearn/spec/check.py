@@ -1,0 +1,1087 @@
+"""Load and check a spec project: schema, names, references, units and expressions.
+
+`load_project` is the whole front end: it reads the YAML documents, validates each with
+its pydantic model, then checks every reference across documents and dimension-checks
+every expression and quantity. All errors are collected and raised together as one
+`SpecError`; a project that loads is consistent, so later stages need not re-check.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import difflib
+import hashlib
+import re
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, ClassVar, Generic, TypeVar
+
+import pint
+from pydantic import BaseModel, ValidationError
+
+from rpllearn.diagnostics import Diagnostic, SourcePos
+from rpllearn.errors import ExprError, SpecError
+from rpllearn.spec import models as m
+from rpllearn.spec.expr import Expr, check_expr, names_used, parse_expr
+from rpllearn.spec.loader import RawDocument, discover, display_path, load_files
+from rpllearn.spec.units import dimension_name, format_unit, is_compatible, parse_unit, ureg
+
+__all__ = [
+    "PROGRAMMED_ROUTINES",
+    "Checked",
+    "Quantity",
+    "SpecProject",
+    "load_project",
+    "parse_quantity",
+]
+
+#: Programmed routines rpllearn ships; a ControlTask names them with `programmed:`.
+PROGRAMMED_ROUTINES = ("pure_pursuit", "bezier")
+LEARNING_SYSTEMS = ("torch", "SNNS")
+ACTIVATIONS = ("logistic", "tanh", "relu")
+LEARNING_FUNCTIONS = ("rprop", "adam", "sgd")
+
+# meaning -> dim -> expected dimension; `None` is the entry when no dim is given.
+MEANINGS: dict[str, dict[str | None, str]] = {
+    "position": {None: "length", "x": "length", "y": "length", "z": "length"},
+    "distance": {None: "length"},
+    "orientation": {None: "angle", "yaw": "angle", "pitch": "angle", "roll": "angle"},
+    "angle": {None: "angle"},
+    "velocity": {
+        None: "length/time",
+        "translational": "length/time",
+        "x": "length/time",
+        "y": "length/time",
+        "rotational": "angle/time",
+    },
+    "acceleration": {
+        None: "length/time**2",
+        "translational": "length/time**2",
+        "rotational": "angle/time**2",
+    },
+    "command": {"translational": "length/time", "rotational": "angle/time"},
+    "time": {None: "time"},
+    "duration": {None: "time"},
+}
+_MEANING_RE = re.compile(r"^\s*([a-z_]+)\s*\(\s*([A-Za-z_][A-Za-z0-9_]*)\s*\)\s*$")
+_QUANTITY_RE = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(.*?)\s*$")
+
+T = TypeVar("T", bound=BaseModel)
+M = TypeVar("M", bound=BaseModel)
+PathT = tuple[str | int, ...]
+
+
+@dataclass(frozen=True)
+class Quantity:
+    """A number with its unit, as written in a spec."""
+
+    value: float
+    unit: pint.Unit
+
+    @property
+    def si(self) -> float:
+        return float((self.value * self.unit).to_root_units().magnitude)
+
+
+def parse_quantity(text: str | float) -> Quantity:
+    """Parse `0.1 s` or `6 rad/s**2`; a bare number is dimensionless. Raises ExprError."""
+    if isinstance(text, int | float):
+        return Quantity(float(text), parse_unit(""))
+    match = _QUANTITY_RE.match(text)
+    if match is None:
+        raise ExprError("E012", f"'{text}' is not a quantity such as '0.1 s'", 0, len(text))
+    value = float(match.group(1))
+    unit_text = match.group(2)
+    try:
+        unit = parse_unit(unit_text)
+    except ExprError as exc:
+        raise ExprError(exc.code, exc.message, match.start(2) + exc.offset, exc.length) from None
+    return Quantity(value, unit)
+
+
+@dataclass(frozen=True)
+class Checked(Generic[M]):
+    """A validated document with its source positions."""
+
+    raw: RawDocument
+    model: M
+
+    @property
+    def name(self) -> str:
+        return self.raw.name
+
+
+@dataclass
+class SpecProject:
+    """A loaded, consistent spec project: every document, its parsed expressions and units."""
+
+    root: str
+    files: tuple[str, ...]
+    sha256: str
+    documents: list[Checked[Any]]
+    exprs: dict[tuple[str, PathT], Expr] = field(default_factory=dict)
+
+    def of_kind(self, model: type[T]) -> dict[str, Checked[T]]:
+        """The documents of one kind by name, in spec order."""
+        return {d.name: d for d in self.documents if isinstance(d.model, model)}
+
+    def get(self, model: type[T], name: str) -> Checked[T]:
+        return self.of_kind(model)[name]
+
+    def one(self, model: type[T]) -> Checked[T] | None:
+        docs = list(self.of_kind(model).values())
+        return docs[0] if docs else None
+
+    def expr(self, doc: Checked[Any], path: Sequence[str | int]) -> Expr:
+        """The parsed expression at `path` of a document."""
+        return self.exprs[(doc.name, tuple(path))]
+
+    @property
+    def n_documents(self) -> int:
+        return len(self.documents)
+
+
+def _did_you_mean(name: str, options: Iterable[str]) -> str:
+    close = difflib.get_close_matches(name, list(options), n=1, cutoff=0.6)
+    return f"; did you mean '{close[0]}'?" if close else ""
+
+
+def load_project(paths: Sequence[Path]) -> SpecProject:
+    """Load and check the spec project in `paths`; raise SpecError with every error."""
+    files = discover(paths)
+    root = ", ".join(display_path(p) for p in paths)
+    if not files:
+        raise SpecError([Diagnostic("E009", f"no .yaml files in {root}", SourcePos(root, 1, 1))])
+    raws, diags = load_files(files)
+    digest = hashlib.sha256()
+    for f in files:
+        digest.update(display_path(f).encode() + b"\0")
+        with contextlib.suppress(OSError):  # unreadable files were reported by the loader
+            digest.update(f.read_bytes())
+    documents: list[Checked[Any]] = []
+    for raw in raws:
+        doc, errs = _validate(raw)
+        diags.extend(errs)
+        if doc is not None:
+            documents.append(doc)
+    project = SpecProject(
+        root, tuple(display_path(f) for f in files), digest.hexdigest(), documents
+    )
+    if not diags:
+        diags.extend(_Checker(project).run())
+    if diags:
+        raise SpecError(sorted(diags, key=Diagnostic.sort_key))
+    return project
+
+
+def _validate(raw: RawDocument) -> tuple[Checked[Any] | None, list[Diagnostic]]:
+    kind = raw.data.get("kind")
+    model = m.DOCUMENT_KINDS.get(str(kind))
+    if model is None:
+        hint = _did_you_mean(str(kind), m.DOCUMENT_KINDS)
+        kinds = ", ".join(m.DOCUMENT_KINDS)
+        msg = f"unknown kind '{kind}'{hint} (kinds: {kinds})"
+        return None, [raw.diag("E008", msg, ("kind",), length=len(str(kind)))]
+    try:
+        return Checked(raw, model.model_validate(raw.data)), []
+    except ValidationError as exc:
+        return None, [_pydantic_diag(raw, err) for err in exc.errors()]
+
+
+def _pydantic_diag(raw: RawDocument, err: Any) -> Diagnostic:
+    loc: PathT = tuple(p for p in err["loc"] if isinstance(p, str | int))
+    where = ".".join(str(p) for p in loc)
+    if err["type"] == "extra_forbidden":
+        key = str(loc[-1]) if loc else ""
+        parent = loc[:-1]
+        allowed = _allowed_keys(raw, parent)
+        hint = _did_you_mean(key, allowed)
+        return raw.diag("E010", f"unknown key '{key}'{hint}", loc, key=True, length=len(key))
+    if err["type"] == "missing":
+        return raw.diag("E011", f"missing required key '{loc[-1]}'", loc[:-1], key=True)
+    msg = str(err["msg"]).removeprefix("Value error, ")
+    return raw.diag("E012", f"{where}: {msg}" if where else msg, loc, key=False)
+
+
+def _allowed_keys(raw: RawDocument, parent: PathT) -> list[str]:
+    """Field names of the model at `parent`, for did-you-mean on unknown keys."""
+    model: Any = m.DOCUMENT_KINDS.get(raw.kind)
+    for part in parent:
+        if model is None or isinstance(part, int):
+            continue
+        info = model.model_fields.get(part)
+        model = _model_of(info.annotation) if info is not None else None
+    if model is None or not hasattr(model, "model_fields"):
+        return []
+    return [f.alias or n for n, f in model.model_fields.items()]
+
+
+def _model_of(annotation: Any) -> Any:
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        return annotation
+    for arg in getattr(annotation, "__args__", ()):
+        found = _model_of(arg)
+        if found is not None:
+            return found
+    return None
+
+
+class _Checker:
+    """Cross-document checks; appends diagnostics instead of raising."""
+
+    def __init__(self, project: SpecProject) -> None:
+        self.p = project
+        self.diags: list[Diagnostic] = []
+        self.units: dict[str, pint.Unit] = {}  # state variable -> unit
+        self.state: dict[str, m.StateVariable] = {}
+        self.features: dict[str, dict[str, pint.Unit]] = {}  # language -> feature -> unit
+
+    # --- helpers ------------------------------------------------------------------------
+
+    def err(self, doc: Checked[Any], code: str, msg: str, path: PathT, **kw: Any) -> None:
+        self.diags.append(doc.raw.diag(code, msg, path, **kw))
+
+    def ref(self, doc: Checked[Any], path: PathT, name: str, kind: type[T]) -> Checked[T] | None:
+        """Resolve a reference to a document of `kind`, with did-you-mean on failure."""
+        wanted = self.p.of_kind(kind)
+        if name in wanted:
+            return wanted[name]
+        other = next((d for d in self.p.documents if d.name == name), None)
+        if other is not None:
+            self.err(
+                doc,
+                "E022",
+                f"'{name}' is a {type(other.model).__name__}, not a {kind.__name__}",
+                path,
+                length=len(name),
+            )
+        else:
+            hint = _did_you_mean(name, wanted)
+            self.err(
+                doc, "E021", f"no {kind.__name__} named '{name}'{hint}", path, length=len(name)
+            )
+        return None
+
+    def unit(self, doc: Checked[Any], text: str, path: PathT) -> pint.Unit | None:
+        try:
+            return parse_unit(text)
+        except ExprError as exc:
+            self.err(doc, "E036", exc.message, path, offset=exc.offset, length=exc.length)
+            return None
+
+    def quantity(
+        self, doc: Checked[Any], text: str | float, path: PathT, expected: str | pint.Unit
+    ) -> Quantity | None:
+        """Parse a quantity and check its dimension against a unit or a dimension name."""
+        try:
+            q = parse_quantity(text)
+        except ExprError as exc:
+            code = "E036" if exc.code == "E109" else exc.code
+            self.err(doc, code, exc.message, path, offset=exc.offset, length=exc.length)
+            return None
+        if not self._fits(q.unit, expected):
+            want = expected if isinstance(expected, str) else dimension_name(expected)
+            self.err(
+                doc,
+                "E045",
+                f"'{text}' is a {dimension_name(q.unit)}, expected a {want}",
+                path,
+                length=len(str(text)),
+            )
+            return None
+        return q
+
+    @staticmethod
+    def _fits(unit: pint.Unit, expected: str | pint.Unit) -> bool:
+        if isinstance(expected, str):
+            return dimension_name(unit) == expected
+        if dimension_name(expected) in ("angle", "angle/time", "angle/time**2"):
+            return dimension_name(unit) == dimension_name(expected)
+        return is_compatible(unit, expected)
+
+    def expression(
+        self,
+        doc: Checked[Any],
+        path: PathT,
+        source: str,
+        env: Mapping[str, pint.Unit],
+        *,
+        condition: bool = False,
+        unit: pint.Unit | None = None,
+        allowed: Iterable[str] | None = None,
+        unknown_code: str = "E107",
+    ) -> pint.Unit | None:
+        """Parse and dimension-check one expression; record it for the compiler."""
+        try:
+            expr = parse_expr(source)
+            if allowed is not None:
+                allowed = set(allowed)
+                for name in names_used(expr):
+                    if name not in allowed:
+                        hint = _did_you_mean(name, allowed)
+                        msg = f"'{name}' is not available here{hint}"
+                        raise ExprError(unknown_code, msg, source.find(name), len(name))
+            typ = check_expr(expr, env)
+        except ExprError as exc:
+            self.err(doc, exc.code, exc.message, path, offset=exc.offset, length=exc.length)
+            return None
+        if condition and not typ.is_bool:
+            self.err(doc, "E110", f"expected a condition, got a quantity in '{source}'", path)
+            return None
+        if not condition and typ.is_bool:
+            self.err(doc, "E110", f"expected a quantity, got a condition in '{source}'", path)
+            return None
+        if unit is not None and typ.unit is not None and not self._fits(typ.unit, unit):
+            self.err(
+                doc,
+                "E108",
+                f"'{source}' is in {format_unit(typ.unit)} ({dimension_name(typ.unit)}), "
+                f"expected {format_unit(unit)} ({dimension_name(unit)})",
+                path,
+                length=len(source),
+            )
+            return None
+        self.p.exprs[(doc.name, path)] = expr
+        return typ.unit
+
+    def base_env(self) -> dict[str, pint.Unit]:
+        env = dict(self.units)
+        env["t"] = ureg.parse_units("s")
+        env["t_start"] = ureg.parse_units("s")
+        return env
+
+    # --- the checks ---------------------------------------------------------------------
+
+    def run(self) -> list[Diagnostic]:
+        self.check_names()
+        self.check_singletons()
+        self.check_state()
+        for lang in self.p.of_kind(m.FeatureLanguage).values():
+            self.check_features(lang)
+        params = {
+            d.name: self.check_parameters(d)
+            for d in self.p.of_kind(m.DistributionParameters).values()
+        }
+        for dist in self.p.of_kind(m.Distribution).values():
+            self.check_distribution(dist)
+        for cls in self.p.of_kind(m.ExperienceClass).values():
+            self.check_experience_class(cls, params)
+        for task in self.p.of_kind(m.ControlTask).values():
+            self.check_control_task(task)
+        for le in self.p.of_kind(m.LearningElement).values():
+            self.check_learning_element(le)
+        for lp in self.p.of_kind(m.LearningProblem).values():
+            self.check_learning_problem(lp, params)
+        for robot in self.p.of_kind(m.Robot).values():
+            self.check_robot(robot)
+        for world in self.p.of_kind(m.World).values():
+            self.check_world(world)
+        return self.diags
+
+    def check_names(self) -> None:
+        seen: dict[str, Checked[Any]] = {}
+        for doc in self.p.documents:
+            first = seen.get(doc.name)
+            if first is not None:
+                self.err(
+                    doc,
+                    "E020",
+                    f"'{doc.name}' is already defined at {first.raw.pos(('name',))}",
+                    ("name",),
+                    length=len(doc.name),
+                )
+            else:
+                seen[doc.name] = doc
+
+    def check_singletons(self) -> None:
+        for kind, required in ((m.StateVariables, True), (m.Robot, False), (m.World, False)):
+            docs = list(self.p.of_kind(kind).values())
+            if required and not docs:
+                where = SourcePos(self.p.files[0], 1, 1)
+                self.diags.append(
+                    Diagnostic("E023", f"the project needs one {kind.__name__} document", where)
+                )
+            for extra in docs[1:]:
+                self.err(
+                    extra,
+                    "E023",
+                    f"only one {kind.__name__} document is allowed; the first is "
+                    f"'{docs[0].name}' at {docs[0].raw.pos(('name',))}",
+                    ("name",),
+                )
+
+    def check_state(self) -> None:
+        doc = self.p.one(m.StateVariables)
+        if doc is None:
+            return
+        sv = doc.model
+        for i, var in enumerate(sv.variables):
+            path: PathT = ("variables", i)
+            if var.name in self.state or var.name in ("t", "t_start"):
+                self.err(
+                    doc, "E020", f"state variable '{var.name}' is defined twice", (*path, "name")
+                )
+                continue
+            self.state[var.name] = var
+            unit = self.unit(doc, var.unit, (*path, "unit"))
+            if unit is None:
+                continue
+            self.units[var.name] = unit
+            self.check_meaning(doc, path, var, unit)
+            if not (var.observable or var.controllable):
+                self.err(
+                    doc,
+                    "E034",
+                    f"'{var.name}' is neither observable nor controllable",
+                    (*path, "name"),
+                )
+            if var.bounds is not None and not var.bounds[0] < var.bounds[1]:
+                self.err(doc, "E035", f"bounds {list(var.bounds)} are empty", (*path, "bounds"))
+        for i, comp in enumerate(sv.composites):
+            if comp.name in self.state:
+                self.err(
+                    doc,
+                    "E020",
+                    f"'{comp.name}' is already a state variable",
+                    ("composites", i, "name"),
+                )
+            for j, part in enumerate(comp.of):
+                self.var_ref(doc, ("composites", i, "of", j), part)
+        for j, name in enumerate(sv.percept_vector):
+            pvar = self.var_ref(doc, ("percept_vector", j), name)
+            if pvar is not None and not pvar.observable:
+                self.err(
+                    doc,
+                    "E032",
+                    f"'{name}' is in the percept vector but is not observable",
+                    ("percept_vector", j),
+                    length=len(name),
+                )
+        for j, name in enumerate(sv.control_vector):
+            cvar = self.var_ref(doc, ("control_vector", j), name)
+            if cvar is not None and not cvar.controllable:
+                self.err(
+                    doc,
+                    "E033",
+                    f"'{name}' is in the control signal vector but is not controllable",
+                    ("control_vector", j),
+                    length=len(name),
+                )
+
+    def var_ref(self, doc: Checked[Any], path: PathT, name: str) -> m.StateVariable | None:
+        var = self.state.get(name)
+        if var is None:
+            hint = _did_you_mean(name, self.state)
+            self.err(doc, "E021", f"no state variable named '{name}'{hint}", path, length=len(name))
+        return var
+
+    def check_meaning(
+        self, doc: Checked[Any], path: PathT, var: m.StateVariable, unit: pint.Unit
+    ) -> None:
+        match = _MEANING_RE.match(var.meaning)
+        quantity = match.group(1) if match else var.meaning
+        table = MEANINGS.get(quantity)
+        if match is None or table is None:
+            hint = _did_you_mean(quantity, MEANINGS)
+            self.err(
+                doc,
+                "E030",
+                f"unknown physical meaning '{var.meaning}'{hint}; write quantity(entity) with "
+                f"one of: {', '.join(MEANINGS)}",
+                (*path, "meaning"),
+                length=len(var.meaning),
+            )
+            return
+        if var.dim not in table:
+            dims = ", ".join(str(k) for k in table if k is not None) or "none"
+            self.err(
+                doc,
+                "E030",
+                f"'{quantity}' has no dim '{var.dim}' (dims: {dims})",
+                (*path, "dim" if var.dim is not None else "meaning"),
+            )
+            return
+        expected = table[var.dim]
+        if dimension_name(unit) != expected:
+            self.err(
+                doc,
+                "E031",
+                f"unit '{var.unit}' is a {dimension_name(unit)}, but a {quantity}"
+                f"{' (' + var.dim + ')' if var.dim else ''} is a {expected}",
+                (*path, "unit"),
+                length=len(var.unit),
+            )
+
+    def check_features(self, doc: Checked[m.FeatureLanguage]) -> None:
+        env = self.base_env()
+        units: dict[str, pint.Unit] = {}
+        for i, feat in enumerate(doc.model.features):
+            path: PathT = ("features", i)
+            if feat.name in env:
+                self.err(
+                    doc,
+                    "E020",
+                    f"feature '{feat.name}' shadows a name already defined",
+                    (*path, "name"),
+                )
+                continue
+            unit = self.unit(doc, feat.unit, (*path, "unit"))
+            if unit is None:
+                continue
+            got = self.expression(doc, (*path, "expr"), feat.expr, env)
+            if got is not None and not self._fits(got, unit):
+                self.err(
+                    doc,
+                    "E044",
+                    f"feature '{feat.name}' is declared in {feat.unit} ({dimension_name(unit)}) "
+                    f"but its expression is in {format_unit(got)} ({dimension_name(got)})",
+                    (*path, "unit"),
+                    length=len(feat.unit),
+                )
+            env[feat.name] = unit
+            units[feat.name] = unit
+        self.features[doc.name] = units
+
+    def check_parameters(self, doc: Checked[m.DistributionParameters]) -> dict[str, pint.Unit]:
+        units: dict[str, pint.Unit] = {}
+        for name, spec in doc.model.parameters.items():
+            path: PathT = ("parameters", name)
+            if name in self.units or name in ("t", "t_start"):
+                self.err(
+                    doc, "E020", f"parameter '{name}' shadows a state variable", path, key=True
+                )
+            unit = self.unit(doc, spec.unit, (*path, "unit"))
+            if unit is not None:
+                units[name] = unit
+            if spec.range is not None and not spec.range[0] < spec.range[1]:
+                self.err(doc, "E056", f"range {list(spec.range)} is empty", (*path, "range"))
+        return units
+
+    def check_distribution(self, doc: Checked[m.Distribution]) -> None:
+        params_doc = self.ref(doc, ("of",), doc.model.of, m.DistributionParameters)
+        if params_doc is None:
+            return
+        params = params_doc.model.parameters
+        counts: dict[str, int] = {}
+        for name, values in doc.model.values.items():
+            path: PathT = ("values", name)
+            spec = params.get(name)
+            if spec is None:
+                hint = _did_you_mean(name, params)
+                self.err(
+                    doc, "E021", f"'{doc.model.of}' has no parameter '{name}'{hint}", path, key=True
+                )
+                continue
+            if spec.range is None:
+                self.err(
+                    doc,
+                    "E053",
+                    f"'{name}' is constant in '{doc.model.of}' and cannot be varied",
+                    path,
+                    key=True,
+                )
+                continue
+            lo, hi = spec.range
+            counts[name] = self.check_values(doc, path, name, values, lo, hi, spec.unit)
+        for name, spec in params.items():
+            if spec.range is not None and name not in doc.model.values:
+                self.err(
+                    doc,
+                    "E054",
+                    f"parameter '{name}' has a range in '{doc.model.of}' but no values here",
+                    ("values",),
+                    key=True,
+                )
+        grouped: set[str] = set()
+        for g, group in enumerate(doc.model.joint):
+            path = ("joint", g)
+            if len(group) < 2:
+                self.err(doc, "E055", "a joint group needs at least two parameters", path)
+                continue
+            sizes = set()
+            for j, name in enumerate(group):
+                if name not in doc.model.values:
+                    self.err(doc, "E055", f"'{name}' in a joint group has no values", (*path, j))
+                elif name in grouped:
+                    self.err(doc, "E055", f"'{name}' is in two joint groups", (*path, j))
+                else:
+                    grouped.add(name)
+                    if name in counts:
+                        sizes.add(counts[name])
+            if len(sizes) > 1:
+                detail = ", ".join(f"{n}: {counts[n]}" for n in group if n in counts)
+                self.err(
+                    doc,
+                    "E055",
+                    f"joint parameters vary together and need as many values each ({detail})",
+                    path,
+                )
+
+    def check_values(
+        self,
+        doc: Checked[Any],
+        path: PathT,
+        name: str,
+        values: m.ValueSpec,
+        lo: float,
+        hi: float,
+        unit: str,
+    ) -> int:
+        """Check one parameter's values against its range; returns how many there are."""
+        tol = 1e-9 * max(1.0, abs(lo), abs(hi))
+
+        def inside(v: float) -> bool:
+            return lo - tol <= v <= hi + tol
+
+        def check_range(r: tuple[float, float] | None, rpath: PathT) -> tuple[float, float]:
+            if r is None:
+                return lo, hi
+            if r[0] > r[1]:
+                self.err(doc, "E056", f"range {list(r)} is inverted", rpath)
+            for v in r:
+                if not inside(v):
+                    self.err(
+                        doc,
+                        "E050",
+                        f"{v} {unit} is outside the range [{lo}, {hi}] of '{name}'",
+                        rpath,
+                    )
+            return r
+
+        if values.systematic is not None:
+            sys_ = values.systematic
+            r = check_range(sys_.range, (*path, "systematic", "range"))
+            if not sys_.step > 0:
+                self.err(
+                    doc,
+                    "E051",
+                    f"step {sys_.step} of '{name}' must be positive",
+                    (*path, "systematic", "step"),
+                )
+                return 0
+            return int((r[1] - r[0]) / sys_.step + 1e-9) + 1
+        if values.random is not None:
+            rnd = values.random
+            check_range(rnd.range, (*path, "random", "range"))
+            if rnd.n <= 0:
+                self.err(
+                    doc, "E052", f"random values of '{name}' need n > 0", (*path, "random", "n")
+                )
+            if rnd.seed is None:
+                self.err(
+                    doc,
+                    "E052",
+                    f"random values of '{name}' need a seed to be reproducible",
+                    (*path, "random"),
+                    key=True,
+                )
+            return max(rnd.n, 0)
+        assert values.list is not None
+        for j, v in enumerate(values.list):
+            if not inside(v):
+                self.err(
+                    doc,
+                    "E050",
+                    f"{v} {unit} is outside the range [{lo}, {hi}] of '{name}'",
+                    (*path, "list", j),
+                )
+        return len(values.list)
+
+    def check_experience_class(
+        self, doc: Checked[m.ExperienceClass], params: Mapping[str, dict[str, pint.Unit]]
+    ) -> None:
+        cls = doc.model
+        for j, task in enumerate(cls.learning_tasks):
+            self.ref(doc, ("learning_tasks", j), task, m.ControlTask)
+        lang = self.ref(doc, ("feature_language",), cls.feature_language, m.FeatureLanguage)
+        pdoc = self.ref(doc, ("parameters",), cls.parameters, m.DistributionParameters)
+        dist = self.ref(doc, ("distribution",), cls.distribution, m.Distribution)
+        if dist is not None and dist.model.of != cls.parameters:
+            self.err(
+                doc,
+                "E022",
+                f"distribution '{dist.name}' is of '{dist.model.of}', not of '{cls.parameters}'",
+                ("distribution",),
+            )
+        features = self.features.get(lang.name, {}) if lang else {}
+        elements = {**self.units, **features}
+        names: set[str] = set()
+        for i, ab in enumerate(cls.abstractions):
+            path: PathT = ("abstractions", i)
+            if ab.name in names:
+                self.err(doc, "E020", f"abstraction '{ab.name}' is defined twice", (*path, "name"))
+            names.add(ab.name)
+            members: list[str] = []
+            for part in ("inputs", "outputs", "keep"):
+                for j, el in enumerate(getattr(ab, part)):
+                    members.append(el)
+                    if el not in elements:
+                        hint = _did_you_mean(el, elements)
+                        self.err(
+                            doc,
+                            "E040",
+                            f"'{el}' is neither a state variable nor a feature of "
+                            f"'{cls.feature_language}'{hint}",
+                            (*path, part, j),
+                            length=len(el),
+                        )
+            if len(set(members)) != len(members):
+                self.err(
+                    doc, "E040", "an element appears twice in the abstraction", (*path, "inputs")
+                )
+            if ab.reflect is not None:
+                env = {**self.base_env(), **features}
+                self.expression(
+                    doc, (*path, "reflect", "when"), ab.reflect.when, env, condition=True
+                )
+                for j, el in enumerate(ab.reflect.negate):
+                    if el not in members:
+                        self.err(
+                            doc,
+                            "E041",
+                            f"'{el}' is negated but is not part of abstraction '{ab.name}'",
+                            (*path, "reflect", "negate", j),
+                            length=len(el),
+                        )
+        if pdoc is None:
+            return
+        punits = params.get(pdoc.name, {})
+        det = cls.detect
+        for j, name in enumerate(det.parameters):
+            if name not in punits:
+                hint = _did_you_mean(name, punits)
+                self.err(
+                    doc,
+                    "E042",
+                    f"detect parameter '{name}' is not a parameter of '{pdoc.name}'{hint}",
+                    ("detect", "parameters", j),
+                    length=len(name),
+                )
+        denv = {**self.base_env(), **{n: punits[n] for n in det.parameters if n in punits}}
+        for key in ("start", "end", "informative"):
+            src = getattr(det, key)
+            if src is not None:
+                self.expression(doc, ("detect", key), src, denv, condition=True)
+        for j, fail in enumerate(det.failures):
+            self.expression(doc, ("detect", "failures", j, "when"), fail.when, denv, condition=True)
+        for name, text in det.restart.perturb.items():
+            ppath: PathT = ("detect", "restart", "perturb", name)
+            if name not in punits:
+                self.err(
+                    doc, "E042", f"'{name}' is not a parameter of '{pdoc.name}'", ppath, key=True
+                )
+            else:
+                self.quantity(doc, text, ppath, punits[name])
+        self.check_plan(doc, cls.collect.plan, ("collect", "plan"), punits)
+        if not any(n.drive is not None for n in _walk(cls.collect.plan)):
+            self.err(
+                doc,
+                "E043",
+                "the collect plan never drives: add a 'drive' step",
+                ("collect", "plan"),
+                key=True,
+            )
+
+    def check_plan(
+        self, doc: Checked[Any], node: m.PlanNode, path: PathT, punits: Mapping[str, pint.Unit]
+    ) -> None:
+        env = dict(punits)
+        if node.seq is not None:
+            if not node.seq:
+                self.err(doc, "E043", "an empty 'seq'", (*path, "seq"))
+            for i, child in enumerate(node.seq):
+                self.check_plan(doc, child, (*path, "seq", i), punits)
+        elif node.go_to is not None:
+            gpath: PathT = (*path, "go_to")
+            for var, src in node.go_to.pose.items():
+                sv = self.state.get(var)
+                if sv is None or not sv.observable:
+                    self.err(
+                        doc,
+                        "E043",
+                        f"go_to needs observable state variables, not '{var}'",
+                        (*gpath, "pose", var),
+                        key=True,
+                    )
+                    continue
+                self.expression(
+                    doc,
+                    (*gpath, "pose", var),
+                    src,
+                    env,
+                    unit=self.units.get(var),
+                    allowed=punits,
+                    unknown_code="E042",
+                )
+            self.quantity(doc, node.go_to.tolerance, (*gpath, "tolerance"), "length")
+        elif node.drive is not None:
+            for var, src in node.drive.items():
+                sv = self.state.get(var)
+                if sv is None or not sv.controllable:
+                    self.err(
+                        doc,
+                        "E043",
+                        f"drive sets controllable state variables, not '{var}'",
+                        (*path, "drive", var),
+                        key=True,
+                    )
+                    continue
+                self.expression(
+                    doc,
+                    (*path, "drive", var),
+                    src,
+                    env,
+                    unit=self.units.get(var),
+                    allowed=punits,
+                    unknown_code="E042",
+                )
+        elif node.wait is not None:
+            self.expression(
+                doc,
+                (*path, "wait"),
+                node.wait,
+                env,
+                unit=ureg.parse_units("s"),
+                allowed=punits,
+                unknown_code="E042",
+            )
+
+    def check_control_task(self, doc: Checked[m.ControlTask]) -> None:
+        task = doc.model
+        env = self.base_env()
+        for name, goal in task.goal.items():
+            path: PathT = ("goal", name)
+            if name in env:
+                self.err(
+                    doc, "E020", f"goal parameter '{name}' shadows a state variable", path, key=True
+                )
+            var = self.state.get(goal.binds)
+            unit = self.unit(doc, goal.unit, (*path, "unit"))
+            if var is None:
+                hint = _did_you_mean(goal.binds, self.state)
+                self.err(
+                    doc,
+                    "E064",
+                    f"goal binds '{goal.binds}', which is not a state variable{hint}",
+                    (*path, "binds"),
+                )
+            elif unit is not None and not self._fits(unit, self.units[goal.binds]):
+                self.err(
+                    doc,
+                    "E045",
+                    f"goal unit '{goal.unit}' does not fit '{goal.binds}' ({var.unit})",
+                    (*path, "unit"),
+                )
+            if unit is not None:
+                env[name] = unit
+        for j, name in enumerate(task.percepts):
+            var = self.var_ref(doc, ("percepts", j), name)
+            if var is not None and not var.observable:
+                self.err(doc, "E032", f"'{name}' is not observable", ("percepts", j))
+        for j, name in enumerate(task.controls):
+            var = self.var_ref(doc, ("controls", j), name)
+            if var is not None and not var.controllable:
+                self.err(doc, "E033", f"'{name}' is not controllable", ("controls", j))
+        for part in ("success", "failure"):
+            for j, cond in enumerate(getattr(task, part)):
+                self.expression(doc, (part, j, "when"), cond.when, env, condition=True)
+        for j, routine in enumerate(task.routines):
+            path = ("routines", j)
+            if routine.programmed is not None and routine.programmed not in PROGRAMMED_ROUTINES:
+                hint = _did_you_mean(routine.programmed, PROGRAMMED_ROUTINES)
+                self.err(
+                    doc,
+                    "E063",
+                    f"no programmed routine '{routine.programmed}'{hint} "
+                    f"(available: {', '.join(PROGRAMMED_ROUTINES)})",
+                    (*path, "programmed"),
+                )
+            for k, lp in enumerate(routine.learned_from or []):
+                self.ref(doc, (*path, "learned_from", k), lp, m.LearningProblem)
+            if routine.subtask is not None:
+                self.ref(doc, (*path, "subtask"), routine.subtask, m.ControlTask)
+
+    def check_learning_element(self, doc: Checked[m.LearningElement]) -> None:
+        le = doc.model
+        for value, options, path in (
+            (le.system, LEARNING_SYSTEMS, ("system",)),
+            (le.activation, ACTIVATIONS, ("activation",)),
+            (le.learning_function.name, LEARNING_FUNCTIONS, ("learning_function", "name")),
+        ):
+            if value not in options:
+                hint = _did_you_mean(value, options)
+                self.err(
+                    doc, "E061", f"unknown '{value}'{hint} (one of: {', '.join(options)})", path
+                )
+        hidden = le.hidden_units if isinstance(le.hidden_units, list) else [le.hidden_units]
+        if not hidden or any(h < 1 for h in hidden):
+            self.err(doc, "E060", "hidden units must be positive", ("hidden_units",))
+
+    def check_learning_problem(
+        self, doc: Checked[m.LearningProblem], params: Mapping[str, dict[str, pint.Unit]]
+    ) -> None:
+        lp = doc.model
+        task = self.ref(doc, ("control_task",), lp.control_task, m.ControlTask)
+        le = self.ref(doc, ("learning_element",), lp.learning_element, m.LearningElement)
+        exp = lp.experiences
+        cls = self.ref(doc, ("experiences", "class"), exp.experience_class, m.ExperienceClass)
+        if cls is None:
+            return
+        abstractions = {a.name: a for a in cls.model.abstractions}
+        ab = abstractions.get(exp.abstraction)
+        if ab is None:
+            hint = _did_you_mean(exp.abstraction, abstractions)
+            self.err(
+                doc,
+                "E021",
+                f"'{cls.name}' has no abstraction '{exp.abstraction}'{hint}",
+                ("experiences", "abstraction"),
+            )
+            return
+        if exp.distribution is not None:
+            dist = self.ref(doc, ("experiences", "distribution"), exp.distribution, m.Distribution)
+            if dist is not None and dist.model.of != cls.model.parameters:
+                self.err(
+                    doc,
+                    "E022",
+                    f"distribution '{dist.name}' is of '{dist.model.of}', but '{cls.name}' "
+                    f"is parameterized by '{cls.model.parameters}'",
+                    ("experiences", "distribution"),
+                )
+        if not ab.outputs:
+            self.err(
+                doc,
+                "E060",
+                f"abstraction '{ab.name}' is a tuple; learning needs inputs -> outputs",
+                ("experiences", "abstraction"),
+            )
+        if le is not None:
+            for attr, got in (("inputs", len(ab.inputs)), ("outputs", len(ab.outputs))):
+                declared = getattr(le.model, attr)
+                if declared is not None and declared != got:
+                    self.err(
+                        doc,
+                        "E060",
+                        f"learning element '{le.name}' declares {declared} {attr}, but abstraction "
+                        f"'{ab.name}' gives {got}",
+                        ("learning_element",),
+                    )
+        features = self.features.get(cls.model.feature_language, {})
+        elements = [*ab.inputs, *ab.outputs, *ab.keep]
+        eunits = {e: features.get(e, self.units.get(e)) for e in elements}
+        env = {k: v for k, v in eunits.items() if v is not None}
+        sel = exp.selection
+        spath: PathT = ("experiences", "selection")
+        if sel.where is not None:
+            self.expression(
+                doc,
+                (*spath, "where"),
+                sel.where,
+                env,
+                condition=True,
+                allowed=elements,
+                unknown_code="E062",
+            )
+        if sel.most_efficient is not None:
+            me = sel.most_efficient
+            if me.by not in elements:
+                self.err(
+                    doc,
+                    "E062",
+                    f"'{me.by}' is not an element of abstraction '{ab.name}'",
+                    (*spath, "most_efficient", "by"),
+                )
+            for name, text in me.cells.items():
+                cpath: PathT = (*spath, "most_efficient", "cells", name)
+                if name not in ab.inputs:
+                    self.err(
+                        doc,
+                        "E062",
+                        f"cells divide the inputs of '{ab.name}'; '{name}' is not one",
+                        cpath,
+                        key=True,
+                    )
+                elif env.get(name) is not None:
+                    q = self.quantity(doc, text, cpath, env[name])
+                    if q is not None and q.value <= 0:
+                        self.err(doc, "E051", f"cell size '{text}' must be positive", cpath)
+        if task is not None:
+            self.check_routine_inputs(doc, task.model, ab, cls.model.feature_language)
+
+    def check_routine_inputs(
+        self, doc: Checked[Any], task: m.ControlTask, ab: m.Abstraction, language: str
+    ) -> None:
+        """A learned routine computes its inputs from the current state and the task's goal."""
+        bound = {g.binds for g in task.goal.values()}
+        lang = self.p.of_kind(m.FeatureLanguage).get(language)
+        if lang is None:
+            return
+        feats = {f.name: i for i, f in enumerate(lang.model.features)}
+        for el in ab.inputs:
+            if el not in feats:
+                continue
+            missing = sorted(self._goal_needs(lang, el, feats) - bound)
+            if missing:
+                self.err(
+                    doc,
+                    "E060",
+                    f"input '{el}' of abstraction '{ab.name}' needs {', '.join(missing)} at the "
+                    f"goal, which control task '{task.name}' does not bind",
+                    ("control_task",),
+                )
+
+    def _goal_needs(
+        self, lang: Checked[m.FeatureLanguage], name: str, feats: Mapping[str, int]
+    ) -> set[str]:
+        expr = self.p.exprs.get((lang.name, ("features", feats[name], "expr")))
+        if expr is None:
+            return set()
+        needs: set[str] = set()
+        for used in names_used(expr):
+            if used in feats:
+                needs |= self._goal_needs(lang, used, feats)
+            elif used in self.units or used in ("t", "t_start"):
+                needs.add(used)
+        return needs
+
+    ROBOT_DIMENSIONS: ClassVar[dict[str, str]] = {
+        "control_cycle": "time",
+        "wheel_base": "length",
+        "max_wheel_speed": "length/time",
+        "max_trans_accel": "length/time**2",
+        "max_rot_accel": "angle/time**2",
+        "command_latency": "time",
+        "perception_noise_xy": "length",
+        "perception_noise_theta": "angle",
+        "perception_noise_v": "length/time",
+        "perception_noise_omega": "angle/time",
+    }
+
+    def check_robot(self, doc: Checked[m.Robot]) -> None:
+        for fieldname, dim in self.ROBOT_DIMENSIONS.items():
+            q = self.quantity(doc, getattr(doc.model, fieldname), (fieldname,), dim)
+            if q is not None and q.value < 0:
+                self.err(doc, "E045", f"{fieldname} must not be negative", (fieldname,))
+            elif (
+                q is not None
+                and q.value == 0
+                and fieldname in ("control_cycle", "wheel_base", "max_wheel_speed")
+            ):
+                self.err(doc, "E045", f"{fieldname} must be positive", (fieldname,))
+
+    def check_world(self, doc: Checked[m.World]) -> None:
+        for fieldname in ("x_range", "y_range"):
+            lo_hi = [
+                self.quantity(doc, v, (fieldname, j), "length")
+                for j, v in enumerate(getattr(doc.model, fieldname))
+            ]
+            lo, hi = lo_hi
+            if lo is not None and hi is not None and not lo.si < hi.si:
+                self.err(doc, "E056", f"{fieldname} is empty or inverted", (fieldname,))
+
+
+def _walk(node: m.PlanNode) -> Iterable[m.PlanNode]:
+    yield node
+    for child in node.seq or []:
+        yield from _walk(child)

@@ -1,0 +1,452 @@
+"""The document kinds of the spec language, as pydantic models.
+
+Every model is frozen and rejects unknown keys. Expressions, units and quantities are
+kept as strings here; `rpllearn.spec.check` parses and dimension-checks them so that
+their errors can point into the string.
+"""
+
+from __future__ import annotations
+
+import builtins
+from typing import Annotated, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+__all__ = [
+    "DOCUMENT_KINDS",
+    "Abstraction",
+    "CollectMethod",
+    "CompositeVariable",
+    "ControlTask",
+    "DetectMethod",
+    "Distribution",
+    "DistributionParameters",
+    "Document",
+    "ExperienceClass",
+    "ExperienceSet",
+    "Failure",
+    "Feature",
+    "FeatureLanguage",
+    "GoToStep",
+    "GoalVariable",
+    "LearningElement",
+    "LearningFunction",
+    "LearningProblem",
+    "MostEfficient",
+    "ParameterSpec",
+    "PlanNode",
+    "RandomValues",
+    "Reflect",
+    "RestartPolicy",
+    "Robot",
+    "Routine",
+    "Selection",
+    "StateVariable",
+    "StateVariables",
+    "Systematic",
+    "TaskCondition",
+    "ValueSpec",
+    "World",
+]
+
+Ident = Annotated[str, Field(pattern=r"^[A-Za-z][A-Za-z0-9_]*$", max_length=64)]
+Expr = Annotated[str, Field(min_length=1, max_length=4000)]
+Unit = Annotated[str, Field(max_length=64)]
+QuantityText = Annotated[str, Field(min_length=1, max_length=64)]
+
+
+class _Model(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+def _exactly_one(model: BaseModel, fields: tuple[str, ...]) -> None:
+    given = [f for f in fields if getattr(model, f) is not None]
+    if len(given) != 1:
+        names = ", ".join(f"'{f}'" for f in fields)
+        have = ", ".join(f"'{f}'" for f in given) or "none"
+        raise ValueError(f"give exactly one of {names} (got {have})")
+
+
+# --- state variables (paper 3.1) -------------------------------------------------------
+
+
+class StateVariable(_Model):
+    """A program variable with a physical meaning: `declare state vars`."""
+
+    name: Ident
+    meaning: str = Field(description="physical meaning, e.g. position(robot)")
+    dim: str | None = Field(None, description="dimension/orientation: x, y, translational, ...")
+    unit: Unit
+    observable: bool = False
+    controllable: bool = False
+    bounds: tuple[float, float] | None = None
+    description: str | None = None
+
+
+class CompositeVariable(_Model):
+    """A named tuple of scalar state variables, such as a 2-D position or a pose."""
+
+    name: Ident
+    meaning: str | None = None
+    of: list[Ident] = Field(min_length=2)
+
+
+class StateVariables(_Model):
+    """The state variables with the percept and control signal vectors."""
+
+    kind: Literal["StateVariables"]
+    name: Ident
+    description: str | None = None
+    variables: list[StateVariable] = Field(min_length=1)
+    composites: list[CompositeVariable] = []
+    percept_vector: list[Ident] = Field(min_length=1)
+    control_vector: list[Ident] = Field(min_length=1)
+
+
+# --- feature language (3.2) ------------------------------------------------------------
+
+
+class Feature(_Model):
+    """A named feature: an expression over state variables, parameters and earlier features."""
+
+    name: Ident
+    expr: Expr
+    unit: Unit
+    description: str | None = None
+
+
+class FeatureLanguage(_Model):
+    """`define feature language`."""
+
+    kind: Literal["FeatureLanguage"]
+    name: Ident
+    description: str | None = None
+    features: list[Feature] = Field(min_length=1)
+
+
+# --- experience classes (3.2) ----------------------------------------------------------
+
+
+class Reflect(_Model):
+    """The reflection factor: when `when` holds, the elements in `negate` change sign."""
+
+    when: Expr
+    negate: list[Ident] = Field(min_length=1)
+
+
+class Abstraction(_Model):
+    """A tuple, or a mapping `inputs -> outputs`, of state variables and features."""
+
+    name: Ident
+    inputs: list[Ident] = Field(min_length=1)
+    outputs: list[Ident] = []
+    keep: list[Ident] = Field(default=[], description="extra elements stored, e.g. time taken")
+    reflect: Reflect | None = None
+
+
+class Failure(_Model):
+    """A failure condition of the detect method and its handler."""
+
+    name: Ident
+    when: Expr
+    handler: Literal["restart", "abort"]
+
+
+class RestartPolicy(_Model):
+    """How a `restart` handler retries a lane: bounded attempts, perturbed start."""
+
+    max_attempts: int = Field(3, ge=1, le=100)
+    perturb: dict[Ident, QuantityText] = Field(
+        default={}, description="parameter -> standard deviation of its perturbation"
+    )
+
+
+class DetectMethod(_Model):
+    """The critic's part that recognises an episode: start, end, failures, informative."""
+
+    parameters: list[Ident] = []
+    start: Expr
+    end: Expr
+    failures: list[Failure] = []
+    informative: Expr | None = None
+    restart: RestartPolicy = RestartPolicy()
+
+
+class GoToStep(_Model):
+    """Reach a pose: in the simulator by teleport, or by driving there."""
+
+    pose: dict[Ident, Expr] = Field(min_length=1)
+    via: Literal["teleport", "routine"] = "teleport"
+    tolerance: QuantityText = "0.05 m"
+
+
+class PlanNode(_Model):
+    """A node of a collect plan: exactly one of seq, go_to, drive, wait."""
+
+    seq: list[PlanNode] | None = None
+    go_to: GoToStep | None = None
+    drive: dict[Ident, Expr] | None = None
+    wait: Expr | None = None
+
+    @model_validator(mode="after")
+    def _one_step(self) -> PlanNode:
+        _exactly_one(self, ("seq", "go_to", "drive", "wait"))
+        return self
+
+
+class CollectMethod(_Model):
+    """The performance element's plan that makes one experience."""
+
+    plan: PlanNode
+
+
+class ExperienceClass(_Model):
+    """`def-experience-class`."""
+
+    kind: Literal["ExperienceClass"]
+    name: Ident
+    description: str | None = None
+    learning_tasks: list[Ident] = Field(min_length=1)
+    feature_language: Ident
+    parameters: Ident = Field(description="the DistributionParameters of this class")
+    distribution: Ident = Field(description="the default distribution")
+    abstractions: list[Abstraction] = Field(min_length=1)
+    detect: DetectMethod
+    collect: CollectMethod
+
+
+# --- distributions ---------------------------------------------------------------------
+
+
+class ParameterSpec(_Model):
+    """A parameter of a distribution: a constant value or a range, with its unit."""
+
+    constant: float | None = None
+    range: tuple[float, float] | None = None
+    unit: Unit = ""
+
+    @model_validator(mode="after")
+    def _constant_or_range(self) -> ParameterSpec:
+        _exactly_one(self, ("constant", "range"))
+        return self
+
+
+class DistributionParameters(_Model):
+    """`specify distribution parameters`."""
+
+    kind: Literal["DistributionParameters"]
+    name: Ident
+    description: str | None = None
+    parameters: dict[Ident, ParameterSpec] = Field(min_length=1)
+
+
+class Systematic(_Model):
+    """A grid over a range (the parameter's own range when omitted)."""
+
+    range: tuple[float, float] | None = None
+    step: float
+
+
+class RandomValues(_Model):
+    """`n` uniform samples in a range, reproducible through `seed`."""
+
+    n: int
+    seed: int | None = None
+    range: tuple[float, float] | None = None
+
+
+class ValueSpec(_Model):
+    """How one parameter takes its values: systematic, random or a list."""
+
+    systematic: Systematic | None = None
+    random: RandomValues | None = None
+    list: Annotated[builtins.list[float], Field(min_length=1)] | None = None
+
+    @model_validator(mode="after")
+    def _one_kind(self) -> ValueSpec:
+        _exactly_one(self, ("systematic", "random", "list"))
+        return self
+
+
+class Distribution(_Model):
+    """`declare distribution ... of type ...`: cross product, with joint groups zipped."""
+
+    kind: Literal["Distribution"]
+    name: Ident
+    description: str | None = None
+    of: Ident
+    values: dict[Ident, ValueSpec] = Field(min_length=1)
+    joint: list[list[Ident]] = []
+
+
+# --- control tasks, learning elements and problems (3.3) -------------------------------
+
+
+class GoalVariable(_Model):
+    """A goal parameter of a control task, bound to the state variable it fixes."""
+
+    binds: Ident
+    unit: Unit
+
+
+class TaskCondition(_Model):
+    """A named success or failure condition of a control task."""
+
+    name: Ident
+    when: Expr
+
+
+class Routine(_Model):
+    """A routine realising a control task: programmed, or learned by learning problems."""
+
+    name: Ident
+    programmed: Ident | None = None
+    learned_from: list[Ident] | None = None
+    subtask: Ident | None = None
+
+    @model_validator(mode="after")
+    def _programmed_or_learned(self) -> Routine:
+        _exactly_one(self, ("programmed", "learned_from"))
+        return self
+
+
+class ControlTask(_Model):
+    """`control task`: goal, control process, success and failure, routines."""
+
+    kind: Literal["ControlTask"]
+    name: Ident
+    description: str | None = None
+    goal: dict[Ident, GoalVariable] = Field(min_length=1)
+    percepts: list[Ident] = Field(default=[], description="control process: what it observes")
+    controls: list[Ident] = Field(default=[], description="control process: what it commands")
+    success: list[TaskCondition] = Field(min_length=1)
+    failure: list[TaskCondition] = []
+    routines: list[Routine] = Field(min_length=1)
+
+
+class LearningFunction(_Model):
+    """The learning function and its parameters (SNNS Rprop by default)."""
+
+    name: str = "rprop"
+    delta0: float = Field(0.1, gt=0)
+    delta_max: float = Field(50.0, gt=0)
+    delta_min: float = Field(1e-6, gt=0)
+    eta_minus: float = Field(0.5, gt=0, lt=1)
+    eta_plus: float = Field(1.2, gt=1)
+    alpha: float = Field(0.0, ge=0, description="SNNS weight-decay exponent; 0 is off")
+    learning_rate: float = Field(0.01, gt=0, description="for adam and sgd")
+
+
+class LearningElement(_Model):
+    """`learning element ... use system SNNS with parameters`."""
+
+    kind: Literal["LearningElement"]
+    name: Ident
+    description: str | None = None
+    system: str = "torch"
+    hidden_units: int | list[int] = 5
+    cycles: int = Field(50, ge=1, le=1_000_000)
+    activation: str = "logistic"
+    learning_function: LearningFunction = LearningFunction()
+    validation_fraction: float = Field(0.2, ge=0, lt=1)
+    inputs: int | None = Field(None, description="if given, checked against the abstraction")
+    outputs: int | None = None
+    seed: int = 0
+
+
+class MostEfficient(_Model):
+    """Keep per cell of the abstract input space the experience minimising `by`."""
+
+    by: Ident
+    cells: dict[Ident, QuantityText] = Field(min_length=1)
+
+
+class Selection(_Model):
+    """Which stored abstract experiences a learning problem learns from."""
+
+    where: Expr | None = None
+    most_efficient: MostEfficient | None = None
+
+
+class ExperienceSet(_Model):
+    """The experiences of a learning problem: class, abstraction, distribution, selection."""
+
+    experience_class: Ident = Field(alias="class")
+    abstraction: Ident
+    distribution: Ident | None = None
+    selection: Selection = Selection()
+
+    model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True)
+
+
+class LearningProblem(_Model):
+    """`learning problem`: experiences and a learning element, for a control task."""
+
+    kind: Literal["LearningProblem"]
+    name: Ident
+    description: str | None = None
+    control_task: Ident
+    experiences: ExperienceSet
+    learning_element: Ident
+
+
+# --- simulator -------------------------------------------------------------------------
+
+
+class Robot(_Model):
+    """Simulator parameters of a differential-drive robot (Pioneer I defaults)."""
+
+    kind: Literal["Robot"]
+    name: Ident
+    description: str | None = None
+    control_cycle: QuantityText = "0.1 s"
+    wheel_base: QuantityText = "0.33 m"
+    max_wheel_speed: QuantityText = "1.2 m/s"
+    max_trans_accel: QuantityText = "1.5 m/s**2"
+    max_rot_accel: QuantityText = "6 rad/s**2"
+    command_latency: QuantityText = "0.1 s"
+    actuation_noise: float = Field(0.02, ge=0, le=1)
+    perception_noise_xy: QuantityText = "0.005 m"
+    perception_noise_theta: QuantityText = "0.1 deg"
+    perception_noise_v: QuantityText = "0.005 m/s"
+    perception_noise_omega: QuantityText = "0.3 deg/s"
+
+
+class World(_Model):
+    """The field the robots drive on."""
+
+    kind: Literal["World"]
+    name: Ident
+    description: str | None = None
+    x_range: tuple[QuantityText, QuantityText] = ("-6 m", "6 m")
+    y_range: tuple[QuantityText, QuantityText] = ("-4 m", "4 m")
+
+
+Document = (
+    StateVariables
+    | FeatureLanguage
+    | ExperienceClass
+    | DistributionParameters
+    | Distribution
+    | ControlTask
+    | LearningElement
+    | LearningProblem
+    | Robot
+    | World
+)
+
+DOCUMENT_KINDS: dict[str, type[_Model]] = {
+    m.__name__: m
+    for m in (
+        StateVariables,
+        FeatureLanguage,
+        ExperienceClass,
+        DistributionParameters,
+        Distribution,
+        ControlTask,
+        LearningElement,
+        LearningProblem,
+        Robot,
+        World,
+    )
+}

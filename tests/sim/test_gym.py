@@ -1,0 +1,152 @@
+"""Tests of the Gymnasium adapters of the Pioneer I simulator."""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import gymnasium
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+from gymnasium.vector import AutoresetMode
+
+from rpllearn.errors import SimError
+from rpllearn.sim import PioneerParams
+from rpllearn.sim.gym import PioneerEnv, PioneerVectorEnv
+
+
+@pytest.mark.parametrize("goal", [None, (1.0, 1.0)])
+def test_check_env_passes(goal: tuple[float, float] | None) -> None:
+    with warnings.catch_warnings():
+        # Gymnasium only recommends a [-1, 1] action box; ours is in SI units on purpose.
+        warnings.filterwarnings("ignore", message=".*symmetric and normalized.*")
+        check_env(PioneerEnv(goal=goal))
+
+
+def test_nothing_registered_at_import() -> None:
+    assert not any("Pioneer" in env_id for env_id in gymnasium.registry)
+
+
+def test_action_space_bounds_from_params() -> None:
+    p = PioneerParams()
+    env = PioneerEnv(p)
+    assert isinstance(env.action_space, gymnasium.spaces.Box)
+    assert env.action_space.high.tolist() == [p.max_wheel_speed, 2 * p.max_wheel_speed / 0.33]
+    assert env.action_space.low.tolist() == [-p.max_wheel_speed, -2 * p.max_wheel_speed / 0.33]
+    assert env.observation_space.dtype == np.float64
+
+
+def test_reset_pose_option_and_goal_reward() -> None:
+    env = PioneerEnv(goal=(1.0, 0.0))
+    obs, _ = env.reset(seed=0, options={"pose": (0.0, 0.0, 0.0)})
+    assert obs[:3] == pytest.approx([0.0, 0.0, 0.0], abs=0.05)
+    _, reward, terminated, truncated, _ = env.step(np.array([0.5, 0.0]))
+    assert reward == pytest.approx(-1.0, abs=1e-9)  # latency: the robot has not moved yet
+    assert not terminated and not truncated
+    for _ in range(100):
+        _, reward, terminated, truncated, _ = env.step(np.array([0.5, 0.0]))
+        if terminated:
+            break
+    assert terminated and reward > -0.1
+
+
+def test_truncated_after_max_steps_and_outside_field() -> None:
+    env = PioneerEnv(max_episode_steps=5)
+    env.reset(seed=1, options={"pose": (0.0, 0.0, 0.0)})
+    flags = [env.step(np.zeros(2))[3] for _ in range(5)]
+    assert flags == [False] * 4 + [True]
+    env = PioneerEnv()
+    env.reset(seed=1, options={"pose": (5.95, 0.0, 0.0)})
+    truncated = False
+    for _ in range(20):
+        *_, truncated, _ = env.step(np.array([1.2, 0.0]))
+        if truncated:
+            break
+    assert truncated and env.sim.outside_field()[0]
+
+
+def test_failure_truncates_with_reason() -> None:
+    env = PioneerEnv()
+    env.reset(seed=2)
+    *_, truncated, info = env.step(np.array([math.nan, 0.0]))
+    assert truncated and info["failure"] == "non-finite command"
+
+
+def test_bad_config_raises() -> None:
+    with pytest.raises(SimError):
+        PioneerEnv(max_episode_steps=0)
+    with pytest.raises(SimError):
+        PioneerEnv(goal=(math.nan, 0.0))
+    with pytest.raises(SimError):
+        PioneerEnv().step(np.zeros(2))
+    with pytest.raises(SimError):
+        PioneerVectorEnv(num_envs=0)
+
+
+def test_vector_env_steps_autoresets_and_stays_in_space() -> None:
+    n = 6
+    big = PioneerParams(field_x=(-50.0, 50.0), field_y=(-50.0, 50.0))
+    env = PioneerVectorEnv(num_envs=n, params=big, max_episode_steps=7)
+    assert env.metadata["autoreset_mode"] == AutoresetMode.NEXT_STEP
+    obs, _ = env.reset(seed=3)
+    assert obs.shape == (n, 5) and obs in env.observation_space
+    env.action_space.seed(3)
+    for k in range(1, 30):
+        obs, rewards, terminated, truncated, _ = env.step(env.action_space.sample())
+        assert obs in env.observation_space
+        assert rewards.shape == terminated.shape == truncated.shape == (n,)
+        # Every lane truncates at steps 7, 15, 23; the step after each is its reset step.
+        assert truncated.tolist() == [k % 8 == 7] * n
+        if k % 8 == 0:
+            assert (env.sim.t == 0.0).all()
+
+
+def test_vector_env_reset_step_reports_nothing() -> None:
+    n = 16
+    env = PioneerVectorEnv(num_envs=n, goal=(0.0, 0.0), max_episode_steps=50)
+    env.reset(seed=4)
+    env.action_space.seed(4)
+    done = np.zeros(n, dtype=bool)
+    resets = 0
+    for _ in range(200):
+        obs, rewards, terminated, truncated, _ = env.step(env.action_space.sample())
+        assert obs in env.observation_space
+        assert not rewards[done].any() and not (terminated | truncated)[done].any()
+        assert (env.sim.t[done] == 0.0).all()
+        resets += int(done.sum())
+        done = terminated | truncated
+    assert resets >= n
+
+
+def test_vector_env_seeding_and_pose_option() -> None:
+    a, b = PioneerVectorEnv(4), PioneerVectorEnv(4)
+    oa, _ = a.reset(seed=9)
+    ob, _ = b.reset(seed=9)
+    np.testing.assert_array_equal(oa, ob)
+    for _ in range(5):
+        act = np.tile([0.3, 0.5], (4, 1))
+        np.testing.assert_array_equal(a.step(act)[0], b.step(act)[0])
+    obs, _ = a.reset(options={"pose": (np.arange(4.0), 0.0, 0.0)})
+    assert obs[:, 0] == pytest.approx(np.arange(4.0), abs=0.05)
+
+
+def test_vector_env_failed_lane_autoresets() -> None:
+    env = PioneerVectorEnv(3)
+    env.reset(seed=0)
+    act = np.zeros((3, 2))
+    act[1, 0] = math.nan
+    _, _, _, truncated, info = env.step(act)
+    assert truncated.tolist() == [False, True, False]
+    assert info["failure"][1] == "non-finite command" and info["_failure"].tolist()[1]
+    _, _, _, truncated, _ = env.step(np.zeros((3, 2)))
+    assert not truncated.any() and not env.sim.failed.any()
+
+
+def test_sync_vector_env_over_pioneer_env() -> None:
+    envs = gymnasium.vector.SyncVectorEnv([lambda: PioneerEnv() for _ in range(3)])
+    obs, _ = envs.reset(seed=0)
+    assert obs.shape == (3, 5)
+    obs, *_ = envs.step(np.zeros((3, 2)))
+    assert obs in envs.observation_space
+    envs.close()
