@@ -1,0 +1,1 @@
+"""The episode database (DuckDB)."""

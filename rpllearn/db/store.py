@@ -1,0 +1,228 @@
+"""The episode database: raw and abstract experiences in a DuckDB file.
+
+One writer. Episodes of a shard are inserted in one explicit transaction with Arrow bulk
+inserts, so a collection killed at any moment leaves whole shards or nothing; rerunning
+the same command skips the parameterizations already stored.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any
+
+import duckdb
+import numpy as np
+import pyarrow as pa
+
+from rpllearn import __version__
+from rpllearn.compiler.ddl import SCHEMA_VERSION, tables
+from rpllearn.compiler.ir import ProjectIR
+from rpllearn.errors import StorageError
+from rpllearn.runtime.collect import EpisodeBatch
+
+__all__ = ["DEFAULT_DB", "EpisodeStore", "run_key"]
+
+DEFAULT_DB = Path("experiences.duckdb")
+_EPISODE_BITS = 32  # episode_id = run ordinal << 32 | parameterization index
+
+
+def run_key(experience_class: str, distribution: str, seed: int, mode: str = "active") -> str:
+    """The identity of a collection run; the same command resumes the same run."""
+    return f"{mode}:{experience_class}/{distribution}/seed={seed}"
+
+
+def _lock_holder(message: str) -> str:
+    match = re.search(r"\(PID (\d+)\)", message)
+    return f"process {match.group(1)}" if match else "another process"
+
+
+class EpisodeStore:
+    """A connection to the episode database of one project."""
+
+    def __init__(self, path: Path, ir: ProjectIR, *, read_only: bool = False) -> None:
+        self.path = path
+        self.ir = ir
+        if read_only and not path.exists():
+            raise StorageError(f"no episode database at {path}; run 'rpllearn collect' first")
+        try:
+            self.con = duckdb.connect(str(path), read_only=read_only)
+        except duckdb.IOException as exc:
+            text = str(exc)
+            if "lock" in text.lower():
+                raise StorageError(
+                    f"the episode database {path} is locked by {_lock_holder(text)}; "
+                    "wait for it to finish or use another --db"
+                ) from None
+            raise StorageError(f"cannot open the episode database {path}: {text}") from None
+        except duckdb.Error as exc:
+            raise StorageError(f"{path} is not a usable DuckDB database: {exc}") from None
+        if not read_only:
+            self._ensure_schema()
+        self._check_version()
+
+    def close(self) -> None:
+        self.con.close()
+
+    def __enter__(self) -> EpisodeStore:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    # --- schema ---------------------------------------------------------------------------
+
+    def _ensure_schema(self) -> None:
+        from rpllearn.compiler.ddl import render_ddl
+
+        try:
+            with self.transaction():
+                self.con.execute(render_ddl(self.ir, "-- rpllearn episode database"))
+                n = self.con.execute("SELECT count(*) FROM schema_version").fetchone()
+                if n is not None and n[0] == 0:
+                    self.con.execute(
+                        "INSERT INTO schema_version VALUES (?, ?)", [SCHEMA_VERSION, self.ir.sha256]
+                    )
+        except duckdb.Error as exc:
+            raise StorageError(f"cannot create the schema in {self.path}: {exc}") from None
+
+    def _check_version(self) -> None:
+        try:
+            row = self.con.execute("SELECT version FROM schema_version LIMIT 1").fetchone()
+        except duckdb.Error:
+            raise StorageError(f"{self.path} is not an rpllearn episode database") from None
+        if row is None or row[0] != SCHEMA_VERSION:
+            raise StorageError(
+                f"{self.path} has schema version {row[0] if row else 'none'}, this rpllearn "
+                f"expects {SCHEMA_VERSION}"
+            )
+        expected = {t.name: t.column_names for t in tables(self.ir)}
+        for name, cols in expected.items():
+            have = tuple(
+                r[0]
+                for r in self.con.execute(
+                    "SELECT column_name FROM duckdb_columns() WHERE table_name = ? "
+                    "ORDER BY column_index",
+                    [name],
+                ).fetchall()
+            )
+            if have and have != cols:
+                raise StorageError(
+                    f"table {name} in {self.path} was made by other specs (columns "
+                    f"{', '.join(have)}); use another --db for this project"
+                )
+
+    @contextmanager
+    def transaction(self) -> Iterator[None]:
+        self.con.execute("BEGIN TRANSACTION")
+        try:
+            yield
+        except BaseException:
+            self.con.execute("ROLLBACK")
+            raise
+        self.con.execute("COMMIT")
+
+    # --- runs -----------------------------------------------------------------------------
+
+    def run_ordinal(
+        self,
+        key: str,
+        experience_class: str,
+        distribution: str,
+        seed: int,
+        mode: str = "active",
+        source: str | None = None,
+    ) -> int:
+        """The ordinal of run `key`, creating the run (with its provenance) if new."""
+        rows = self.con.execute("SELECT run_id FROM runs ORDER BY rowid").fetchall()
+        keys = [r[0] for r in rows]
+        if key in keys:
+            return keys.index(key) + 1
+        self.con.execute(
+            "INSERT INTO runs VALUES (?, ?, ?, ?, ?, ?, ?, ?)",
+            [key, self.ir.sha256, __version__, experience_class, distribution, seed, mode, source],
+        )
+        return len(keys) + 1
+
+    def stored_indices(self, key: str) -> set[int]:
+        """Parameterization indices of run `key` already in the database."""
+        rows = self.con.execute(
+            "SELECT param_index FROM episodes WHERE run_id = ?", [key]
+        ).fetchall()
+        return {int(r[0]) for r in rows}
+
+    # --- writing --------------------------------------------------------------------------
+
+    def write_batch(self, key: str, ordinal: int, batch: EpisodeBatch) -> int:
+        """Store a batch in one transaction; returns the number of episodes stored."""
+        if batch.n_episodes == 0:
+            return 0
+        ids = (np.int64(ordinal) << _EPISODE_BITS) | batch.episodes["param_index"]
+        cls = self.ir.experience_class(batch.experience_class)
+        episodes_table = next(t for t in tables(self.ir) if t.name == "episodes")
+        params = [c for c in episodes_table.column_names if c.startswith("param_")]
+        n = batch.n_episodes
+        episode_cols: dict[str, Any] = {
+            "episode_id": ids,
+            "run_id": [key] * n,
+            "experience_class": [batch.experience_class] * n,
+            "param_index": batch.episodes["param_index"],
+        }
+        for p in params:
+            episode_cols[p] = batch.episodes.get(p, np.full(n, np.nan))
+        for c in ("status", "failure", "attempts", "informative", "n_steps", "duration"):
+            episode_cols[c] = batch.episodes[c]
+        raw_cols: dict[str, Any] = {
+            "episode_id": ids[batch.raw["episode"]],
+            "step": batch.raw["step"],
+            "t": batch.raw["t"],
+            **{c: batch.raw[c] for c in self.ir.raw_columns},
+        }
+        try:
+            with self.transaction():
+                self._insert("episodes", episode_cols)
+                self._insert("raw_steps", raw_cols)
+                for ab in cls.abstractions:
+                    cols = batch.abstract.get(ab.name)
+                    if cols is None or len(cols["episode"]) == 0:
+                        continue
+                    data = {
+                        "episode_id": ids[cols["episode"]],
+                        "step": cols["step"],
+                        **{e.name: cols[e.name] for e in ab.elements},
+                    }
+                    self._insert(cls.abstract_table(ab.name), data)
+        except duckdb.ConstraintException as exc:
+            raise StorageError(f"episodes of run {key} are already stored: {exc}") from None
+        except duckdb.Error as exc:
+            raise StorageError(f"cannot store episodes in {self.path}: {exc}") from None
+        return n
+
+    def _insert(self, table: str, columns: dict[str, Any]) -> None:
+        arrow = pa.table({k: pa.array(v) for k, v in columns.items()})
+        self.con.register("_rpllearn_batch", arrow)
+        try:
+            cols = ", ".join(f'"{c}"' for c in columns)
+            self.con.execute(f'INSERT INTO "{table}" ({cols}) SELECT {cols} FROM _rpllearn_batch')
+        finally:
+            self.con.unregister("_rpllearn_batch")
+
+    # --- reading --------------------------------------------------------------------------
+
+    def query(self, sql: str, params: Sequence[Any] = ()) -> list[tuple[Any, ...]]:
+        try:
+            return self.con.execute(sql, list(params)).fetchall()
+        except duckdb.Error as exc:
+            raise StorageError(f"query failed on {self.path}: {exc}") from None
+
+    def arrays(self, sql: str, params: Sequence[Any] = ()) -> dict[str, np.ndarray[Any, Any]]:
+        """The result of a query as numpy arrays by column."""
+        try:
+            table = self.con.execute(sql, list(params)).arrow()
+        except duckdb.Error as exc:
+            raise StorageError(f"query failed on {self.path}: {exc}") from None
+        if isinstance(table, pa.RecordBatchReader):
+            table = table.read_all()
+        return {name: table.column(name).to_numpy() for name in table.column_names}

@@ -1,0 +1,1 @@
+"""The runtime: problem generator, performance element and critic, in the simulator."""

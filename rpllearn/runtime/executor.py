@@ -1,0 +1,112 @@
+"""Executors of a collection run: shards collected locally (or on Ray), one writer stores."""
+
+from __future__ import annotations
+
+import time
+from collections import Counter
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from rpllearn.compiler.pipeline import Compiled
+from rpllearn.db.store import EpisodeStore, run_key
+from rpllearn.errors import StorageError
+from rpllearn.runtime.collect import CollectOptions, EpisodeBatch, collect_shard
+from rpllearn.runtime.generator import Shard, shards
+
+__all__ = ["CollectReport", "Progress", "collect", "pending_shards"]
+
+
+@dataclass
+class CollectReport:
+    """What a collection run did."""
+
+    run_key: str
+    total: int
+    stored: int = 0
+    skipped: int = 0
+    status: Counter[str] = field(default_factory=Counter)
+    restarted: int = 0
+    robot_steps: int = 0
+    seconds: float = 0.0
+
+    @property
+    def steps_per_second(self) -> float:
+        return self.robot_steps / self.seconds if self.seconds > 0 else 0.0
+
+
+Progress = Callable[[CollectReport], None]
+
+
+def pending_shards(
+    store: EpisodeStore, key: str, size: int, shard_size: int, seed: int
+) -> tuple[list[Shard], int]:
+    """Shards of the run not yet stored, and how many parameterizations are already stored."""
+    done = store.stored_indices(key)
+    todo = []
+    for sh in shards(size, shard_size, seed):
+        have = sum(1 for i in range(sh.start, sh.stop) if i in done)
+        if have == 0:
+            todo.append(sh)
+        elif have != sh.size:
+            raise StorageError(
+                f"run {key} has shard {sh.index} only partly stored ({have} of {sh.size}); "
+                f"resume with the --shard-size the run started with"
+            )
+    return todo, len(done)
+
+
+def _account(report: CollectReport, batch: EpisodeBatch, stored: int) -> None:
+    report.stored += stored
+    report.status.update(batch.episodes["status"])
+    report.restarted += int((batch.episodes["attempts"] > 1).sum()) if batch.n_episodes else 0
+    report.robot_steps += batch.robot_steps
+
+
+def collect(
+    compiled: Compiled,
+    db: Path,
+    experience_class: str,
+    distribution: str,
+    *,
+    seed: int = 0,
+    shard_size: int = 256,
+    options: CollectOptions | None = None,
+    executor: str = "local",
+    ray_address: str | None = None,
+    spec_paths: Sequence[Path] = (),
+    progress: Progress | None = None,
+) -> CollectReport:
+    """Collect the distribution's experiences into `db`, resuming a previous run."""
+    options = options or CollectOptions()
+    size = compiled.ir.distribution(distribution).size
+    compiled.ir.experience_class(experience_class)  # a clear error for an unknown class
+    key = run_key(experience_class, distribution, seed)
+    with EpisodeStore(db, compiled.ir) as store:
+        ordinal = store.run_ordinal(key, experience_class, distribution, seed)
+        todo, done = pending_shards(store, key, size, shard_size, seed)
+        report = CollectReport(key, size, skipped=done)
+        start = time.perf_counter()
+        batches: Iterable[EpisodeBatch]
+        if executor == "local":
+            batches = (
+                collect_shard(compiled, experience_class, distribution, sh, options) for sh in todo
+            )
+        elif executor == "ray":
+            from rpllearn.runtime.ray_executor import ray_batches
+
+            batches = ray_batches(
+                spec_paths, compiled.out, experience_class, distribution, todo, options, ray_address
+            )
+        else:
+            raise StorageError(f"unknown executor '{executor}' (local or ray)")
+        if progress is not None:
+            progress(report)
+        for batch in batches:
+            stored = store.write_batch(key, ordinal, batch)
+            _account(report, batch, stored)
+            report.seconds = time.perf_counter() - start
+            if progress is not None:
+                progress(report)
+        report.seconds = time.perf_counter() - start
+    return report
