@@ -11,12 +11,16 @@ import sys
 import traceback
 from collections.abc import Callable
 from pathlib import Path
-from typing import Annotated, TypeVar
+from typing import TYPE_CHECKING, Annotated, TypeVar
 
 import typer
 
 from rpllearn import __version__
 from rpllearn.errors import RpllearnError, SpecError
+
+if TYPE_CHECKING:
+    from rpllearn.compiler.pipeline import Compiled
+    from rpllearn.db.store import EpisodeStore
 
 __all__ = ["ExitCode", "app", "main"]
 
@@ -172,6 +176,207 @@ def compile_(
         return
     _run(lambda: write_package(compiled.files, compiled.out))
     typer.echo(f"wrote {len(compiled.files)} files to {compiled.out}")
+
+
+DbOpt = Annotated[Path, typer.Option("--db", help="Episode database (DuckDB file).")]
+SeedOpt = Annotated[int, typer.Option("--seed", help="Run seed: same seed, same episodes.")]
+
+
+def _parse_params(items: list[str]) -> dict[str, float]:
+    out: dict[str, float] = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        try:
+            if not sep:
+                raise ValueError
+            out[name.strip()] = float(value)
+        except ValueError:
+            raise typer.BadParameter(f"expected NAME=NUMBER, got {item!r}") from None
+    return out
+
+
+@app.command()
+def collect(
+    paths: SpecsArg,
+    experience_class: Annotated[
+        str, typer.Option("--experience-class", "-e", help="The experience class to collect.")
+    ],
+    distribution: Annotated[
+        str | None,
+        typer.Option("--distribution", "-d", help="[default: the class's default distribution]"),
+    ] = None,
+    db: DbOpt = Path("experiences.duckdb"),
+    seed: SeedOpt = 0,
+    passive: Annotated[
+        Path | None,
+        typer.Option(
+            "--passive",
+            help="Passive mode: run the critic over a recorded log (.jsonl or the paper's format).",
+        ),
+    ] = None,
+    param: Annotated[
+        list[str],
+        typer.Option("--param", help="Passive mode: value of a detect parameter, NAME=VALUE."),
+    ] = [],  # noqa: B006 - typer reads the default
+    executor: Annotated[
+        str, typer.Option("--executor", help="local, or ray (needs rpllearn[ray]).")
+    ] = "local",
+    address: Annotated[
+        str | None, typer.Option("--address", help="Ray cluster address [default: start one].")
+    ] = None,
+    shard_size: Annotated[
+        int,
+        typer.Option("--shard-size", help="Parameterizations per shard (unit of storage)."),
+    ] = 256,
+    shard_steps: Annotated[
+        int | None,
+        typer.Option("--shard-steps", help="Ray: about this many robot-steps per shard."),
+    ] = None,
+    lanes: Annotated[int, typer.Option("--lanes", help="Robots simulated at once.")] = 4096,
+) -> None:
+    """Collect experiences into the episode database (active or passive), resumably.
+
+    Example: rpllearn collect specs/agilo -e nav_experience -d medium_curves
+    """
+    from rpllearn.compiler.pipeline import ensure_compiled
+    from rpllearn.progress import collect_progress
+    from rpllearn.runtime.collect import CollectOptions
+    from rpllearn.runtime.executor import collect as run_collect
+    from rpllearn.runtime.executor import collect_passive, shard_size_for_steps
+
+    compiled = _run(lambda: ensure_compiled(paths))
+    if passive is not None:
+        log = passive
+        report = _run(
+            lambda: collect_passive(compiled, db, experience_class, log, _parse_params(param))
+        )
+    else:
+        dist = distribution or _run(
+            lambda: compiled.ir.experience_class(experience_class).distribution
+        )
+        size = shard_size
+        if shard_steps is not None:
+            size = _run(lambda: shard_size_for_steps(compiled, experience_class, shard_steps))
+        with collect_progress(compiled.ir.distribution(dist).size if dist else 0) as progress:
+            report = _run(
+                lambda: run_collect(
+                    compiled,
+                    db,
+                    experience_class,
+                    dist,
+                    seed=seed,
+                    shard_size=size,
+                    options=CollectOptions(lanes=lanes),
+                    executor=executor,
+                    ray_address=address,
+                    spec_paths=paths,
+                    progress=progress,
+                )
+            )
+    status = ", ".join(f"{n} {k}" for k, n in sorted(report.status.items())) or "nothing new"
+    typer.echo(
+        f"{report.run_key}: stored {report.stored} episodes ({status}; {report.restarted} "
+        f"restarted), {report.skipped} already stored; {report.robot_steps} robot-steps in "
+        f"{report.seconds:.2f} s ({report.steps_per_second:,.0f}/s) -> {db}"
+    )
+
+
+experiences_app = typer.Typer(help="Inspect, delete and export stored experiences.")
+app.add_typer(experiences_app, name="experiences")
+
+
+def _store(paths: list[Path], db: Path, read_only: bool = True) -> tuple[Compiled, EpisodeStore]:
+    from rpllearn.compiler.pipeline import ensure_compiled
+    from rpllearn.db.store import EpisodeStore
+
+    compiled = _run(lambda: ensure_compiled(paths))
+    return compiled, _run(lambda: EpisodeStore(db, compiled.ir, read_only=read_only))
+
+
+@experiences_app.command("list")
+def experiences_list(paths: SpecsArg, db: DbOpt = Path("experiences.duckdb")) -> None:
+    """List collection runs with their episode counts by status."""
+    from rich.console import Console
+    from rich.table import Table
+
+    from rpllearn.db.export import list_runs
+
+    _, store = _store(paths, db)
+    table = Table(
+        "run", "class", "mode", "episodes", "succeeded", "aborted", "failed", "informative"
+    )
+    for row in _run(lambda: list_runs(store)):
+        table.add_row(*(str(x) for x in row))
+    Console().print(table)
+
+
+@experiences_app.command("show")
+def experiences_show(
+    paths: SpecsArg,
+    episode: Annotated[int, typer.Option("--episode", help="Episode id.")],
+    db: DbOpt = Path("experiences.duckdb"),
+    steps: Annotated[int, typer.Option("--steps", help="Raw steps to print.")] = 10,
+) -> None:
+    """Show one episode: parameters, status and its first raw steps."""
+    from rpllearn.db.export import show_episode
+
+    _, store = _store(paths, db)
+    row, raw = _run(lambda: show_episode(store, episode))
+    for k, v in row.items():
+        typer.echo(f"{k}: {v}")
+    cols = list(raw)
+    typer.echo("  ".join(cols))
+    for i in range(min(steps, len(raw["step"]))):
+        typer.echo(
+            "  ".join(
+                f"{raw[c][i]:.6g}" if isinstance(raw[c][i], float) else str(raw[c][i]) for c in cols
+            )
+        )
+
+
+@experiences_app.command("delete")
+def experiences_delete(
+    paths: SpecsArg,
+    db: DbOpt = Path("experiences.duckdb"),
+    run: Annotated[str | None, typer.Option("--run", help="Run key.")] = None,
+    status: Annotated[
+        str | None, typer.Option("--status", help="succeeded, aborted or failed.")
+    ] = None,
+    experience_class: Annotated[str | None, typer.Option("--experience-class", "-e")] = None,
+) -> None:
+    """Delete episodes (with their raw and abstract rows) by run, status or class."""
+    from rpllearn.db.export import delete_episodes
+
+    _, store = _store(paths, db, read_only=False)
+    n = _run(
+        lambda: delete_episodes(store, run=run, status=status, experience_class=experience_class)
+    )
+    typer.echo(f"deleted {n} episodes")
+
+
+@experiences_app.command("export")
+def experiences_export(
+    paths: SpecsArg,
+    out: Annotated[Path, typer.Option("--out", "-o", help="Output directory.")],
+    fmt: Annotated[
+        str, typer.Option("--format", "-f", help="parquet, jsonl or paper.")
+    ] = "parquet",
+    db: DbOpt = Path("experiences.duckdb"),
+    run: Annotated[str | None, typer.Option("--run", help="Run key.")] = None,
+    status: Annotated[str | None, typer.Option("--status")] = None,
+    experience_class: Annotated[str | None, typer.Option("--experience-class", "-e")] = None,
+) -> None:
+    """Export episodes to Parquet, JSON Lines or the paper's log format."""
+    from rpllearn.db.export import export
+
+    compiled, store = _store(paths, db)
+    files = _run(
+        lambda: export(
+            compiled, store, out, fmt, run=run, status=status, experience_class=experience_class
+        )
+    )
+    for f in files:
+        typer.echo(f"wrote {f}")
 
 
 def main() -> None:

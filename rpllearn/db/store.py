@@ -220,9 +220,7 @@ class EpisodeStore:
     def arrays(self, sql: str, params: Sequence[Any] = ()) -> dict[str, np.ndarray[Any, Any]]:
         """The result of a query as numpy arrays by column."""
         try:
-            table = self.con.execute(sql, list(params)).arrow()
+            table: pa.Table = self.con.sql(sql, params=list(params)).to_arrow_table()
         except duckdb.Error as exc:
             raise StorageError(f"query failed on {self.path}: {exc}") from None
-        if isinstance(table, pa.RecordBatchReader):
-            table = table.read_all()
         return {name: table.column(name).to_numpy() for name in table.column_names}

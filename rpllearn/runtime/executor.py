@@ -110,3 +110,42 @@ def collect(
                 progress(report)
         report.seconds = time.perf_counter() - start
     return report
+
+
+def collect_passive(
+    compiled: Compiled,
+    db: Path,
+    experience_class: str,
+    log: Path,
+    overrides: dict[str, float] | None = None,
+) -> CollectReport:
+    """Run the critic over a recorded log and store the recognised episodes (once per log)."""
+    import hashlib
+
+    from rpllearn.runtime.passive import detect_episodes, read_log
+
+    try:
+        digest = hashlib.sha256(log.read_bytes()).hexdigest()[:16]
+    except OSError as exc:
+        raise StorageError(f"cannot read log {log}: {exc.strerror}") from None
+    key = f"passive:{experience_class}/{log.name}/sha256={digest}"
+    start = time.perf_counter()
+    with EpisodeStore(db, compiled.ir) as store:
+        ordinal = store.run_ordinal(key, experience_class, "-", 0, "passive", str(log))
+        done = store.stored_indices(key)
+        report = CollectReport(key, 0, skipped=len(done))
+        if done:
+            return report
+        batch = detect_episodes(compiled, experience_class, read_log(compiled, log), overrides)
+        report.total = batch.n_episodes
+        stored = store.write_batch(key, ordinal, batch)
+        _account(report, batch, stored)
+    report.seconds = time.perf_counter() - start
+    return report
+
+
+def shard_size_for_steps(compiled: Compiled, experience_class: str, shard_steps: int) -> int:
+    """Parameterizations per shard for about `shard_steps` robot-steps (Ray task overhead)."""
+    compiled.ir.experience_class(experience_class)
+    per_episode = 100  # a typical episode of a few seconds at 10 Hz, with its setup
+    return max(1, shard_steps // per_episode)

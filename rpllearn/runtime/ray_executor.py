@@ -1,0 +1,83 @@
+"""The Ray executor: shards as Ray tasks, the driver as the single DuckDB writer.
+
+Each task compiles nothing new (the driver wrote the plan package), imports it, and runs
+the vectorized simulator, monitor and abstraction on its shard with the shard's spawned
+seed, so the episodes equal those of the local executor row for row. Ray retries a task
+whose worker died; a shard reaches the database whole or not at all.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterator, Sequence
+from pathlib import Path
+from typing import Any
+
+from rpllearn.errors import RpllearnError
+from rpllearn.runtime.collect import CollectOptions, EpisodeBatch
+from rpllearn.runtime.generator import Shard
+
+__all__ = ["ray_batches"]
+
+
+def _collect_task(
+    cwd: str,
+    spec_paths: list[str],
+    out: str,
+    experience_class: str,
+    distribution: str,
+    shard: Shard,
+    options: CollectOptions,
+) -> EpisodeBatch:
+    # Spec file names are part of the spec hash; resolve them as the driver did.
+    os.chdir(cwd)
+    from rpllearn.compiler.pipeline import compile_project
+    from rpllearn.runtime.collect import collect_shard
+
+    compiled = compile_project([Path(p) for p in spec_paths], Path(out))
+    return collect_shard(compiled, experience_class, distribution, shard, options)
+
+
+def ray_batches(
+    spec_paths: Sequence[Path],
+    out: Path,
+    experience_class: str,
+    distribution: str,
+    shards: Sequence[Shard],
+    options: CollectOptions,
+    address: str | None,
+    *,
+    num_cpus: int | None = None,
+    max_retries: int = 3,
+) -> Iterator[EpisodeBatch]:
+    """Collect `shards` as Ray tasks; yield their batches in shard order."""
+    try:
+        import ray
+    except ImportError:
+        raise RpllearnError("the Ray executor needs Ray: pip install 'rpllearn[ray]'") from None
+    started = False
+    if not ray.is_initialized():
+        kwargs: dict[str, Any] = {"include_dashboard": False, "log_to_driver": False}
+        if address is None:
+            kwargs["num_cpus"] = num_cpus
+        ray.init(address=address, **kwargs)
+        started = True
+    try:
+        task = ray.remote(max_retries=max_retries)(_collect_task)
+        refs = [
+            task.remote(
+                os.getcwd(),
+                [str(p) for p in spec_paths],
+                str(out),
+                experience_class,
+                distribution,
+                shard,
+                options,
+            )
+            for shard in shards
+        ]
+        for ref in refs:
+            yield ray.get(ref)
+    finally:
+        if started:
+            ray.shutdown()
