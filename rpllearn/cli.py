@@ -21,6 +21,7 @@ from rpllearn.errors import RpllearnError, SpecError
 if TYPE_CHECKING:
     from rpllearn.compiler.pipeline import Compiled
     from rpllearn.db.store import EpisodeStore
+    from rpllearn.learn.problem import LearnedRoutine
 
 __all__ = ["ExitCode", "app", "main"]
 
@@ -377,6 +378,151 @@ def experiences_export(
     )
     for f in files:
         typer.echo(f"wrote {f}")
+
+
+ModelsOpt = Annotated[
+    Path | None,
+    typer.Option(
+        "--models", help="Directory of learned routines [default: runs/<project>/models]."
+    ),
+]
+
+
+@app.command()
+def learn(
+    paths: SpecsArg,
+    problem: Annotated[
+        list[str] | None,
+        typer.Option("--problem", "-p", help="Learning problem (repeatable) [default: all]."),
+    ] = None,
+    db: DbOpt = Path("experiences.duckdb"),
+    models: ModelsOpt = None,
+) -> None:
+    """Learn routines: select experiences, train the learning element (Rprop), export.
+
+    Writes <problem>.npz (weights + metadata) and routine_<problem>.py (numpy only).
+    Example: rpllearn learn specs/agilo --problem variant_2
+    """
+    from rpllearn.compiler.pipeline import ensure_compiled
+    from rpllearn.learn.problem import learn_problem
+    from rpllearn.progress import task_progress
+
+    compiled = _run(lambda: ensure_compiled(paths))
+    names = problem or [p.name for p in compiled.ir.problems]
+    for name in names:
+
+        def one(name: str = name) -> LearnedRoutine:
+            lp = compiled.ir.problem(name)
+            cycles = compiled.ir.element(lp.learning_element).cycles
+            with task_progress(f"learn {name}", cycles) as bar:
+                return learn_problem(
+                    compiled,
+                    db,
+                    name,
+                    models,
+                    progress=lambda i, tr, va: bar(i + 1, f"train mse {tr:.4f}  val mse {va:.4f}"),
+                )
+
+        routine = _run(one)
+        meta = routine.metadata
+        typer.echo(
+            f"{name}: {meta['n_selected']} experiences, train mse {meta['train_mse']:.4f} -> "
+            f"{routine.artifact}, {routine.module_path}"
+        )
+
+
+@app.command("evaluate")
+def evaluate_(
+    paths: SpecsArg,
+    problems: Annotated[
+        str, typer.Option("--problems", help="Comma-separated learning problems to compare.")
+    ],
+    tasks: Annotated[int, typer.Option("--tasks", help="Random tasks per routine.")] = 100,
+    seed: SeedOpt = 0,
+    models: ModelsOpt = None,
+    out: Annotated[
+        Path | None,
+        typer.Option("--out", "-o", help="Report directory [default: runs/<project>/report]."),
+    ] = None,
+    baseline: Annotated[
+        bool, typer.Option("--baseline/--no-baseline", help="Include programmed routines.")
+    ] = True,
+) -> None:
+    """Compare learned routines (and programmed baselines) on the same random tasks.
+
+    Writes report.md, report.json and PNG plots (trajectories, accuracy and time).
+    Example: rpllearn evaluate specs/agilo --problems variant_1,variant_2,variant_3
+    """
+    from rpllearn.compiler.pipeline import ensure_compiled
+    from rpllearn.nav.evaluate import evaluate
+    from rpllearn.progress import task_progress
+
+    compiled = _run(lambda: ensure_compiled(paths))
+    names = [p.strip() for p in problems.split(",") if p.strip()]
+    target = out or Path("runs") / compiled.ir.name / "report"
+    with task_progress("evaluate", len(names) + 2) as bar:
+        report = _run(
+            lambda: evaluate(
+                compiled,
+                names,
+                target,
+                n_tasks=tasks,
+                seed=seed,
+                models_dir=models,
+                baseline=baseline,
+                progress=lambda i, name: bar(i, name),
+            )
+        )
+    typer.echo(report.table())
+    typer.echo(f"report: {target / 'report.md'}")
+
+
+@app.command("run")
+def run_(
+    paths: SpecsArg,
+    db: DbOpt = Path("experiences.duckdb"),
+    out: Annotated[
+        Path | None, typer.Option("--out", "-o", help="Output directory [default: runs/<project>].")
+    ] = None,
+    tasks: Annotated[int, typer.Option("--tasks", help="Random evaluation tasks.")] = 100,
+    seed: SeedOpt = 0,
+) -> None:
+    """The whole pipeline: validate, compile, collect, learn every problem, evaluate, report.
+
+    Example: rpllearn run specs/agilo
+    """
+    from rpllearn.compiler.pipeline import ensure_compiled
+    from rpllearn.pipeline import run_all
+    from rpllearn.progress import collect_progress
+
+    compiled = _run(lambda: ensure_compiled(paths))
+    typer.echo(
+        f"compiled {compiled.ir.name}: {compiled.spec.n_documents} documents -> {compiled.out}"
+    )
+    target = out or Path("runs") / compiled.ir.name
+    with collect_progress(0) as on_collect:
+        result = _run(
+            lambda: run_all(
+                compiled,
+                db,
+                target,
+                n_tasks=tasks,
+                seed=seed,
+                spec_paths=paths,
+                on_collect=on_collect,
+                on_stage=lambda msg: typer.echo(f"== {msg}"),
+            )
+        )
+    for c in result.collected:
+        typer.echo(f"collected {c.run_key}: {c.stored} new, {c.skipped} already stored")
+    for r in result.learned:
+        typer.echo(
+            f"learned {r.problem}: {r.metadata['n_selected']} experiences -> {r.module_path}"
+        )
+    for report in result.reports:
+        typer.echo(f"\n{report.task} ({report.n_tasks} tasks, seed {report.seed}):")
+        typer.echo(report.table())
+    typer.echo(f"report and plots in {target / 'report'}")
 
 
 def main() -> None:

@@ -38,6 +38,16 @@ def _pyfloat(value: float) -> str:
     return text
 
 
+def _pylist(values: list[float] | tuple[float, ...]) -> str:
+    """A list literal of floats."""
+    return "[" + ", ".join(_pyfloat(v) for v in values) + "]"
+
+
+def _g12(value: float) -> str:
+    """A number for a comment, without the float noise of a unit conversion."""
+    return f"{value:.12g}"
+
+
 def _pytuple(items: list[str] | tuple[str, ...]) -> str:
     """A tuple literal of strings, as a person would write it."""
     inner = ", ".join(f'"{i}"' for i in items)
@@ -70,6 +80,8 @@ def _env() -> jinja2.Environment:
     env.filters["pytuple"] = _pytuple
     env.filters["bare"] = _bare
     env.filters["pyall"] = _pyall
+    env.filters["pylist"] = _pylist
+    env.filters["g12"] = _g12
     return env
 
 
@@ -89,12 +101,14 @@ class Binding:
 
 
 def _plan_source(node: PlanIR, bindings: list[Binding], indent: int = 0) -> str:
-    pad = "    " * (indent + 1)
+    """The `Step` expression of a plan node, to be placed at `indent` levels; bindings (the
+    small functions it refers to) are appended in plan order."""
     if node.op == "seq":
-        kids = ",\n".join(
-            pad + "    " + _plan_source(c, bindings, indent + 1) for c in node.children
+        pad = "    " * (indent + 1)
+        kids = "".join(
+            f"{pad}    {_plan_source(c, bindings, indent + 2)},\n" for c in node.children
         )
-        return f'Step(\n{pad}"seq",\n{pad}children=(\n{kids},\n{pad}),\n{"    " * indent})'
+        return f'Step(\n{pad}"seq",\n{pad}children=(\n{kids}{pad}),\n{"    " * indent})'
     if node.op == "wait":
         assert node.duration is not None
         fn = f"_plan_{len(bindings)}_wait"
@@ -190,20 +204,37 @@ def _render_class(env: jinja2.Environment, ir: ProjectIR, cls: ExperienceClassIR
 
 
 def write_package(files: dict[str, str], out: Path) -> None:
-    """Write all files into `out` atomically: a failure leaves the old package untouched."""
+    """Write all files into `out` atomically: a failure leaves the old package untouched.
+
+    The files are written to a temporary sibling directory, which then replaces `out` by two
+    renames; if the second fails, the old package is moved back.
+    """
     out = out.resolve()
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
     try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
+    except OSError as exc:
+        raise CompileError(f"cannot write the plan package to {out}: {exc}") from exc
+    old: Path | None = None
+    try:
+        tmp.chmod(0o755)  # mkdtemp makes it private; a package directory is not
         for name, text in files.items():
             (tmp / name).write_text(text, encoding="utf-8")
-        old = None
         if out.exists():
             old = out.with_name(f".{out.name}.old.{os.getpid()}")
-            os.replace(out, old)
-        os.replace(tmp, out)
-        if old is not None:
             shutil.rmtree(old, ignore_errors=True)
-    except BaseException:
+            os.replace(out, old)
+        try:
+            os.replace(tmp, out)
+        except BaseException:
+            if old is not None:
+                os.replace(old, out)
+                old = None
+            raise
+    except BaseException as exc:
         shutil.rmtree(tmp, ignore_errors=True)
+        if isinstance(exc, OSError):
+            raise CompileError(f"cannot write the plan package to {out}: {exc}") from exc
         raise
+    if old is not None:
+        shutil.rmtree(old, ignore_errors=True)

@@ -127,11 +127,17 @@ class ValuesIR:
     n: int = 0
     seed: int = 0
     values: tuple[float, ...] = ()
+    # The same in the parameter's declared unit (value_si = value * factor): (lo, hi, step)
+    # for systematic, (lo, hi) for random, the values for list. Generated code enumerates in
+    # declared units and converts once, so `20 deg/s + k * 1 deg/s` is `radians(20 + k)`.
+    declared: tuple[float, ...] = ()
+    factor: float = 1.0
 
     @property
     def count(self) -> int:
         if self.kind == "systematic":
-            return int((self.hi - self.lo) / self.step + 1e-9) + 1
+            lo, hi, step = self.declared or (self.lo, self.hi, self.step)
+            return int((hi - lo) / step + 1e-9) + 1
         if self.kind == "random":
             return self.n
         return len(self.values)
@@ -146,6 +152,9 @@ class DistributionIR:
     parameters: tuple[ParameterIR, ...]
     values: tuple[ValuesIR, ...]
     groups: tuple[tuple[str, ...], ...]  # each group varies together; groups are crossed
+
+    def parameter(self, name: str) -> ParameterIR:
+        return _find(self.parameters, name, "parameter")
 
     @property
     def size(self) -> int:

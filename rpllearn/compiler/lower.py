@@ -174,38 +174,52 @@ class _Lowerer:
         for doc in self.p.of_kind(m.Distribution).values():
             params = self.parameters(doc.model.of)
             by_name = {p.name: p for p in params}
+            declared = self.p.get(m.DistributionParameters, doc.model.of).model.parameters
             values = []
             for name, spec in doc.model.values.items():
-                par = by_name[name]
-                f = par.si_factor
-                assert par.range_si is not None
-                lo, hi = par.range_si
+                f = by_name[name].si_factor
+                own = declared[name].range  # the default range of systematic and random values
                 if spec.systematic is not None:
-                    r = spec.systematic.range
+                    r = spec.systematic.range or own
+                    assert r is not None  # the checker requires a range
+                    step = spec.systematic.step
                     values.append(
                         ValuesIR(
                             name,
                             "systematic",
-                            lo=r[0] * f if r else lo,
-                            hi=r[1] * f if r else hi,
-                            step=spec.systematic.step * f,
+                            lo=r[0] * f,
+                            hi=r[1] * f,
+                            step=step * f,
+                            declared=(r[0], r[1], step),
+                            factor=f,
                         )
                     )
                 elif spec.random is not None:
-                    r = spec.random.range
+                    r = spec.random.range or own
+                    assert r is not None
                     values.append(
                         ValuesIR(
                             name,
                             "random",
-                            lo=r[0] * f if r else lo,
-                            hi=r[1] * f if r else hi,
+                            lo=r[0] * f,
+                            hi=r[1] * f,
                             n=spec.random.n,
-                            seed=spec.random.seed or 0,
+                            seed=spec.random.seed or 0,  # the checker requires a seed
+                            declared=(r[0], r[1]),
+                            factor=f,
                         )
                     )
                 else:
                     assert spec.list is not None
-                    values.append(ValuesIR(name, "list", values=tuple(v * f for v in spec.list)))
+                    values.append(
+                        ValuesIR(
+                            name,
+                            "list",
+                            values=tuple(v * f for v in spec.list),
+                            declared=tuple(spec.list),
+                            factor=f,
+                        )
+                    )
             joint = {n: tuple(g) for g in doc.model.joint for n in g}
             groups: list[tuple[str, ...]] = []
             for name in doc.model.values:

@@ -56,7 +56,7 @@ def check_package(compiled: Compiled) -> list[str]:
         path = compiled.out / name
         if not path.exists() or path.read_text(encoding="utf-8") != text:
             stale.append(name)
-    if compiled.out.exists():
+    if compiled.out.is_dir():
         extra = {p.name for p in compiled.out.iterdir() if p.is_file()} - set(compiled.files)
         stale.extend(sorted(n for n in extra if not n.endswith(".pyc")))
     return stale

@@ -59,9 +59,18 @@ class EpisodeStore:
             raise StorageError(f"cannot open the episode database {path}: {text}") from None
         except duckdb.Error as exc:
             raise StorageError(f"{path} is not a usable DuckDB database: {exc}") from None
-        if not read_only:
-            self._ensure_schema()
-        self._check_version()
+        try:
+            # Tables of other specs are reported before any DDL touches them, so opening
+            # another project's database for writing fails with the same clear message.
+            self._check_tables()
+            if not read_only:
+                if self._has_table("schema_version"):
+                    self._check_version()  # an old schema is reported, not migrated by DDL
+                self._ensure_schema()
+            self._check_version()
+        except BaseException:
+            self.con.close()
+            raise
 
     def close(self) -> None:
         self.con.close()
@@ -98,6 +107,15 @@ class EpisodeStore:
                 f"{self.path} has schema version {row[0] if row else 'none'}, this rpllearn "
                 f"expects {SCHEMA_VERSION}"
             )
+
+    def _has_table(self, name: str) -> bool:
+        row = self.con.execute(
+            "SELECT count(*) FROM duckdb_tables() WHERE table_name = ?", [name]
+        ).fetchone()
+        return row is not None and row[0] > 0
+
+    def _check_tables(self) -> None:
+        """Every table of this project's schema that exists has this project's columns."""
         expected = {t.name: t.column_names for t in tables(self.ir)}
         for name, cols in expected.items():
             have = tuple(
@@ -171,7 +189,9 @@ class EpisodeStore:
             "param_index": batch.episodes["param_index"],
         }
         for p in params:
-            episode_cols[p] = batch.episodes.get(p, np.full(n, np.nan))
+            # A parameter the run does not know (passive mode, another class) is NULL.
+            values = np.asarray(batch.episodes.get(p, np.full(n, np.nan)), np.float64)
+            episode_cols[p] = pa.array(values, from_pandas=True)
         for c in ("status", "failure", "attempts", "informative", "n_steps", "duration"):
             episode_cols[c] = batch.episodes[c]
         raw_cols: dict[str, Any] = {
@@ -201,7 +221,9 @@ class EpisodeStore:
         return n
 
     def _insert(self, table: str, columns: dict[str, Any]) -> None:
-        arrow = pa.table({k: pa.array(v) for k, v in columns.items()})
+        arrow = pa.table(
+            {k: v if isinstance(v, pa.Array) else pa.array(v) for k, v in columns.items()}
+        )
         self.con.register("_rpllearn_batch", arrow)
         try:
             cols = ", ".join(f'"{c}"' for c in columns)
@@ -220,7 +242,8 @@ class EpisodeStore:
     def arrays(self, sql: str, params: Sequence[Any] = ()) -> dict[str, np.ndarray[Any, Any]]:
         """The result of a query as numpy arrays by column."""
         try:
-            table: pa.Table = self.con.sql(sql, params=list(params)).to_arrow_table()
+            # A cursor of its own: no pending result of this connection can block the query.
+            table: pa.Table = self.con.cursor().sql(sql, params=list(params)).to_arrow_table()
         except duckdb.Error as exc:
             raise StorageError(f"query failed on {self.path}: {exc}") from None
         return {name: table.column(name).to_numpy() for name in table.column_names}

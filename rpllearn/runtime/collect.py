@@ -168,32 +168,35 @@ def collect_shard(
         if not active.any():
             break
         params = exp.params_from_mapping(lane_params)
-        # Performance element: advance the plan of every active lane.
-        for k, leaf in enumerate(leaves):
-            at = active & (lanes.step == k)
-            if not at.any():
-                continue
-            if leaf.op == "go_to":
-                pose = {binding.observed[var]: fn(params) for var, fn in leaf.bindings}
-                sim.teleport(
-                    at,
-                    pose.get("x", sim.x),
-                    pose.get("y", sim.y),
-                    pose.get("theta", sim.theta),
-                )
-                lanes.step[at] += 1
-            elif leaf.op == "drive":
-                for var, fn in leaf.bindings:
-                    commands[var][at] = fn(params)[at]
-                lanes.step[at] += 1
-            elif leaf.op == "wait":
-                fresh = at & np.isnan(lanes.wait_until)
-                lanes.wait_until[fresh] = sim.t[fresh] + leaf.duration(params)[fresh]
-                done = at & (sim.t >= lanes.wait_until)
-                lanes.wait_until[done] = np.nan
-                lanes.step[done] += 1
-            else:
-                raise SimError(f"unknown plan step '{leaf.op}'")
+        # Performance element: advance the plan of every active lane. A plan expression
+        # may be non-finite for some parameterizations (sqrt of a negative, 1/0): the
+        # simulator fails those lanes with 'non-finite command', so numpy need not warn.
+        with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+            for k, leaf in enumerate(leaves):
+                at = active & (lanes.step == k)
+                if not at.any():
+                    continue
+                if leaf.op == "go_to":
+                    pose = {binding.observed[var]: fn(params) for var, fn in leaf.bindings}
+                    sim.teleport(
+                        at,
+                        pose.get("x", sim.x),
+                        pose.get("y", sim.y),
+                        pose.get("theta", sim.theta),
+                    )
+                    lanes.step[at] += 1
+                elif leaf.op == "drive":
+                    for var, fn in leaf.bindings:
+                        commands[var][at] = fn(params)[at]
+                    lanes.step[at] += 1
+                elif leaf.op == "wait":
+                    fresh = at & np.isnan(lanes.wait_until)
+                    lanes.wait_until[fresh] = sim.t[fresh] + leaf.duration(params)[fresh]
+                    done = at & (sim.t >= lanes.wait_until)
+                    lanes.wait_until[done] = np.nan
+                    lanes.step[done] += 1
+                else:
+                    raise SimError(f"unknown plan step '{leaf.op}'")
         c_trans, c_rot = binding.commands_si(commands)
         sim.step(np.where(active, c_trans, 0.0), np.where(active, c_rot, 0.0))
         cycles += 1

@@ -9,8 +9,10 @@ every expression and quantity. All errors are collected and raised together as o
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import difflib
 import hashlib
+import math
 import re
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -23,7 +25,7 @@ from pydantic import BaseModel, ValidationError
 from rpllearn.diagnostics import Diagnostic, SourcePos
 from rpllearn.errors import ExprError, SpecError
 from rpllearn.spec import models as m
-from rpllearn.spec.expr import Expr, check_expr, names_used, parse_expr
+from rpllearn.spec.expr import Expr, Name, check_expr, names_used, parse_expr
 from rpllearn.spec.loader import RawDocument, discover, display_path, load_files
 from rpllearn.spec.units import dimension_name, format_unit, is_compatible, parse_unit, ureg
 
@@ -65,6 +67,9 @@ MEANINGS: dict[str, dict[str | None, str]] = {
     "duration": {None: "time"},
 }
 _MEANING_RE = re.compile(r"^\s*([a-z_]+)\s*\(\s*([A-Za-z_][A-Za-z0-9_]*)\s*\)\s*$")
+_IDENT_PATTERN = r"^[A-Za-z][A-Za-z0-9_]*$"
+#: Above this many values a distribution is a typo (a step far too small), not a plan.
+MAX_VALUES = 10_000_000
 _QUANTITY_RE = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(.*?)\s*$")
 
 T = TypeVar("T", bound=BaseModel)
@@ -147,6 +152,27 @@ def _did_you_mean(name: str, options: Iterable[str]) -> str:
     return f"; did you mean '{close[0]}'?" if close else ""
 
 
+def _a(noun: str) -> str:
+    """`noun` with its indefinite article: 'a length', 'an angle'."""
+    return f"{'an' if noun[:1] in 'aeiou' else 'a'} {noun}"
+
+
+def _name_nodes(expr: Any) -> Iterable[Name]:
+    """Every name in an expression tree, with its offset into the source."""
+    if isinstance(expr, Name):
+        yield expr
+        return
+    if isinstance(expr, tuple | list):
+        for item in expr:
+            yield from _name_nodes(item)
+        return
+    if dataclasses.is_dataclass(expr) and not isinstance(expr, type):
+        for f in dataclasses.fields(expr):
+            value = getattr(expr, f.name)
+            if isinstance(value, tuple | list) or dataclasses.is_dataclass(value):
+                yield from _name_nodes(value)
+
+
 def load_project(paths: Sequence[Path]) -> SpecProject:
     """Load and check the spec project in `paths`; raise SpecError with every error."""
     files = discover(paths)
@@ -186,11 +212,61 @@ def _validate(raw: RawDocument) -> tuple[Checked[Any] | None, list[Diagnostic]]:
     try:
         return Checked(raw, model.model_validate(raw.data)), []
     except ValidationError as exc:
-        return None, [_pydantic_diag(raw, err) for err in exc.errors()]
+        errors = exc.errors()
+    # An error inside a union (`int | list[int]`) comes once per branch, its loc naming the
+    # branch. If a branch got past the value's shape (its errors lie deeper), report only
+    # those; otherwise one error naming the forms the value could take.
+    groups: dict[tuple[PathT, bool], list[tuple[Any, PathT, str | None]]] = {}
+    for err in errors:
+        path, branch, depth = _data_path(raw.data, err["loc"])
+        key = (path[:depth], True) if branch is not None else (path, False)
+        groups.setdefault(key, []).append((err, path, branch))
+    diags: list[Diagnostic] = []
+    for (where_path, in_union), items in groups.items():
+        if in_union:
+            deep = [it for it in items if len(it[1]) > len(where_path)]
+            if deep:
+                items = deep
+            elif len(items) > 1:
+                where = ".".join(str(p) for p in where_path)
+                forms = " or ".join(dict.fromkeys(str(b) for _, _, b in items))
+                msg = f"{where}: expected {forms}, got {items[0][0]['input']!r}"
+                diags.append(raw.diag("E012", msg, where_path))
+                continue
+        diags.extend(_pydantic_diag(raw, err, path) for err, path, _ in items)
+    return None, diags
 
 
-def _pydantic_diag(raw: RawDocument, err: Any) -> Diagnostic:
-    loc: PathT = tuple(p for p in err["loc"] if isinstance(p, str | int))
+def _data_path(data: Any, loc: Sequence[Any]) -> tuple[PathT, str | None, int]:
+    """The path into the YAML data of a pydantic `loc`, the union branch it names, and
+    how deep into the path the branch was taken."""
+    path: list[str | int] = []
+    branch: str | None = None
+    depth = 0
+    node: Any = data
+    beyond = False  # past the data: a missing or unknown key
+    for part in loc:
+        if beyond:
+            path.append(part)
+        elif (isinstance(node, dict) and part in node) or (
+            isinstance(node, list) and isinstance(part, int) and 0 <= part < len(node)
+        ):
+            node = node[part]
+            path.append(part)
+        elif isinstance(node, dict) and isinstance(part, str) and part.isidentifier():
+            path.append(part)
+            beyond = True
+        elif isinstance(part, str) and branch is None:
+            branch, depth = part, len(path)  # `int`, `list[int]`, `function-after[...]`
+        elif isinstance(part, str):
+            pass  # a nested union's branch
+        else:
+            path.append(part)
+            beyond = True
+    return tuple(path), branch, depth
+
+
+def _pydantic_diag(raw: RawDocument, err: Any, loc: PathT) -> Diagnostic:
     where = ".".join(str(p) for p in loc)
     if err["type"] == "extra_forbidden":
         key = str(loc[-1]) if loc else ""
@@ -201,6 +277,12 @@ def _pydantic_diag(raw: RawDocument, err: Any) -> Diagnostic:
     if err["type"] == "missing":
         return raw.diag("E011", f"missing required key '{loc[-1]}'", loc[:-1], key=True)
     msg = str(err["msg"]).removeprefix("Value error, ")
+    ctx = err.get("ctx") or {}
+    if err["type"] == "string_pattern_mismatch" and ctx.get("pattern") == _IDENT_PATTERN:
+        msg = (
+            f"{err['input']!r} is not a valid name: use letters, digits and '_', "
+            "starting with a letter"
+        )
     return raw.diag("E012", f"{where}: {msg}" if where else msg, loc, key=False)
 
 
@@ -285,7 +367,7 @@ class _Checker:
             self.err(
                 doc,
                 "E045",
-                f"'{text}' is a {dimension_name(q.unit)}, expected a {want}",
+                f"'{text}' is {_a(dimension_name(q.unit))}, expected {_a(want)}",
                 path,
                 length=len(str(text)),
             )
@@ -311,23 +393,33 @@ class _Checker:
         unit: pint.Unit | None = None,
         allowed: Iterable[str] | None = None,
         unknown_code: str = "E107",
+        unknown_msg: str = "'{name}' is not available here",
     ) -> pint.Unit | None:
-        """Parse and dimension-check one expression; record it for the compiler."""
+        """Parse and dimension-check one expression; record it for the compiler.
+
+        With `allowed`, names outside it are `unknown_code` errors, `unknown_msg` saying why.
+        """
         try:
             expr = parse_expr(source)
             if allowed is not None:
                 allowed = set(allowed)
-                for name in names_used(expr):
-                    if name not in allowed:
-                        hint = _did_you_mean(name, allowed)
-                        msg = f"'{name}' is not available here{hint}"
-                        raise ExprError(unknown_code, msg, source.find(name), len(name))
+                for node in _name_nodes(expr):
+                    if node.id not in allowed:
+                        hint = _did_you_mean(node.id, allowed)
+                        msg = unknown_msg.format(name=node.id) + hint
+                        raise ExprError(unknown_code, msg, node.offset, node.length)
             typ = check_expr(expr, env)
         except ExprError as exc:
             self.err(doc, exc.code, exc.message, path, offset=exc.offset, length=exc.length)
             return None
         if condition and not typ.is_bool:
-            self.err(doc, "E110", f"expected a condition, got a quantity in '{source}'", path)
+            shown = format_unit(typ.unit) if typ.unit is not None else "1"
+            self.err(
+                doc,
+                "E110",
+                f"expected a condition, got a quantity (in {shown}) in '{source}'",
+                path,
+            )
             return None
         if not condition and typ.is_bool:
             self.err(doc, "E110", f"expected a quantity, got a condition in '{source}'", path)
@@ -437,7 +529,12 @@ class _Checker:
                     (*path, "name"),
                 )
             if var.bounds is not None and not var.bounds[0] < var.bounds[1]:
-                self.err(doc, "E035", f"bounds {list(var.bounds)} are empty", (*path, "bounds"))
+                self.err(
+                    doc,
+                    "E035",
+                    f"bounds {list(var.bounds)} are empty or inverted: write [low, high]",
+                    (*path, "bounds"),
+                )
         for i, comp in enumerate(sv.composites):
             if comp.name in self.state:
                 self.err(
@@ -504,13 +601,13 @@ class _Checker:
             return
         expected = table[var.dim]
         if dimension_name(unit) != expected:
+            dim = f" ({var.dim})" if var.dim else ""
             self.err(
                 doc,
                 "E031",
-                f"unit '{var.unit}' is a {dimension_name(unit)}, but a {quantity}"
-                f"{' (' + var.dim + ')' if var.dim else ''} is a {expected}",
+                f"unit '{var.unit}' is {_a(dimension_name(unit))}, but {_a(quantity)}{dim} "
+                f"is {_a(expected)}",
                 (*path, "unit"),
-                length=len(var.unit),
             )
 
     def check_features(self, doc: Checked[m.FeatureLanguage]) -> None:
@@ -554,8 +651,15 @@ class _Checker:
             unit = self.unit(doc, spec.unit, (*path, "unit"))
             if unit is not None:
                 units[name] = unit
-            if spec.range is not None and not spec.range[0] < spec.range[1]:
-                self.err(doc, "E056", f"range {list(spec.range)} is empty", (*path, "range"))
+            if spec.range is not None and not all(math.isfinite(v) for v in spec.range):
+                self.err(doc, "E056", f"range {list(spec.range)} must be finite", (*path, "range"))
+            elif spec.range is not None and not spec.range[0] < spec.range[1]:
+                self.err(
+                    doc,
+                    "E056",
+                    f"range {list(spec.range)} is empty or inverted: write [low, high]",
+                    (*path, "range"),
+                )
         return units
 
     def check_distribution(self, doc: Checked[m.Distribution]) -> None:
@@ -573,6 +677,10 @@ class _Checker:
                     doc, "E021", f"'{doc.model.of}' has no parameter '{name}'{hint}", path, key=True
                 )
                 continue
+            if spec.range is not None and not (
+                all(math.isfinite(v) for v in spec.range) and spec.range[0] < spec.range[1]
+            ):
+                continue  # the parameter's range is reported as E056
             if spec.range is None:
                 self.err(
                     doc,
@@ -638,7 +746,7 @@ class _Checker:
             if r is None:
                 return lo, hi
             if r[0] > r[1]:
-                self.err(doc, "E056", f"range {list(r)} is inverted", rpath)
+                self.err(doc, "E056", f"range {list(r)} is inverted: write [low, high]", rpath)
             for v in r:
                 if not inside(v):
                     self.err(
@@ -660,7 +768,16 @@ class _Checker:
                     (*path, "systematic", "step"),
                 )
                 return 0
-            return int((r[1] - r[0]) / sys_.step + 1e-9) + 1
+            steps = (r[1] - r[0]) / sys_.step
+            if not math.isfinite(steps) or steps >= MAX_VALUES:
+                self.err(
+                    doc,
+                    "E051",
+                    f"step {sys_.step} of '{name}' gives more than {MAX_VALUES} values",
+                    (*path, "systematic", "step"),
+                )
+                return 0
+            return max(0, int(steps + 1e-9) + 1)
         if values.random is not None:
             rnd = values.random
             check_range(rnd.range, (*path, "random", "range"))
@@ -716,7 +833,7 @@ class _Checker:
             for part in ("inputs", "outputs", "keep"):
                 for j, el in enumerate(getattr(ab, part)):
                     members.append(el)
-                    if el not in elements:
+                    if lang is not None and el not in elements:
                         hint = _did_you_mean(el, elements)
                         self.err(
                             doc,
@@ -726,17 +843,24 @@ class _Checker:
                             (*path, part, j),
                             length=len(el),
                         )
-            if len(set(members)) != len(members):
-                self.err(
-                    doc, "E040", "an element appears twice in the abstraction", (*path, "inputs")
-                )
-            if ab.reflect is not None:
+            seen: set[str] = set()
+            for part in ("inputs", "outputs", "keep"):
+                for j, el in enumerate(getattr(ab, part)):
+                    if el in seen:
+                        self.err(
+                            doc,
+                            "E040",
+                            f"'{el}' appears twice in abstraction '{ab.name}'",
+                            (*path, part, j),
+                        )
+                    seen.add(el)
+            if ab.reflect is not None and lang is not None:
                 env = {**self.base_env(), **features}
                 self.expression(
                     doc, (*path, "reflect", "when"), ab.reflect.when, env, condition=True
                 )
                 for j, el in enumerate(ab.reflect.negate):
-                    if el not in members:
+                    if el not in members and lang is not None:
                         self.err(
                             doc,
                             "E041",
@@ -787,6 +911,7 @@ class _Checker:
         self, doc: Checked[Any], node: m.PlanNode, path: PathT, punits: Mapping[str, pint.Unit]
     ) -> None:
         env = dict(punits)
+        plan_msg = f"'{{name}}' is not a parameter of '{doc.model.parameters}'"
         if node.seq is not None:
             if not node.seq:
                 self.err(doc, "E043", "an empty 'seq'", (*path, "seq"))
@@ -813,6 +938,7 @@ class _Checker:
                     unit=self.units.get(var),
                     allowed=punits,
                     unknown_code="E042",
+                    unknown_msg=plan_msg,
                 )
             self.quantity(doc, node.go_to.tolerance, (*gpath, "tolerance"), "length")
         elif node.drive is not None:
@@ -835,6 +961,7 @@ class _Checker:
                     unit=self.units.get(var),
                     allowed=punits,
                     unknown_code="E042",
+                    unknown_msg=plan_msg,
                 )
         elif node.wait is not None:
             self.expression(
@@ -845,6 +972,7 @@ class _Checker:
                 unit=ureg.parse_units("s"),
                 allowed=punits,
                 unknown_code="E042",
+                unknown_msg=plan_msg,
             )
 
     def check_control_task(self, doc: Checked[m.ControlTask]) -> None:
@@ -904,15 +1032,23 @@ class _Checker:
 
     def check_learning_element(self, doc: Checked[m.LearningElement]) -> None:
         le = doc.model
-        for value, options, path in (
-            (le.system, LEARNING_SYSTEMS, ("system",)),
-            (le.activation, ACTIVATIONS, ("activation",)),
-            (le.learning_function.name, LEARNING_FUNCTIONS, ("learning_function", "name")),
+        for what, value, options, path in (
+            ("learning system", le.system, LEARNING_SYSTEMS, ("system",)),
+            ("activation", le.activation, ACTIVATIONS, ("activation",)),
+            (
+                "learning function",
+                le.learning_function.name,
+                LEARNING_FUNCTIONS,
+                ("learning_function", "name"),
+            ),
         ):
             if value not in options:
                 hint = _did_you_mean(value, options)
                 self.err(
-                    doc, "E061", f"unknown '{value}'{hint} (one of: {', '.join(options)})", path
+                    doc,
+                    "E061",
+                    f"unknown {what} '{value}'{hint} (one of: {', '.join(options)})",
+                    path,
                 )
         hidden = le.hidden_units if isinstance(le.hidden_units, list) else [le.hidden_units]
         if not hidden or any(h < 1 for h in hidden):
@@ -982,6 +1118,7 @@ class _Checker:
                 condition=True,
                 allowed=elements,
                 unknown_code="E062",
+                unknown_msg=f"'{{name}}' is not an element of abstraction '{ab.name}'",
             )
         if sel.most_efficient is not None:
             me = sel.most_efficient
@@ -1015,8 +1152,8 @@ class _Checker:
         """A learned routine computes its inputs from the current state and the task's goal."""
         bound = {g.binds for g in task.goal.values()}
         lang = self.p.of_kind(m.FeatureLanguage).get(language)
-        if lang is None:
-            return
+        if lang is None or not bound <= set(self.state):
+            return  # an unknown language or goal variable is reported already
         feats = {f.name: i for i, f in enumerate(lang.model.features)}
         for el in ab.inputs:
             if el not in feats:

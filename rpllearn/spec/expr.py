@@ -765,6 +765,10 @@ def parse_expr(source: str) -> Expr:
         raise ExprError("E103", f"an expression must be a string, not {type(source).__name__}")
     text = _prescan(source)
     literals = _find_literals(text)
+    # Each literal becomes a name made of underscores, exactly as long as the literal. Users
+    # cannot write names starting with '_', so the placeholder is unambiguous, and because no
+    # character moves, every offset Python reports is already an offset into ``source``:
+    # the offset map is the identity.
     processed = list(text)
     for lit in literals:
         processed[lit.offset : lit.offset + lit.length] = "_" * lit.length

@@ -8,6 +8,7 @@ stages (pydantic validation, semantic checks) report errors through these positi
 from __future__ import annotations
 
 import os
+import re
 from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -26,6 +27,11 @@ __all__ = [
 ]
 
 MAX_FILE_BYTES = 1 << 20  # 1 MiB: a spec larger than this is a mistake, not a spec
+MAX_DEPTH = 100  # nesting of mappings and sequences; deeper YAML is refused, not recursed into
+
+# The line breaks YAML counts (and PyYAML's marks use); str.splitlines knows more.
+_LINE_BREAK = re.compile("\r\n|[\r\n\x85\u2028\u2029]")
+_MERGE_TAG = "tag:yaml.org,2002:merge"
 
 PathKey = tuple[str | int, ...]
 
@@ -40,6 +46,10 @@ class NodePos:
     single_line: bool = True
     key_line: int | None = None
     key_col: int | None = None
+    end_line: int | None = None
+    end_col: int | None = None
+    scalar: bool = False
+    value: str | None = field(default=None, repr=False)  # a string scalar's value
 
 
 @dataclass(frozen=True)
@@ -65,8 +75,9 @@ class RawDocument:
     ) -> SourcePos:
         """The position of the value (or key) at `path`; the nearest ancestor if absent.
 
-        `offset` moves into a single-line scalar, so an error inside an expression string
-        points at the offending character.
+        `offset` is a character offset into the scalar's value, so an error inside an
+        expression string points at the offending character, whether the string is plain,
+        quoted (with escapes) or a block scalar spanning several lines.
         """
         p: PathKey = tuple(path)
         while p not in self.positions and p:
@@ -78,10 +89,11 @@ class RawDocument:
             return SourcePos(self.file, 1, 1)
         if key and node.key_line is not None and node.key_col is not None:
             return SourcePos(self.file, node.key_line + 1, node.key_col + 1)
-        col = node.col
-        if offset and node.single_line:
-            col += offset + (1 if node.style in ("'", '"') else 0)
-        return SourcePos(self.file, node.line + 1, col + 1)
+        if node.scalar and not key:
+            found = _locate_in_scalar(self.lines, node, offset)
+            if found is not None:
+                return SourcePos(self.file, found[0] + 1, found[1] + 1)
+        return SourcePos(self.file, node.line + 1, node.col + 1)
 
     def diag(
         self,
@@ -91,11 +103,80 @@ class RawDocument:
         *,
         key: bool = False,
         offset: int = 0,
-        length: int = 1,
+        length: int | None = None,
     ) -> Diagnostic:
-        """A diagnostic located at `path` of this document."""
+        """A diagnostic located at `path` of this document.
+
+        Without `length`, the caret underlines the whole key or one-line scalar at `path`.
+        """
         pos = self.pos(path, key=key, offset=offset)
+        if length is None:
+            length = self._span(tuple(path), key=key) if offset == 0 else 1
         return _diag_at(self.lines, pos, code, message, length)
+
+    def _span(self, path: PathKey, *, key: bool) -> int:
+        node = self.positions.get(path)
+        if node is None:
+            return 1
+        if key and path and node.key_line is not None:
+            return len(str(path[-1]))
+        if node.scalar and node.single_line and node.end_col is not None:
+            quotes = 2 if node.style in ("'", '"') else 0
+            return max(1, node.end_col - node.col - quotes)
+        return 1
+
+
+_ESCAPE_DIGITS = {"x": 2, "u": 4, "U": 8}
+
+
+def _locate_in_scalar(lines: Sequence[str], node: NodePos, offset: int) -> tuple[int, int] | None:
+    """The 0-based (line, col) in the source of character `offset` of a scalar's value.
+
+    A plain one-line scalar is its own value. Otherwise the value's characters are matched
+    in order against the source text of the node, skipping what YAML drops: quotes, escape
+    backslashes, a block scalar's header, indentation and folded line breaks. When the
+    source cannot be matched (an escape such as `\\t`), a one-line scalar falls back to
+    counting from its first character and a multi-line one to its start.
+    """
+    quoted = node.style in ("'", '"')
+    naive = (node.line, node.col + offset + (1 if quoted else 0))
+    if node.style is None and node.single_line:
+        return naive
+    if node.end_line is None or node.end_col is None or node.value is None:
+        return naive if node.single_line else None
+    src: list[tuple[int, int, str]] = []
+    last = min(node.end_line, len(lines) - 1)
+    for ln in range(node.line, last + 1):
+        text = lines[ln]
+        start = node.col if ln == node.line else 0
+        stop = min(node.end_col if ln == node.end_line else len(text), len(text))
+        src.extend((ln, c, text[c]) for c in range(start, stop))
+        if ln != last:
+            src.append((ln, len(text), "\n"))
+    double = node.style == '"'
+    i = 0
+    started = False
+    for k, ch in enumerate(node.value):
+        step = 1
+        while i < len(src):
+            s = src[i][2]
+            if double and s == "\\" and i + 1 < len(src) and src[i + 1][2] != "\n":
+                step = 2 + _ESCAPE_DIGITS.get(src[i + 1][2], 0)  # `\t`, `\x41`: one char
+                break
+            if s == ch or (ch in " \n" and s in " \n"):
+                break
+            if not (s in " \t\n'\"\\" or (not started and s in "|>+-0123456789")):
+                return naive if node.single_line else None
+            i += 1
+        else:
+            break
+        if k == offset:
+            return src[i][0], src[i][1]
+        started = True
+        i += step
+    if offset >= len(node.value) and src:
+        return src[-1][0], src[-1][1]
+    return naive if node.single_line else None
 
 
 def _diag_at(
@@ -151,11 +232,15 @@ def _load_file(path: Path) -> tuple[list[RawDocument], list[Diagnostic]]:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:
         before = raw[: exc.start]
+        line_start = before.rfind(b"\n") + 1
         line = before.count(b"\n") + 1
-        col = exc.start - (before.rfind(b"\n") + 1) + 1
-        msg = f"byte 0x{raw[exc.start]:02x} is not valid UTF-8"
-        return [], [Diagnostic("E002", msg, SourcePos(name, line, col))]
-    lines = tuple(text.splitlines())
+        # The column counts characters, like every other column, not bytes.
+        col = len(raw[line_start : exc.start].decode("utf-8", "replace")) + 1
+        line_end = raw.find(b"\n", exc.start)
+        shown = raw[line_start : None if line_end < 0 else line_end].decode("utf-8", "replace")
+        msg = f"byte 0x{raw[exc.start]:02x} is not valid UTF-8; save the file as UTF-8"
+        return [], [Diagnostic("E002", msg, SourcePos(name, line, col), shown.rstrip("\r"))]
+    lines = tuple(_LINE_BREAK.split(text))
     diags = list(_tab_errors(name, lines))
     if diags:
         return [], diags
@@ -188,10 +273,39 @@ def _mark_diag(name: str, lines: Sequence[str], exc: yaml.MarkedYAMLError) -> Di
     return _diag_at(lines, pos, "E004", f"{problem}{context}".strip())
 
 
+def _reader_diag(name: str, text: str, lines: Sequence[str], exc: yaml.YAMLError) -> Diagnostic:
+    """A character PyYAML's reader refuses (control characters and the like)."""
+    if isinstance(exc, yaml.reader.ReaderError) and isinstance(exc.position, int):
+        before = text[: exc.position]
+        line = len(_LINE_BREAK.findall(before)) + 1
+        last = _LINE_BREAK.split(before)[-1]
+        char = exc.character if isinstance(exc.character, str) else chr(exc.character)
+        msg = f"character U+{ord(char):04X} is not allowed in YAML: {exc.reason}"
+        return _diag_at(lines, SourcePos(name, line, len(last) + 1), "E004", msg)
+    return Diagnostic("E004", str(exc).splitlines()[0], SourcePos(name, 1, 1))
+
+
 def _event_errors(name: str, text: str, lines: Sequence[str]) -> Iterator[Diagnostic]:
-    """Anchors and aliases are refused before composing: they hide where a value comes from."""
+    """Anchors and aliases are refused before composing: they hide where a value comes from.
+
+    This pass also bounds the nesting depth, so composing and building cannot recurse
+    without limit.
+    """
+    depth = 0
     try:
         for event in yaml.parse(text, Loader=yaml.SafeLoader):
+            if isinstance(event, yaml.CollectionStartEvent):
+                depth += 1
+                if depth > MAX_DEPTH:
+                    mark = event.start_mark
+                    line, col = (mark.line + 1, mark.column + 1) if mark else (1, 1)
+                    pos = SourcePos(name, line, col)
+                    yield _diag_at(
+                        lines, pos, "E004", f"YAML is nested more than {MAX_DEPTH} levels deep"
+                    )
+                    return
+            elif isinstance(event, yaml.CollectionEndEvent):
+                depth -= 1
             anchor = getattr(event, "anchor", None)
             if isinstance(event, yaml.AliasEvent) or anchor is not None:
                 mark = event.start_mark
@@ -207,8 +321,8 @@ def _event_errors(name: str, text: str, lines: Sequence[str]) -> Iterator[Diagno
                 )
     except yaml.MarkedYAMLError as exc:
         yield _mark_diag(name, lines, exc)
-    except yaml.YAMLError as exc:  # pragma: no cover - PyYAML raises marked errors
-        yield Diagnostic("E004", str(exc), SourcePos(name, 1, 1))
+    except yaml.YAMLError as exc:  # a ReaderError: a character YAML does not allow
+        yield _reader_diag(name, text, lines, exc)
 
 
 def _compose(
@@ -228,19 +342,23 @@ def _compose(
             diags.extend(builder.diags)
             if not isinstance(data, dict) or "kind" not in data or "name" not in data:
                 pos = SourcePos(name, node.start_mark.line + 1, node.start_mark.column + 1)
-                diags.append(
-                    _diag_at(
-                        lines,
-                        pos,
-                        "E007",
-                        f"document {index + 1} must be a mapping with 'kind' and 'name'",
+                if isinstance(data, dict):
+                    missing = " and ".join(f"'{k}'" for k in ("kind", "name") if k not in data)
+                    msg = f"document {index + 1} has no {missing}"
+                else:
+                    what = "a list" if isinstance(data, list) else "a single value"
+                    msg = (
+                        f"document {index + 1} is {what}; "
+                        "it must be a mapping with 'kind' and 'name'"
                     )
-                )
+                diags.append(_diag_at(lines, pos, "E007", msg))
             elif not builder.diags:
                 docs.append(RawDocument(name, index, data, builder.positions, lines))
             index += 1
     except yaml.MarkedYAMLError as exc:
         diags.append(_mark_diag(name, lines, exc))
+    except yaml.YAMLError as exc:  # pragma: no cover - the event pass reports these first
+        diags.append(_reader_diag(name, text, lines, exc))
     finally:
         loader.dispose()
     return docs, diags
@@ -258,6 +376,7 @@ class _Builder:
 
     def build(self, node: yaml.Node, path: PathKey, key_mark: yaml.Mark | None = None) -> Any:
         start, end = node.start_mark, node.end_mark
+        scalar = isinstance(node, yaml.ScalarNode)
         style = node.style if isinstance(node, yaml.ScalarNode) else None
         self.positions[path] = NodePos(
             start.line,
@@ -266,18 +385,35 @@ class _Builder:
             start.line == end.line and style not in ("|", ">"),
             key_mark.line if key_mark else None,
             key_mark.column if key_mark else None,
+            end.line,
+            end.column,
+            scalar,
+            node.value if scalar and isinstance(node.value, str) else None,
         )
         if isinstance(node, yaml.MappingNode):
             out: dict[str, Any] = {}
             for key_node, value_node in node.value:
-                key = self.loader.construct_object(key_node, deep=True)
                 kpos = SourcePos(
                     self.name, key_node.start_mark.line + 1, key_node.start_mark.column + 1
                 )
-                if key == "<<":
+                if key_node.tag == _MERGE_TAG:
                     self.diags.append(
-                        _diag_at(self.lines, kpos, "E005", "YAML merge keys are not allowed")
+                        _diag_at(
+                            self.lines,
+                            kpos,
+                            "E005",
+                            "YAML merge keys ('<<') are not allowed; write the keys out",
+                            2,
+                        )
                     )
+                    continue
+                if not isinstance(key_node, yaml.ScalarNode):
+                    self.diags.append(
+                        _diag_at(self.lines, kpos, "E004", "mapping keys must be plain scalars")
+                    )
+                    continue
+                key = self.scalar(key_node)
+                if key is _INVALID:
                     continue
                 if not isinstance(key, str | int | float | bool):
                     self.diags.append(
@@ -294,4 +430,21 @@ class _Builder:
             return out
         if isinstance(node, yaml.SequenceNode):
             return [self.build(item, (*path, i)) for i, item in enumerate(node.value)]
-        return self.loader.construct_object(node, deep=True)
+        return self.scalar(node)
+
+    def scalar(self, node: yaml.Node) -> Any:
+        """Construct one scalar; a tag that cannot construct it (`!!int abc`) is an error."""
+        try:
+            return self.loader.construct_object(node, deep=True)
+        except yaml.MarkedYAMLError as exc:
+            mark = exc.problem_mark or node.start_mark
+            problem = exc.problem or "cannot construct this value"
+        except Exception as exc:  # PyYAML's constructors raise ValueError, KeyError, ...
+            mark = node.start_mark
+            problem = f"cannot read {node.value!r} as {node.tag} ({type(exc).__name__})"
+        pos = SourcePos(self.name, mark.line + 1, mark.column + 1)
+        self.diags.append(_diag_at(self.lines, pos, "E004", problem))
+        return _INVALID
+
+
+_INVALID: Any = object()  # a scalar that could not be constructed (already reported)

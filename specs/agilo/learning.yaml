@@ -21,6 +21,8 @@ experiences:
   abstraction: plain
   distribution: medium_curves
   selection:
+    # the first cycles barely move: their bearing is perception noise
+    where: d >= 0.1 m
     most_efficient:
       by: elapsed
       cells: {d: 0.05 m, phi: 2 deg}
@@ -35,6 +37,8 @@ experiences:
   abstraction: reflected
   distribution: medium_curves
   selection:
+    # the first cycles barely move: their bearing is perception noise
+    where: d >= 0.1 m
     most_efficient:
       by: elapsed
       cells: {d: 0.05 m, phi: 2 deg}
@@ -49,7 +53,7 @@ experiences:
   abstraction: reflected
   distribution: medium_curves_fast
   selection:
-    where: c_trans >= 0.6 m/s
+    where: c_trans >= 0.6 m/s and d >= 0.1 m
     most_efficient:
       by: elapsed
       cells: {d: 0.05 m, phi: 2 deg}

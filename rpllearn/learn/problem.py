@@ -1,0 +1,255 @@
+"""Learn a learning problem: select experiences, train the learning element, export.
+
+The result is a model artifact (weights and metadata, loaded without unpickling) and a
+generated routine module that needs only numpy, with the abstraction's reflection
+applied: a control program calls `command(inputs)` with abstract inputs and gets the
+command; the runtime calls `predict` between the generated `routine_inputs_*` and
+`routine_outputs_*` of the abstraction.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import os
+import re
+import sys
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from types import ModuleType
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from rpllearn import __version__
+from rpllearn.compiler.codegen import _pyall, header
+from rpllearn.compiler.ir import AbstractionIR, ProjectIR
+from rpllearn.compiler.pipeline import Compiled
+from rpllearn.db.store import EpisodeStore
+from rpllearn.errors import TrainError
+from rpllearn.learn import TrainedNet
+from rpllearn.learn.artifact import load_artifact, save_artifact
+from rpllearn.learn.export import render_routine_module
+from rpllearn.learn.select import selection_sql
+from rpllearn.spec.expr import emit_numpy, names_used, parse_expr
+from rpllearn.spec.units import parse_unit
+
+__all__ = [
+    "LearnedRoutine",
+    "default_models_dir",
+    "learn_problem",
+    "load_routine",
+    "select_training_set",
+]
+
+
+@dataclass(frozen=True)
+class LearnedRoutine:
+    """A learned routine on disk and what it was learned from."""
+
+    problem: str
+    artifact: Path
+    module_path: Path
+    net: TrainedNet
+    metadata: dict[str, Any]
+
+    def module(self) -> ModuleType:
+        """Import the generated routine module."""
+        name = f"rpllearn_routine_{self.problem}_{abs(hash(self.module_path)) % 10**8}"
+        spec = importlib.util.spec_from_file_location(name, self.module_path)
+        if spec is None or spec.loader is None:
+            raise TrainError(f"cannot import the routine module {self.module_path}")
+        mod = importlib.util.module_from_spec(spec)
+        sys.modules[name] = mod
+        spec.loader.exec_module(mod)
+        return mod
+
+
+def default_models_dir(ir: ProjectIR) -> Path:
+    return Path("runs") / ir.name / "models"
+
+
+def select_training_set(
+    compiled: Compiled, db: Path, problem: str
+) -> tuple[NDArray[np.float64], NDArray[np.float64], str]:
+    """The selected inputs and outputs (declared units) and the query that chose them."""
+    ir = compiled.ir
+    lp = ir.problem(problem)
+    ab = ir.experience_class(lp.experience_class).abstraction(lp.abstraction)
+    sql, params = selection_sql(ir, lp)
+    with EpisodeStore(db, ir, read_only=True) as store:
+        rows = store.arrays(sql, params)
+    n = len(rows[ab.inputs[0]]) if rows else 0
+    if n == 0:
+        raise TrainError(
+            f"no experiences selected for learning problem '{problem}' (class "
+            f"'{lp.experience_class}', distribution '{lp.distribution}') in {db}; collect them "
+            f"first: rpllearn collect <specs> -e {lp.experience_class} -d {lp.distribution}"
+        )
+    x = np.column_stack([np.asarray(rows[c], np.float64) for c in ab.inputs])
+    y = np.column_stack([np.asarray(rows[c], np.float64) for c in ab.outputs])
+    return x, y, sql
+
+
+def _reflection_source(ab: AbstractionIR) -> str:
+    """Numpy source of the routine's reflection, if its condition reads only inputs."""
+    if ab.reflect_when is None:
+        return (
+            "def reflect_mask(inputs: NDArray[np.float64]) -> NDArray[np.bool_]:\n"
+            '    """This abstraction has no reflection."""\n'
+            "    return np.zeros(inputs.shape[0], dtype=np.bool_)\n"
+        )
+    expr = parse_expr(ab.reflect_when.source)
+    used = names_used(expr)
+    if any(n not in ab.inputs for n in used):
+        return (
+            "def reflect_mask(inputs: NDArray[np.float64]) -> NDArray[np.bool_]:\n"
+            '    """The reflection condition reads more than the inputs: pass `mask`."""\n'
+            "    raise ValueError('pass the reflection mask to command()')\n"
+        )
+    env = {e.name: parse_unit(e.unit) for e in ab.elements}
+    names = {n: f"x_{n}" for n in ab.inputs}
+    body = "".join(
+        f"    x_{n} = inputs[:, {i}] * {ab.element(n).si_factor!r}\n"
+        for i, n in enumerate(ab.inputs)
+        if n in used
+    )
+    return (
+        "def reflect_mask(inputs: NDArray[np.float64]) -> NDArray[np.bool_]:\n"
+        f'    """Where the reflection holds: {ab.reflect_when.source}."""\n'
+        f"{body}"
+        f"    return np.asarray({emit_numpy(expr, env, names)}, dtype=np.bool_)\n"
+    )
+
+
+def routine_source(ir: ProjectIR, problem: str, net: TrainedNet) -> str:
+    """The generated routine module: the net (numpy only) plus the reflection wrapper."""
+    lp = ir.problem(problem)
+    ab = ir.experience_class(lp.experience_class).abstraction(lp.abstraction)
+    head = header(ir).replace("Do not edit.", f"Routine learned by '{problem}'. Do not edit.")
+    base = render_routine_module(
+        net,
+        routine_name=problem,
+        input_names=ab.inputs,
+        output_names=ab.outputs,
+        header=head,
+    )
+    neg_in = [i for i, n in enumerate(ab.inputs) if n in ab.negate]
+    neg_out = [i for i, n in enumerate(ab.outputs) if n in ab.negate]
+    wrapper = (
+        "\n\n# --- the abstraction's reflection around the net --------------------------------\n\n"
+        f"NEGATE_INPUTS: tuple[int, ...] = {tuple(neg_in)!r}\n"
+        f"NEGATE_OUTPUTS: tuple[int, ...] = {tuple(neg_out)!r}\n\n\n"
+        f"{_reflection_source(ab)}\n\n"
+        "def command(\n"
+        "    inputs: NDArray[np.float64], mask: NDArray[np.bool_] | None = None\n"
+        ") -> NDArray[np.float64]:\n"
+        '    """Abstract inputs (n, k), unreflected, declared units -> outputs (n, m)."""\n'
+        "    x = np.array(inputs, dtype=np.float64)\n"
+        "    m = reflect_mask(x) if mask is None else np.asarray(mask, dtype=np.bool_)\n"
+        "    sign = np.where(m, -1.0, 1.0)[:, None]\n"
+        "    for i in NEGATE_INPUTS:\n"
+        "        x[:, i : i + 1] *= sign\n"
+        "    y = predict(x)\n"
+        "    for i in NEGATE_OUTPUTS:\n"
+        "        y[:, i : i + 1] *= sign\n"
+        "    return y\n"
+    )
+    text = base.rstrip("\n") + "\n" + wrapper
+    match = re.search(r"__all__ = \[(.*?)\]", text, re.S)
+    if match is None:
+        raise TrainError("the routine module has no __all__")
+    names = re.findall(r'"(\w+)"', match.group(1))
+    names += ["NEGATE_INPUTS", "NEGATE_OUTPUTS", "command", "reflect_mask"]
+    text = text[: match.start()] + _pyall(names) + text[match.end() :]
+    if "NDArray" not in base.split("def ", 1)[0]:
+        text = text.replace(
+            "import numpy as np\n", "import numpy as np\nfrom numpy.typing import NDArray\n", 1
+        )
+    return text
+
+
+def learn_problem(
+    compiled: Compiled,
+    db: Path,
+    problem: str,
+    out_dir: Path | None = None,
+    progress: Callable[[int, float, float], None] | None = None,
+) -> LearnedRoutine:
+    """Train the learning element of `problem` on its selected experiences and export it."""
+    from rpllearn.learn.train import RpropParams, TrainConfig, train
+
+    ir = compiled.ir
+    lp = ir.problem(problem)
+    le = ir.element(lp.learning_element)
+    x, y, sql = select_training_set(compiled, db, problem)
+    config = TrainConfig(
+        hidden_units=le.hidden_units,
+        cycles=le.cycles,
+        activation=le.activation,  # type: ignore[arg-type]
+        learning_function=le.function,  # type: ignore[arg-type]
+        rprop=RpropParams(
+            delta0=le.delta0,
+            delta_max=le.delta_max,
+            delta_min=le.delta_min,
+            eta_minus=le.eta_minus,
+            eta_plus=le.eta_plus,
+            alpha=le.alpha,
+        ),
+        learning_rate=le.learning_rate,
+        validation_fraction=le.validation_fraction,
+        seed=le.seed,
+    )
+    net = train(x, y, config, progress=progress)
+    ab = ir.experience_class(lp.experience_class).abstraction(lp.abstraction)
+    train_mse, val_mse = net.history[-1] if net.history else (float("nan"), float("nan"))
+    metadata: dict[str, Any] = {
+        "problem": problem,
+        "rpllearn_version": __version__,
+        "spec_sha256": ir.sha256,
+        "experience_class": lp.experience_class,
+        "abstraction": lp.abstraction,
+        "distribution": lp.distribution,
+        "learning_element": le.name,
+        "inputs": list(ab.inputs),
+        "outputs": list(ab.outputs),
+        "units": {e.name: e.unit for e in ab.elements},
+        "query": sql,
+        "n_selected": int(x.shape[0]),
+        "train_mse": float(train_mse),
+        "val_mse": None if np.isnan(val_mse) else float(val_mse),
+        "cycles": le.cycles,
+    }
+    out = out_dir or default_models_dir(ir)
+    out.mkdir(parents=True, exist_ok=True)
+    artifact = out / f"{problem}.npz"
+    save_artifact(artifact, net, metadata)
+    module_path = out / f"routine_{problem}.py"
+    tmp = module_path.with_suffix(f".py.tmp{os.getpid()}")
+    tmp.write_text(routine_source(ir, problem, net), encoding="utf-8")
+    os.replace(tmp, module_path)
+    return LearnedRoutine(problem, artifact, module_path, net, metadata)
+
+
+def load_routine(compiled: Compiled, problem: str, out_dir: Path | None = None) -> LearnedRoutine:
+    """Load a learned routine; refuse one learned from other specs or a damaged file."""
+    out = out_dir or default_models_dir(compiled.ir)
+    artifact = out / f"{problem}.npz"
+    if not artifact.exists():
+        raise TrainError(
+            f"no learned routine for '{problem}' in {out}; run: rpllearn learn --problem {problem}"
+        )
+    net, metadata = load_artifact(artifact)
+    lp = compiled.ir.problem(problem)
+    ab = compiled.ir.experience_class(lp.experience_class).abstraction(lp.abstraction)
+    if metadata.get("inputs") != list(ab.inputs) or metadata.get("outputs") != list(ab.outputs):
+        raise TrainError(
+            f"{artifact} was learned for other inputs/outputs; learn '{problem}' again"
+        )
+    if metadata.get("spec_sha256") != compiled.ir.sha256:
+        raise TrainError(f"{artifact} was learned from other specs; learn '{problem}' again")
+    module_path = out / f"routine_{problem}.py"
+    if not module_path.exists():
+        module_path.write_text(routine_source(compiled.ir, problem, net), encoding="utf-8")
+    return LearnedRoutine(problem, artifact, module_path, net, metadata)

@@ -1,0 +1,3 @@
+# a list is not a spec document
+- x
+- y

@@ -1,0 +1,3 @@
+kind: Robot
+name: pioneer2
+wheel_base: 0.4 m

@@ -1,0 +1,146 @@
+"""Passive mode: the critic recovers the episodes of a recorded percept/command stream."""
+
+from __future__ import annotations
+
+import contextlib
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import duckdb
+import pytest
+
+from rpllearn.compiler.pipeline import ensure_compiled
+from rpllearn.runtime.executor import collect, collect_passive
+
+REPO = Path(__file__).resolve().parents[2]
+AGILO = REPO / "specs" / "agilo"
+RAW_COLS = "t, x, y, theta, v_trans, v_rot, c_trans, c_rot"
+TABLES = ("abstract_nav_experience__plain", "abstract_nav_experience__reflected")
+
+
+@pytest.fixture
+def work(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
+    monkeypatch.chdir(tmp_path)
+    return tmp_path
+
+
+def cli(work: Path, *args: str) -> subprocess.CompletedProcess[str]:
+    proc = subprocess.run(
+        [sys.executable, "-m", "rpllearn.cli", *args],
+        cwd=work,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert proc.returncode == 0, proc.stderr
+    return proc
+
+
+def raw_by_index(db: Path) -> list[tuple[object, ...]]:
+    """Raw steps keyed by (param_index, step): comparable across runs and databases."""
+    with contextlib.closing(duckdb.connect(str(db), read_only=True)) as con:
+        return con.execute(
+            f"SELECT e.param_index, r.step, {RAW_COLS} FROM raw_steps r "
+            "JOIN episodes e USING (episode_id) ORDER BY e.param_index, r.step"
+        ).fetchall()
+
+
+def abstract_by_index(db: Path, table: str) -> list[tuple[object, ...]]:
+    with contextlib.closing(duckdb.connect(str(db), read_only=True)) as con:
+        return con.execute(
+            f'SELECT e.param_index, a.* EXCLUDE (episode_id) FROM "{table}" a '
+            "JOIN episodes e USING (episode_id) ORDER BY e.param_index, a.step"
+        ).fetchall()
+
+
+def count(db: Path, sql: str) -> object:
+    with contextlib.closing(duckdb.connect(str(db), read_only=True)) as con:
+        row = con.execute(sql).fetchone()
+        assert row is not None
+        return row[0]
+
+
+def test_passive_mode_recovers_the_episodes_of_an_exported_log(work: Path) -> None:
+    active = work / "active.duckdb"
+    compiled = ensure_compiled([AGILO])
+    collect(compiled, active, "nav_experience", "medium_curves_fast")
+    n = count(active, "SELECT count(*) FROM episodes")
+    assert n == 369
+    spec, db_opt = str(AGILO), ["--db", str(active)]
+    cli(work, "experiences", "export", spec, *db_opt, "--out", "logs", "--format", "paper")
+    cli(work, "experiences", "export", spec, *db_opt, "--out", "logs", "--format", "jsonl")
+    paper, jsonl = work / "logs" / "experiences.log", work / "logs" / "experiences.jsonl"
+    assert paper.exists() and jsonl.exists()
+
+    passive = work / "passive.duckdb"
+    args = ["collect", spec, "-e", "nav_experience", "--passive", str(paper), "--db", str(passive)]
+    first = cli(work, *args)
+    assert "stored 369 episodes" in first.stdout
+    assert count(passive, "SELECT count(*) FROM episodes") == n
+    assert count(passive, "SELECT count(*) FROM episodes WHERE status <> 'succeeded'") == 0
+    assert count(passive, "SELECT count(*) FROM runs WHERE mode = 'passive'") == 1
+    expected = raw_by_index(active)
+    assert raw_by_index(passive) == expected  # the paper's format round-trips every float
+    for table in TABLES:
+        rows = abstract_by_index(passive, table)
+        assert len(rows) == len(expected)
+        assert rows == abstract_by_index(active, table)
+    # parameters that a recorded stream does not tell are unknown, not invented
+    assert count(passive, "SELECT count(*) FROM episodes WHERE param_rotation IS NOT NULL") == 0
+    assert count(passive, "SELECT count(*) FROM episodes WHERE param_x_s = -5.0") == n
+
+    # The same log again stores nothing new.
+    second = cli(work, *args)
+    assert "stored 0 episodes" in second.stdout
+    assert f"{n} already stored" in second.stdout
+    assert count(passive, "SELECT count(*) FROM episodes") == n
+    assert count(passive, "SELECT count(*) FROM raw_steps") == len(expected)
+
+    # JSON Lines gives the same episodes.
+    from_jsonl = work / "jsonl.duckdb"
+    report = collect_passive(compiled, from_jsonl, "nav_experience", jsonl)
+    assert report.stored == n
+    assert raw_by_index(from_jsonl) == expected
+
+
+def test_critic_segments_a_stream_without_markers_into_episodes(work: Path) -> None:
+    active = work / "active.duckdb"
+    compiled = ensure_compiled([AGILO])
+    collect(compiled, active, "nav_experience", "medium_curves_fast")
+    cli(work, "experiences", "export", str(AGILO), "--db", str(active), "--out", "logs", "-f", "paper")
+    text = (work / "logs" / "experiences.log").read_text(encoding="utf-8")
+    episodes = re.findall(r"\(start-raw-exp[^\n]*\n(.*?)\(end-raw-exp", text, re.S)
+    assert len(episodes) == 369
+    first, second = (e.splitlines() for e in episodes[:2])
+
+    def t_of(line: str) -> float:
+        match = re.search(r":T (\S+)", line)
+        assert match is not None
+        return float(match.group(1))
+
+    def shifted(line: str, dt: float) -> str:
+        return re.sub(r":T (\S+)", lambda m: f":T {float(m.group(1)) + dt!r}", line)
+
+    # One continuous stream: episode 1, the robot idling where it ended, episode 2.
+    t_end = t_of(first[-2])
+    idle = [line for k in range(1, 4) for line in (shifted(first[-2], 0.1 * k), first[-1])]
+    offset = t_end + 0.4
+    stream = first + idle + [shifted(line, offset) if "Percept" in line else line for line in second]
+    assert not any("raw-exp" in line for line in stream)
+    log = work / "stream.log"
+    log.write_text("\n".join(stream) + "\n", encoding="utf-8")
+
+    db = work / "stream.duckdb"
+    report = collect_passive(compiled, db, "nav_experience", log)
+    assert report.stored == 2
+    got = raw_by_index(db)
+    want = [r for r in raw_by_index(active) if r[0] in (0, 1)]
+    assert [r[:2] for r in got] == [r[:2] for r in want]  # the same steps of each episode
+    for g, w in zip(got, want, strict=True):
+        assert g[2] == pytest.approx(w[2], abs=1e-9)  # t, relative to the episode's start
+        assert g[3:] == w[3:]
+    assert count(db, "SELECT count(*) FROM episodes WHERE status = 'succeeded'") == 2
+    for table in TABLES:
+        assert count(db, f'SELECT count(*) FROM "{table}"') == len(want)

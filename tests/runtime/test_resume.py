@@ -1,0 +1,143 @@
+"""A collection killed with SIGKILL leaves whole shards; rerunning it completes the run.
+
+The collection runs in a real subprocess that reports the stored count after every shard;
+the test kills it once at least 100 episodes are stored, then checks the database and
+resumes it, and compares the result with an uninterrupted run table by table.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import duckdb
+import pytest
+
+REPO = Path(__file__).resolve().parents[2]
+AGILO = REPO / "specs" / "agilo"
+SHARD = 10
+LANES = 10  # one lane per parameterization of a shard: about 30 ms a shard
+TOTAL = 369  # medium_curves_fast
+
+SCRIPT = textwrap.dedent(
+    """
+    import sys
+    from pathlib import Path
+
+    from rpllearn.compiler.pipeline import ensure_compiled
+    from rpllearn.runtime.collect import CollectOptions
+    from rpllearn.runtime.executor import collect
+
+    spec, db, shard, lanes = Path(sys.argv[1]), Path(sys.argv[2]), int(sys.argv[3]), int(sys.argv[4])
+    compiled = ensure_compiled([spec])
+
+    def progress(report):
+        print(f"stored {report.stored + report.skipped}", flush=True)
+
+    report = collect(compiled, db, "nav_experience", "medium_curves_fast", shard_size=shard,
+                     options=CollectOptions(lanes=lanes), progress=progress)
+    print(f"finished {report.stored} {report.skipped}", flush=True)
+    """
+)
+
+
+def start(work: Path, db: Path) -> subprocess.Popen[str]:
+    return subprocess.Popen(
+        [sys.executable, "-c", SCRIPT, str(AGILO), str(db), str(SHARD), str(LANES)],
+        cwd=work,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+
+
+def run_to_end(work: Path, db: Path) -> str:
+    proc = start(work, db)
+    out, err = proc.communicate(timeout=120)
+    assert proc.returncode == 0, err
+    return out
+
+
+def dump(db: Path) -> dict[str, list[tuple[object, ...]]]:
+    with contextlib.closing(duckdb.connect(str(db), read_only=True)) as con:
+        names = sorted(r[0] for r in con.execute("SELECT table_name FROM duckdb_tables()").fetchall())
+        return {t: con.execute(f'SELECT * FROM "{t}" ORDER BY ALL').fetchall() for t in names}
+
+
+def test_killed_collection_keeps_whole_shards_and_resumes_to_the_uninterrupted_result(
+    tmp_path: Path,
+) -> None:
+    killed, whole = tmp_path / "killed.duckdb", tmp_path / "whole.duckdb"
+    proc = start(tmp_path, killed)
+    assert proc.stdout is not None
+    seen = 0
+    finished = False
+    try:
+        for line in proc.stdout:
+            if line.startswith("finished"):
+                finished = True
+                break
+            seen = int(line.split()[1])
+            if seen >= 100:
+                os.kill(proc.pid, signal.SIGKILL)
+                break
+    finally:
+        proc.wait(timeout=60)
+        err = proc.stderr.read() if proc.stderr else ""
+        proc.stdout.close()
+        if proc.stderr:
+            proc.stderr.close()
+    if finished or proc.returncode != -signal.SIGKILL:
+        pytest.fail(
+            f"the collection was not killed mid-run (finished={finished}, returncode="
+            f"{proc.returncode}, last stored {seen}); it ran too fast for the test: {err}"
+        )
+
+    # The database opens and holds whole shards only, each episode with all its rows.
+    with contextlib.closing(duckdb.connect(str(killed))) as con:
+        (n,) = con.execute("SELECT count(*) FROM episodes").fetchone() or (0,)
+        assert 100 <= n < TOTAL, f"kill at {seen} stored left {n} episodes"
+        assert n % SHARD == 0
+        indices = sorted(r[0] for r in con.execute("SELECT param_index FROM episodes").fetchall())
+        shards = {i // SHARD for i in indices}
+        assert len(indices) == len(shards) * SHARD  # every stored shard is complete
+        partial = con.execute(
+            """
+            SELECT e.episode_id FROM episodes e LEFT JOIN raw_steps r USING (episode_id)
+            GROUP BY e.episode_id, e.n_steps HAVING count(r.step) <> e.n_steps
+            """
+        ).fetchall()
+        assert partial == []
+        orphans = con.execute(
+            "SELECT count(*) FROM raw_steps WHERE episode_id NOT IN (SELECT episode_id FROM episodes)"
+        ).fetchone()
+        assert orphans == (0,)
+        for table in ("abstract_nav_experience__plain", "abstract_nav_experience__reflected"):
+            mismatch = con.execute(
+                f"""
+                SELECT count(*) FROM raw_steps r FULL JOIN "{table}" a USING (episode_id, step)
+                WHERE r.episode_id IS NULL OR a.episode_id IS NULL
+                """
+            ).fetchone()
+            assert mismatch == (0,), table
+
+    # Resume: the same command stores exactly the missing shards (the uninterrupted
+    # reference run goes alongside, into another file).
+    reference_run = start(tmp_path, whole)
+    out = run_to_end(tmp_path, killed)
+    assert out.splitlines()[-1] == f"finished {TOTAL - n} {n}"
+    _, err = reference_run.communicate(timeout=120)
+    assert reference_run.returncode == 0, err
+    resumed, reference = dump(killed), dump(whole)
+    assert set(resumed) == set(reference)
+    for table, rows in reference.items():
+        assert resumed[table] == rows, f"table {table} differs from the uninterrupted run"
+    assert len(resumed["episodes"]) == TOTAL
+    # and a third run of the same command adds nothing
+    out = run_to_end(tmp_path, killed)
+    assert out.splitlines()[-1] == f"finished 0 {TOTAL}"
