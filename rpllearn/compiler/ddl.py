@@ -93,7 +93,7 @@ def tables(ir: ProjectIR) -> tuple[Table, ...]:
                 Column("t", "DOUBLE", False, "time since the episode started [s]"),
                 *(Column(n, "DOUBLE", False, f"{n} [{units[n]}]") for n in ir.raw_columns),
             ),
-            ("episode_id", "step"),
+            (),  # unique by construction; an index here would slow bulk inserts fivefold
             "the percept and control signal vectors of each recorded cycle",
         ),
     ]
@@ -110,7 +110,7 @@ def tables(ir: ProjectIR) -> tuple[Table, ...]:
                             for e in ab.elements
                         ),
                     ),
-                    ("episode_id", "step"),
+                    (),  # unique by construction, as raw_steps
                     f"abstract experiences of {cls.name}, abstraction {ab.name}",
                 )
             )

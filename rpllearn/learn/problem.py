@@ -226,9 +226,7 @@ def learn_problem(
     artifact = out / f"{problem}.npz"
     save_artifact(artifact, net, metadata)
     module_path = out / f"routine_{problem}.py"
-    tmp = module_path.with_suffix(f".py.tmp{os.getpid()}")
-    tmp.write_text(routine_source(ir, problem, net), encoding="utf-8")
-    os.replace(tmp, module_path)
+    _write_atomic(module_path, routine_source(ir, problem, net))
     return LearnedRoutine(problem, artifact, module_path, net, metadata)
 
 
@@ -250,6 +248,19 @@ def load_routine(compiled: Compiled, problem: str, out_dir: Path | None = None) 
     if metadata.get("spec_sha256") != compiled.ir.sha256:
         raise TrainError(f"{artifact} was learned from other specs; learn '{problem}' again")
     module_path = out / f"routine_{problem}.py"
+    expected = routine_source(compiled.ir, problem, net)
     if not module_path.exists():
-        module_path.write_text(routine_source(compiled.ir, problem, net), encoding="utf-8")
+        _write_atomic(module_path, expected)
+    elif module_path.read_text(encoding="utf-8") != expected:
+        # The artifact is checked by its digest; the routine that runs must be its export.
+        raise TrainError(
+            f"{module_path} does not match {artifact} (edited, or from another learning run); "
+            f"delete it to regenerate it from the artifact, or learn '{problem}' again"
+        )
     return LearnedRoutine(problem, artifact, module_path, net, metadata)
+
+
+def _write_atomic(path: Path, text: str) -> None:
+    tmp = path.with_suffix(f".py.tmp{os.getpid()}")
+    tmp.write_text(text, encoding="utf-8")
+    os.replace(tmp, path)

@@ -39,9 +39,13 @@ def _q(name: str) -> str:
 
 
 def _num(value: float) -> str:
+    """A DOUBLE literal: DuckDB reads `0.1` as a DECIMAL (exact decimal arithmetic, which
+    differs from the float64 the features were computed in and overflows in products);
+    `0.1e0` is a DOUBLE, parsed to the same float64 `repr` round-trips."""
     if not math.isfinite(value):
         raise CompileError(f"non-finite constant {value} in a selection")
-    return repr(float(value))
+    text = repr(float(value))
+    return text if "e" in text else text + "e0"
 
 
 def expr_to_sql(expr: Expr, columns: Mapping[str, str]) -> str:
@@ -56,7 +60,8 @@ def expr_to_sql(expr: Expr, columns: Mapping[str, str]) -> str:
                 raise CompileError(f"'{e.id}' is not a column of the selection")
             return columns[e.id]
         if isinstance(e, Unary):
-            return f"({e.op}{go(e.operand)})"
+            # The space keeps "-" from joining an operand's leading "-" into a "--" comment.
+            return f"({e.op} {go(e.operand)})"
         if isinstance(e, Binary):
             if e.op == "**":
                 return f"power({go(e.left)}, {go(e.right)})"

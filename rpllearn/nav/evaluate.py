@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import json
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -80,14 +80,29 @@ def _zero_commands(binding: Binding, n: int) -> dict[str, FloatArray]:
     return {v: np.zeros(n) for v in binding.commanded}
 
 
-def learned_approach(compiled: Compiled, routine: LearnedRoutine) -> Approach:
+def learned_approach(
+    compiled: Compiled, routine: LearnedRoutine, goals: Mapping[str, FloatArray] | None = None
+) -> Approach:
     """An approach routine from a learned one: the abstraction's inverse around the net.
 
     The routine's inputs are the features of the abstraction evaluated as if an experience
-    had started at the robot's pose and reached the target; its outputs are commands.
+    had started at the robot's pose and reached the goal: the current state with the
+    learned control task's goal variables set. A goal variable of role x or y is the
+    approach's target point; any other (e.g. a heading) comes from `goals`, which maps
+    simulator roles to per-lane SI values.
     """
     ir = compiled.ir
     lp = ir.problem(routine.problem)
+    role_of = {v.name: v.role for v in ir.variables}
+    goal_vars: list[tuple[str, str]] = []
+    for g in ir.task(lp.control_task).goal:
+        role = str(role_of[g.binds])
+        if role not in ("x", "y") and (goals is None or role not in goals):
+            raise TrainError(
+                f"goal '{g.name}' of '{lp.control_task}' binds '{g.binds}', which this "
+                "evaluation cannot set"
+            )
+        goal_vars.append((g.binds, role))
     ab = ir.experience_class(lp.experience_class).abstraction(lp.abstraction)
     exp = compiled.module(f"experience_{lp.experience_class}")
     state_mod = compiled.module("state")
@@ -105,8 +120,14 @@ def learned_approach(compiled: Compiled, routine: LearnedRoutine) -> Approach:
         commands = _zero_commands(binding, n)
         now = binding.state(percept, commands)
         values = {v.name: getattr(now, v.name) for v in ir.variables}
-        values[binding.pose_var["x"]] = tx
-        values[binding.pose_var["y"]] = ty
+        for var, role in goal_vars:
+            if role == "x":
+                values[var] = tx
+            elif role == "y":
+                values[var] = ty
+            else:
+                assert goals is not None  # checked above
+                values[var] = goals[role]
         goal = state_mod.state_from_mapping(values)
         x, mask = inputs_fn(now, goal)
         outputs = outputs_fn(predict(x), mask)
@@ -159,21 +180,29 @@ def _parent_task(ir: ProjectIR, task: str) -> ControlTaskIR | None:
     return None
 
 
-def _routines(
-    compiled: Compiled, problems: Sequence[str], models_dir: Path | None, baseline: bool
-) -> tuple[str, dict[str, Approach]]:
-    ir = compiled.ir
-    tasks = {ir.problem(p).control_task for p in problems}
+def _learned_task(compiled: Compiled, problems: Sequence[str]) -> str:
+    tasks = {compiled.ir.problem(p).control_task for p in problems}
     if len(tasks) != 1:
         raise TrainError(f"the problems learn different control tasks ({', '.join(sorted(tasks))})")
-    task = tasks.pop()
+    return tasks.pop()
+
+
+def _routines(
+    compiled: Compiled,
+    problems: Sequence[str],
+    models_dir: Path | None,
+    baseline: bool,
+    goals: Mapping[str, FloatArray] | None = None,
+) -> tuple[str, dict[str, Approach]]:
+    ir = compiled.ir
+    task = _learned_task(compiled, problems)
     approaches: dict[str, Approach] = {}
     if baseline:
         for r in ir.task(task).routines:
             if r.programmed is not None and r.programmed in PROGRAMMED:
                 approaches[r.name] = PROGRAMMED[r.programmed]()
     for p in problems:
-        approaches[p] = learned_approach(compiled, load_routine(compiled, p, models_dir))
+        approaches[p] = learned_approach(compiled, load_routine(compiled, p, models_dir), goals)
     return task, approaches
 
 
@@ -194,14 +223,18 @@ def evaluate(
     from rpllearn.nav.plots import plot_accuracy_time, plot_trajectories
 
     ir = compiled.ir
-    task, approaches = _routines(compiled, problems, models_dir, baseline)
-    parent = _parent_task(ir, task)
+    parent = _parent_task(ir, _learned_task(compiled, problems))
     params = pioneer_params(ir)
     rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(1,)))
     tasks = random_tasks(n_tasks, rng, params.field_x, params.field_y)
     max_steps = round(max_time / params.control_cycle)
-    eval_task = parent.name if parent is not None else task
     goals = {"x": tasks.goal[:, 0], "y": tasks.goal[:, 1], "theta": tasks.goal[:, 2]}
+    # Run directly, a learned routine is told the whole goal (a heading, say); under the
+    # Bezier navigation it is told only the intermediate target point.
+    task, approaches = _routines(
+        compiled, problems, models_dir, baseline, goals if parent is None else None
+    )
+    eval_task = parent.name if parent is not None else task
     conditions = spec_conditions(compiled, eval_task, goals)
     report = EvalReport(eval_task, "bezier" if parent else "direct", n_tasks, seed)
     results: dict[str, NavResult] = {}

@@ -70,17 +70,16 @@ class EpisodeBatch:
 class _Lanes:
     """Per-lane bookkeeping of the performance element and the monitor."""
 
-    def __init__(self, n: int, n_cols: int, max_steps: int) -> None:
+    def __init__(self, n: int) -> None:
         self.param = np.full(n, -1, np.int64)  # index into the distribution, -1 idle
         self.attempt = np.zeros(n, np.int64)
+        self.attempt_id = np.full(n, -1, np.int64)  # unique per (re)start within the shard
         self.phase = np.full(n, IDLE, np.int8)
         self.step = np.zeros(n, np.int64)  # plan leaf pointer
         self.wait_until = np.full(n, np.nan)
         self.t_start = np.zeros(n)
         self.setup_cycles = np.zeros(n, np.int64)
-        self.ptr = np.zeros(n, np.int64)
-        self.buf = np.empty((n, max_steps, n_cols))  # (lanes, steps, t + raw columns), SI
-        self.s0: dict[str, FloatArray] = {}
+        self.ptr = np.zeros(n, np.int64)  # cycles recorded by the current attempt
 
 
 def _leaves(step: Any) -> list[Any]:
@@ -112,7 +111,8 @@ def collect_shard(
         if leaf.op == "go_to" and leaf.via != "teleport":
             raise SimError(f"go_to via '{leaf.via}' is not supported by the simulator runtime")
     raw_cols = list(ir.raw_columns)
-    lanes = _Lanes(n_lanes, 1 + len(raw_cols), options.max_episode_steps)
+    lanes = _Lanes(n_lanes)
+    attempts_started = 0
     lane_params = {n: np.zeros(n_lanes) for n in names}
     commands = {v: np.zeros(n_lanes) for v in binding.commanded}
     out = _Collector(ir, experience_class, names, raw_cols)
@@ -132,6 +132,9 @@ def collect_shard(
         _restart(take)
 
     def _restart(idx: NDArray[np.int64]) -> None:
+        nonlocal attempts_started
+        lanes.attempt_id[idx] = attempts_started + np.arange(len(idx))
+        attempts_started += len(idx)
         m = np.zeros(n_lanes, np.bool_)
         m[idx] = True
         lanes.phase[idx] = SETUP
@@ -147,16 +150,16 @@ def collect_shard(
     def finish(
         mask: BoolArray, status: str, failure: str | None, informative: BoolArray | None
     ) -> None:
-        for lane in np.flatnonzero(mask):
-            n = int(lanes.ptr[lane])
+        idx = np.flatnonzero(mask)
+        if len(idx):
             out.add(
-                int(lanes.param[lane]),
-                {k: float(lane_params[k][lane]) for k in names},
+                lanes.attempt_id[idx],
+                lanes.param[idx],
+                {k: lane_params[k][idx] for k in names},
                 status,
                 failure,
-                int(lanes.attempt[lane]),
-                bool(informative[lane]) if informative is not None else False,
-                lanes.buf[lane, :n].copy(),
+                lanes.attempt[idx],
+                informative[idx] if informative is not None else np.zeros(len(idx), np.bool_),
             )
         lanes.phase[mask] = IDLE
         lanes.param[mask] = -1
@@ -250,7 +253,7 @@ def collect_shard(
             row[:, 0] = t[idx] - lanes.t_start[idx]
             for j, col in enumerate(raw_cols):
                 row[:, 1 + j] = getattr(s, col)[idx]
-            lanes.buf[idx, lanes.ptr[idx]] = row
+            out.record(lanes.attempt_id[idx], row)
             lanes.ptr[idx] += 1
         ended = rec & exp.end(s, params, t, t_start)
         plan_done = rec & ~ended & (lanes.step >= len(leaves)) & (leaves[-1].op == "wait")
@@ -275,7 +278,11 @@ def collect_shard(
 
 
 class _Collector:
-    """Accumulates finished episodes, then lays them out column-wise in declared units."""
+    """Accumulates recorded cycles and finished episodes, then lays them out column-wise.
+
+    Recording appends one block of rows per cycle, keyed by the lane's attempt id; a
+    finished episode names its attempt. Rows of restarted attempts are dropped at the end.
+    """
 
     def __init__(
         self, ir: ProjectIR, experience_class: str, params: list[str], raw_cols: list[str]
@@ -284,55 +291,91 @@ class _Collector:
         self.experience_class = experience_class
         self.params = params
         self.raw_cols = raw_cols
-        self.rows: list[tuple[int, dict[str, float], str, str | None, int, bool, FloatArray]] = []
+        self.rec_ids: list[NDArray[np.int64]] = []
+        self.rec_rows: list[FloatArray] = []
+        self.ep: dict[str, list[Any]] = {
+            k: [] for k in ("attempt_id", "param", "attempts", "informative", "status", "failure")
+        }
+        self.ep_params: dict[str, list[FloatArray]] = {n: [] for n in params}
+        self.count = 0
         self.robot_steps = 0
 
-    @property
-    def count(self) -> int:
-        return len(self.rows)
+    def record(self, attempt_ids: NDArray[np.int64], rows: FloatArray) -> None:
+        self.rec_ids.append(attempt_ids.copy())
+        self.rec_rows.append(rows)
 
     def add(
         self,
-        param_index: int,
-        params: dict[str, float],
+        attempt_ids: NDArray[np.int64],
+        param_index: NDArray[np.int64],
+        params: dict[str, FloatArray],
         status: str,
         failure: str | None,
-        attempts: int,
-        informative: bool,
-        steps: FloatArray,
+        attempts: NDArray[np.int64],
+        informative: BoolArray,
     ) -> None:
-        self.rows.append((param_index, params, status, failure, attempts, informative, steps))
+        n = len(attempt_ids)
+        self.ep["attempt_id"].append(attempt_ids.copy())
+        self.ep["param"].append(param_index.copy())
+        self.ep["attempts"].append(attempts.copy())
+        self.ep["informative"].append(
+            np.asarray(informative, np.bool_) & (status == STATUS_SUCCEEDED)
+        )
+        self.ep["status"].extend([status] * n)
+        self.ep["failure"].extend([failure] * n)
+        for k, v in params.items():
+            self.ep_params[k].append(v.copy())
+        self.count += n
 
     def batch(self) -> EpisodeBatch:
-        rows = sorted(self.rows, key=lambda r: r[0])  # storage order: the distribution's
         cls = self.ir.experience_class(self.experience_class)
         dist_params = {
             p.name: p for d in self.ir.distributions if d.of == cls.parameters for p in d.parameters
         }
         factors = {v.name: v.si_factor for v in self.ir.variables}
+
+        def cat(parts: list[Any], dtype: Any) -> NDArray[Any]:
+            return np.concatenate(parts).astype(dtype) if parts else np.empty(0, dtype)
+
+        attempt = cat(self.ep["attempt_id"], np.int64)
+        param = cat(self.ep["param"], np.int64)
+        order = np.argsort(param, kind="stable")  # storage order: the distribution's
+        attempt, param = attempt[order], param[order]
+        ids = cat(self.rec_ids, np.int64)
+        n_cols = 1 + len(self.raw_cols)
+        rows = np.concatenate(self.rec_rows) if self.rec_rows else np.empty((0, n_cols))
+        # Episode row of every recorded cycle (-1 for cycles of restarted attempts).
+        lookup = np.full(max(int(ids.max(initial=-1)), int(attempt.max(initial=-1))) + 1, -1)
+        lookup[attempt] = np.arange(len(attempt))
+        episode = lookup[ids] if len(ids) else np.empty(0, np.int64)
+        keep = episode >= 0
+        by_episode = np.argsort(episode[keep], kind="stable")  # cycles stay in time order
+        episode = episode[keep][by_episode]
+        rows = rows[keep][by_episode]
+        lengths = np.bincount(episode, minlength=len(attempt))
+        starts = np.cumsum(lengths) - lengths
+        step = np.arange(len(episode), dtype=np.int64) - np.repeat(starts, lengths)
+        last = np.where(lengths > 0, starts + lengths - 1, 0)
+        duration = np.where(lengths > 0, rows[last, 0] if len(rows) else 0.0, 0.0)
+        status = [self.ep["status"][i] for i in order]
         episodes: dict[str, Any] = {
-            "param_index": np.array([r[0] for r in rows], np.int64),
+            "param_index": param,
             **{
-                f"param_{n}": np.array([r[1][n] / dist_params[n].si_factor for r in rows])
+                f"param_{n}": cat(self.ep_params[n], np.float64)[order] / dist_params[n].si_factor
                 for n in self.params
             },
-            "status": [r[2] for r in rows],
-            "failure": [r[3] for r in rows],
-            "attempts": np.array([r[4] for r in rows], np.int32),
-            "informative": np.array([r[5] and r[2] == STATUS_SUCCEEDED for r in rows], np.bool_),
-            "n_steps": np.array([len(r[6]) for r in rows], np.int32),
-            "duration": np.array([float(r[6][-1, 0]) if len(r[6]) else 0.0 for r in rows]),
+            "status": status,
+            "failure": [self.ep["failure"][i] for i in order],
+            "attempts": cat(self.ep["attempts"], np.int32)[order],
+            "informative": cat(self.ep["informative"], np.bool_)[order],
+            "n_steps": lengths.astype(np.int32),
+            "duration": np.asarray(duration, np.float64),
         }
-        steps = [r[6] for r in rows]
-        lengths = np.array([len(x) for x in steps], np.int64)
-        stacked = np.concatenate(steps) if steps else np.empty((0, 1 + len(self.raw_cols)))
         raw: dict[str, Any] = {
-            "episode": np.repeat(np.arange(len(rows), dtype=np.int64), lengths),
-            "step": np.concatenate([np.arange(n, dtype=np.int32) for n in lengths])
-            if len(rows)
-            else np.empty(0, np.int32),
-            "t": stacked[:, 0],
-            **{c: stacked[:, 1 + j] / factors[c] for j, c in enumerate(self.raw_cols)},
+            "episode": episode.astype(np.int64),
+            "step": step.astype(np.int32),
+            "t": rows[:, 0],
+            **{c: rows[:, 1 + j] / factors[c] for j, c in enumerate(self.raw_cols)},
         }
         return EpisodeBatch(self.experience_class, episodes, raw, {}, self.robot_steps)
 

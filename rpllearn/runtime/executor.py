@@ -5,6 +5,7 @@ from __future__ import annotations
 import time
 from collections import Counter
 from collections.abc import Callable, Iterable, Sequence
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -50,8 +51,9 @@ def pending_shards(
             todo.append(sh)
         elif have != sh.size:
             raise StorageError(
-                f"run {key} has shard {sh.index} only partly stored ({have} of {sh.size}); "
-                f"resume with the --shard-size the run started with"
+                f"run {key} has shard {sh.index} only partly stored ({have} of {sh.size}): "
+                f"resume with the --shard-size the run started with; if episodes of the run "
+                f"were deleted, delete the whole run (--run '{key}') to collect it again"
             )
     return todo, len(done)
 
@@ -102,12 +104,26 @@ def collect(
             raise StorageError(f"unknown executor '{executor}' (local or ray)")
         if progress is not None:
             progress(report)
-        for batch in batches:
-            stored = store.write_batch(key, ordinal, batch)
-            _account(report, batch, stored)
-            report.seconds = time.perf_counter() - start
-            if progress is not None:
-                progress(report)
+        # One writer thread: shard k is stored while shard k+1 is simulated (numpy and
+        # DuckDB release the GIL for their bulk work). Writes stay in shard order.
+        with ThreadPoolExecutor(max_workers=1, thread_name_prefix="rpllearn-writer") as writer:
+            pending: tuple[Future[int], EpisodeBatch] | None = None
+
+            def settle() -> None:
+                nonlocal pending
+                if pending is None:
+                    return
+                future, done = pending
+                pending = None
+                _account(report, done, future.result())
+                report.seconds = time.perf_counter() - start
+                if progress is not None:
+                    progress(report)
+
+            for batch in batches:
+                settle()
+                pending = (writer.submit(store.write_batch, key, ordinal, batch), batch)
+            settle()
         report.seconds = time.perf_counter() - start
     return report
 

@@ -1103,7 +1103,9 @@ class _Checker:
                         f"'{ab.name}' gives {got}",
                         ("learning_element",),
                     )
-        features = self.features.get(cls.model.feature_language, {})
+        if cls.model.feature_language not in self.features:
+            return  # the class's unresolved feature language is reported already
+        features = self.features[cls.model.feature_language]
         elements = [*ab.inputs, *ab.outputs, *ab.keep]
         eunits = {e: features.get(e, self.units.get(e)) for e in elements}
         env = {k: v for k, v in eunits.items() if v is not None}

@@ -77,7 +77,9 @@ def test_agilo_units_in_comments(packages: dict[str, Compiled]) -> None:
 
 
 def test_primary_keys_are_enforced(packages: dict[str, Compiled]) -> None:
+    # Episodes are keyed; their steps are unique by construction (no index: bulk inserts).
     con = _db(packages["spin_skill"])
-    con.execute("INSERT INTO raw_steps VALUES (1, 0, 0.0, 1, 2, 3, 4, 5, 6, 7)")
+    row = "(1, 'run', 'spin_experience', 0, 0, 0, 0, 1, 1, 'succeeded', NULL, 1, true, 3, 0.2)"
+    con.execute(f"INSERT INTO episodes VALUES {row}")
     with pytest.raises(duckdb.ConstraintException):
-        con.execute("INSERT INTO raw_steps VALUES (1, 0, 0.1, 1, 2, 3, 4, 5, 6, 7)")
+        con.execute(f"INSERT INTO episodes VALUES {row}")

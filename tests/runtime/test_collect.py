@@ -38,6 +38,15 @@ values:
 """
 
 
+# A restart failure placed before agilo's own, hit one second into every attempt.
+SLIPPED = """\
+  failures:
+    - name: slipped
+      when: "t - t_start > 1 s"
+      handler: restart
+"""
+
+
 @pytest.fixture
 def work(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
     """A fresh working directory for the test (compiled packages land under it)."""
@@ -76,8 +85,7 @@ def dump(db: Path) -> dict[str, list[tuple[object, ...]]]:
     """Every table of a database, rows in a total order."""
     with contextlib.closing(duckdb.connect(str(db), read_only=True)) as con:
         return {
-            t: con.execute(f'SELECT * FROM "{t}" ORDER BY ALL').fetchall()
-            for t in table_names(con)
+            t: con.execute(f'SELECT * FROM "{t}" ORDER BY ALL').fetchall() for t in table_names(con)
         }
 
 
@@ -136,9 +144,7 @@ def test_agilo_medium_curves_stores_every_parameterization_with_raw_and_abstract
         grid = con.execute(
             "SELECT round(param_rotation, 9), round(param_translation, 9) FROM episodes"
         ).fetchall()
-        expected = [
-            (float(r), round(0.2 + 0.05 * k, 9)) for r in range(20, 61) for k in range(17)
-        ]
+        expected = [(float(r), round(0.2 + 0.05 * k, 9)) for r in range(20, 61) for k in range(17)]
         assert sorted(grid) == sorted(expected)
         assert con.execute("SELECT count(DISTINCT param_index) FROM episodes").fetchone() == (697,)
 
@@ -168,10 +174,8 @@ def test_spin_skill_spins_stores_its_90_episodes(work: Path) -> None:
     _, report = run(SPIN, db, "spin_experience", "spins")
     assert report.stored == 90
     with reading(db) as con:
-        assert con.execute("SELECT count(*), count(DISTINCT param_index) FROM episodes").fetchone() == (
-            90,
-            90,
-        )
+        sql = "SELECT count(*), count(DISTINCT param_index) FROM episodes"
+        assert con.execute(sql).fetchone() == (90, 90)
         assert con.execute(
             "SELECT count(*) FROM episodes WHERE status = 'succeeded' AND informative"
         ).fetchone() == (90,)
@@ -238,14 +242,14 @@ def test_non_finite_drive_command_fails_its_episodes_and_never_stores_nan(work: 
             if not cols:
                 continue
             cond = " OR ".join(f'NOT isfinite("{c}")' for c in cols)
-            assert con.execute(f'SELECT count(*) FROM "{table}" WHERE {cond}').fetchone() == (
-                0,
-            ), f"non-finite value in {table}"
-        assert con.execute("SELECT count(*) FROM abstract_spin_experience__by_turn").fetchone()[
-            0
-        ] == con.execute(
+            bad = con.execute(f'SELECT count(*) FROM "{table}" WHERE {cond}').fetchone()
+            assert bad == (0,), f"non-finite value in {table}"
+        abstract = con.execute("SELECT count(*) FROM abstract_spin_experience__by_turn").fetchone()
+        succeeded = con.execute(
             "SELECT sum(n_steps) FROM episodes WHERE status = 'succeeded'"
-        ).fetchone()[0]
+        ).fetchone()
+        assert abstract is not None and succeeded is not None
+        assert abstract[0] == succeeded[0] > 0
 
 
 def test_restart_handler_retries_with_a_perturbed_start_then_fails(work: Path) -> None:
@@ -254,7 +258,7 @@ def test_restart_handler_retries_with_a_perturbed_start_then_fails(work: Path) -
     edit(
         spec / "experience.yaml",
         "  failures:\n",
-        '  failures:\n    - name: slipped\n      when: "t - t_start > 1 s"\n      handler: restart\n',
+        SLIPPED,
     )
     db = work / "slip.duckdb"
     _, report = run(spec, db, "nav_experience", "tiny")
@@ -269,9 +273,11 @@ def test_restart_handler_retries_with_a_perturbed_start_then_fails(work: Path) -
         for *_, x_s, y_s, eid in rows:
             # the stored start is the last attempt's, perturbed (sd 0.1 m) away from (-5, -2.5)
             assert (x_s, y_s) != (-5.0, -2.5)
-            x0, y0 = con.execute(
+            start = con.execute(
                 "SELECT x, y FROM raw_steps WHERE episode_id = ? AND step = 0", [eid]
             ).fetchone()
+            assert start is not None
+            x0, y0 = start
             assert math.hypot(x0 - x_s, y0 - y_s) < 0.05  # it started where it was put
         # the recording of the last attempt is kept, ending before the failing cycle
         durations = con.execute("SELECT n_steps, duration FROM episodes").fetchall()

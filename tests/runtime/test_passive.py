@@ -109,7 +109,7 @@ def test_critic_segments_a_stream_without_markers_into_episodes(work: Path) -> N
     active = work / "active.duckdb"
     compiled = ensure_compiled([AGILO])
     collect(compiled, active, "nav_experience", "medium_curves_fast")
-    cli(work, "experiences", "export", str(AGILO), "--db", str(active), "--out", "logs", "-f", "paper")
+    cli(work, "experiences", "export", str(AGILO), "--db", str(active), "-o", "logs", "-f", "paper")
     text = (work / "logs" / "experiences.log").read_text(encoding="utf-8")
     episodes = re.findall(r"\(start-raw-exp[^\n]*\n(.*?)\(end-raw-exp", text, re.S)
     assert len(episodes) == 369
@@ -127,7 +127,8 @@ def test_critic_segments_a_stream_without_markers_into_episodes(work: Path) -> N
     t_end = t_of(first[-2])
     idle = [line for k in range(1, 4) for line in (shifted(first[-2], 0.1 * k), first[-1])]
     offset = t_end + 0.4
-    stream = first + idle + [shifted(line, offset) if "Percept" in line else line for line in second]
+    later = [shifted(line, offset) if "Percept" in line else line for line in second]
+    stream = first + idle + later
     assert not any("raw-exp" in line for line in stream)
     log = work / "stream.log"
     log.write_text("\n".join(stream) + "\n", encoding="utf-8")

@@ -33,7 +33,8 @@ SCRIPT = textwrap.dedent(
     from rpllearn.runtime.collect import CollectOptions
     from rpllearn.runtime.executor import collect
 
-    spec, db, shard, lanes = Path(sys.argv[1]), Path(sys.argv[2]), int(sys.argv[3]), int(sys.argv[4])
+    spec, db = Path(sys.argv[1]), Path(sys.argv[2])
+    shard, lanes = int(sys.argv[3]), int(sys.argv[4])
     compiled = ensure_compiled([spec])
 
     def progress(report):
@@ -65,7 +66,9 @@ def run_to_end(work: Path, db: Path) -> str:
 
 def dump(db: Path) -> dict[str, list[tuple[object, ...]]]:
     with contextlib.closing(duckdb.connect(str(db), read_only=True)) as con:
-        names = sorted(r[0] for r in con.execute("SELECT table_name FROM duckdb_tables()").fetchall())
+        names = sorted(
+            r[0] for r in con.execute("SELECT table_name FROM duckdb_tables()").fetchall()
+        )
         return {t: con.execute(f'SELECT * FROM "{t}" ORDER BY ALL').fetchall() for t in names}
 
 
@@ -114,7 +117,8 @@ def test_killed_collection_keeps_whole_shards_and_resumes_to_the_uninterrupted_r
         ).fetchall()
         assert partial == []
         orphans = con.execute(
-            "SELECT count(*) FROM raw_steps WHERE episode_id NOT IN (SELECT episode_id FROM episodes)"
+            "SELECT count(*) FROM raw_steps "
+            "WHERE episode_id NOT IN (SELECT episode_id FROM episodes)"
         ).fetchone()
         assert orphans == (0,)
         for table in ("abstract_nav_experience__plain", "abstract_nav_experience__reflected"):

@@ -63,8 +63,7 @@ CREATE TABLE IF NOT EXISTS "raw_steps" (
     "v_trans" DOUBLE NOT NULL,
     "v_rot" DOUBLE NOT NULL,
     "c_trans" DOUBLE NOT NULL,
-    "c_rot" DOUBLE NOT NULL,
-    PRIMARY KEY ("episode_id", "step")
+    "c_rot" DOUBLE NOT NULL
 );
 COMMENT ON TABLE "raw_steps" IS 'the percept and control signal vectors of each recorded cycle';
 COMMENT ON COLUMN "raw_steps"."t" IS 'time since the episode started [s]';
@@ -84,8 +83,7 @@ CREATE TABLE IF NOT EXISTS "abstract_nav_experience__plain" (
     "c_trans" DOUBLE NOT NULL,
     "c_rot" DOUBLE NOT NULL,
     "elapsed" DOUBLE NOT NULL,
-    "dtheta" DOUBLE NOT NULL,
-    PRIMARY KEY ("episode_id", "step")
+    "dtheta" DOUBLE NOT NULL
 );
 COMMENT ON TABLE "abstract_nav_experience__plain" IS 'abstract experiences of nav_experience, abstraction plain';
 COMMENT ON COLUMN "abstract_nav_experience__plain"."d" IS 'd [m]';
@@ -103,8 +101,7 @@ CREATE TABLE IF NOT EXISTS "abstract_nav_experience__reflected" (
     "c_trans" DOUBLE NOT NULL,
     "c_rot" DOUBLE NOT NULL,
     "elapsed" DOUBLE NOT NULL,
-    "dtheta" DOUBLE NOT NULL,
-    PRIMARY KEY ("episode_id", "step")
+    "dtheta" DOUBLE NOT NULL
 );
 COMMENT ON TABLE "abstract_nav_experience__reflected" IS 'abstract experiences of nav_experience, abstraction reflected';
 COMMENT ON COLUMN "abstract_nav_experience__reflected"."d" IS 'd [m]';

@@ -64,8 +64,7 @@ CREATE TABLE IF NOT EXISTS "raw_steps" (
     "w" DOUBLE NOT NULL,
     "ball_x" DOUBLE NOT NULL,
     "cv" DOUBLE NOT NULL,
-    "cw" DOUBLE NOT NULL,
-    PRIMARY KEY ("episode_id", "step")
+    "cw" DOUBLE NOT NULL
 );
 COMMENT ON TABLE "raw_steps" IS 'the percept and control signal vectors of each recorded cycle';
 COMMENT ON COLUMN "raw_steps"."t" IS 'time since the episode started [s]';
@@ -86,8 +85,7 @@ CREATE TABLE IF NOT EXISTS "abstract_sink_experience__tuple_only" (
     "v" DOUBLE NOT NULL,
     "speed_ratio" DOUBLE NOT NULL,
     "shaped" DOUBLE NOT NULL,
-    "near" DOUBLE NOT NULL,
-    PRIMARY KEY ("episode_id", "step")
+    "near" DOUBLE NOT NULL
 );
 COMMENT ON TABLE "abstract_sink_experience__tuple_only" IS 'abstract experiences of sink_experience, abstraction tuple_only';
 COMMENT ON COLUMN "abstract_sink_experience__tuple_only"."dist" IS 'dist [m]';
@@ -107,8 +105,7 @@ CREATE TABLE IF NOT EXISTS "abstract_sink_experience__mirrored" (
     "cw" DOUBLE NOT NULL,
     "elapsed" DOUBLE NOT NULL,
     "heading_change" DOUBLE NOT NULL,
-    "dx" DOUBLE NOT NULL,
-    PRIMARY KEY ("episode_id", "step")
+    "dx" DOUBLE NOT NULL
 );
 COMMENT ON TABLE "abstract_sink_experience__mirrored" IS 'abstract experiences of sink_experience, abstraction mirrored';
 COMMENT ON COLUMN "abstract_sink_experience__mirrored"."dist" IS 'dist [m]';

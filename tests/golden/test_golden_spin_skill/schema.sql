@@ -61,8 +61,7 @@ CREATE TABLE IF NOT EXISTS "raw_steps" (
     "speed" DOUBLE NOT NULL,
     "turn_rate" DOUBLE NOT NULL,
     "cmd_speed" DOUBLE NOT NULL,
-    "cmd_turn" DOUBLE NOT NULL,
-    PRIMARY KEY ("episode_id", "step")
+    "cmd_turn" DOUBLE NOT NULL
 );
 COMMENT ON TABLE "raw_steps" IS 'the percept and control signal vectors of each recorded cycle';
 COMMENT ON COLUMN "raw_steps"."t" IS 'time since the episode started [s]';
@@ -80,8 +79,7 @@ CREATE TABLE IF NOT EXISTS "abstract_spin_experience__by_turn" (
     "turned" DOUBLE NOT NULL,
     "cmd_turn" DOUBLE NOT NULL,
     "duration" DOUBLE NOT NULL,
-    "drift" DOUBLE NOT NULL,
-    PRIMARY KEY ("episode_id", "step")
+    "drift" DOUBLE NOT NULL
 );
 COMMENT ON TABLE "abstract_spin_experience__by_turn" IS 'abstract experiences of spin_experience, abstraction by_turn';
 COMMENT ON COLUMN "abstract_spin_experience__by_turn"."turned" IS 'turned [rad]';
@@ -94,8 +92,7 @@ CREATE TABLE IF NOT EXISTS "abstract_spin_experience__mirrored" (
     "step" INTEGER NOT NULL,
     "turned" DOUBLE NOT NULL,
     "cmd_turn" DOUBLE NOT NULL,
-    "duration" DOUBLE NOT NULL,
-    PRIMARY KEY ("episode_id", "step")
+    "duration" DOUBLE NOT NULL
 );
 COMMENT ON TABLE "abstract_spin_experience__mirrored" IS 'abstract experiences of spin_experience, abstraction mirrored';
 COMMENT ON COLUMN "abstract_spin_experience__mirrored"."turned" IS 'turned [rad]';

@@ -1,0 +1,139 @@
+"""End-to-end collection throughput: ``python bench/bench_collect.py [--quick] [--ray]``.
+
+Collects a dense variant of the AGILO navigation distribution (``medium_curves`` at a
+tenfold finer grid, 16,441 parameterizations) and reports robot-steps per second of
+
+* the simulator alone (``step`` + ``observe``) at the same number of lanes: the baseline,
+* ``collect_shard``: simulate + monitor (generated critic) + abstract,
+* ``collect`` into a DuckDB file: the above plus Arrow bulk inserts (end to end),
+* with ``--ray``: the Ray executor with 1 and 2 workers (one writer), against the local one,
+
+with ratios against the baseline measured in the same run. A report, never a test.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+from rpllearn.compiler.pipeline import Compiled, ensure_compiled  # noqa: E402
+from rpllearn.runtime.binding import pioneer_params  # noqa: E402
+from rpllearn.runtime.collect import CollectOptions, collect_shard  # noqa: E402
+from rpllearn.runtime.executor import collect  # noqa: E402
+from rpllearn.runtime.generator import shards  # noqa: E402
+from rpllearn.sim import PioneerSim  # noqa: E402
+
+DENSE = """
+---
+kind: Distribution
+name: dense_curves
+of: nav_distribution
+values:
+  rotation: {systematic: {range: [20.0, 60.0], step: 0.1}}
+  translation: {systematic: {range: [0.2, 1.0], step: %s}}
+"""
+
+
+def _project(work: Path, translation_step: str) -> Compiled:
+    specs = work / "agilo"
+    shutil.copytree(ROOT / "specs" / "agilo", specs)
+    with (specs / "distributions.yaml").open("a", encoding="utf-8") as fh:
+        fh.write(DENSE % translation_step)
+    os.chdir(work)
+    return ensure_compiled([Path("agilo")])
+
+
+def _sim_only(compiled: Compiled, lanes: int, cycles: int) -> float:
+    sim = PioneerSim(lanes, pioneer_params(compiled.ir), np.random.default_rng(0))
+    v, w = np.full(lanes, 0.6), np.full(lanes, 0.5)
+    sim.step(v, w)
+    t0 = time.perf_counter()
+    for _ in range(cycles):
+        sim.step(v, w)
+        sim.observe()
+    return lanes * cycles / (time.perf_counter() - t0)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="a coarser grid (fewer episodes)")
+    ap.add_argument("--ray", action="store_true", help="also measure the Ray executor")
+    args = ap.parse_args()
+    work = Path(tempfile.mkdtemp(prefix="rpllearn-bench-"))
+    try:
+        compiled = _project(work, "0.05" if args.quick else "0.02")
+        size = compiled.ir.distribution("dense_curves").size
+        lanes = min(size, 16384)
+        rows: list[tuple[str, float]] = []
+        base = _sim_only(compiled, lanes, 50)
+        rows.append((f"simulator step+observe, {lanes} lanes (baseline)", base))
+
+        sh = shards(size, size, 0)[0]
+        t0 = time.perf_counter()
+        batch = collect_shard(
+            compiled, "nav_experience", "dense_curves", sh, CollectOptions(lanes=lanes)
+        )
+        rate = batch.robot_steps / (time.perf_counter() - t0)
+        rows.append((f"simulate + monitor + abstract ({batch.n_episodes} episodes)", rate))
+
+        for shard_size in (size, 4096):
+            db = work / f"local_{shard_size}.duckdb"
+            report = collect(
+                compiled,
+                db,
+                "nav_experience",
+                "dense_curves",
+                shard_size=shard_size,
+                options=CollectOptions(lanes=lanes),
+            )
+            rows.append(
+                (f"end to end into DuckDB, shards of {shard_size}", report.steps_per_second)
+            )
+
+        if args.ray:
+            import ray
+
+            for workers in (1, 2):
+                ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
+                try:
+                    db = work / f"ray_{workers}.duckdb"
+                    report = collect(
+                        compiled,
+                        db,
+                        "nav_experience",
+                        "dense_curves",
+                        shard_size=4096,
+                        options=CollectOptions(lanes=4096),
+                        executor="ray",
+                        spec_paths=[Path("agilo")],
+                    )
+                    rows.append(
+                        (
+                            f"Ray executor, {workers} worker(s), shards of 4096",
+                            report.steps_per_second,
+                        )
+                    )
+                finally:
+                    ray.shutdown()
+
+        width = max(len(name) for name, _ in rows)
+        print(f"{'case':<{width}}  {'robot-steps/s':>14}  {'x baseline':>10}")
+        for name, value in rows:
+            print(f"{name:<{width}}  {value:>14,.0f}  {value / base:>10.3f}")
+    finally:
+        os.chdir(ROOT)
+        shutil.rmtree(work, ignore_errors=True)
+
+
+if __name__ == "__main__":
+    main()
