@@ -60,6 +60,7 @@ def tables(ir: ProjectIR) -> tuple[Table, ...]:
                 Column("seed", "BIGINT", False),
                 Column("mode", "VARCHAR", False, "active or passive"),
                 Column("source", "VARCHAR", True, "log file of a passive run"),
+                Column("options", "VARCHAR", True, "collection options a resume must repeat"),
             ),
             ("run_id",),
             "provenance of each collection run",

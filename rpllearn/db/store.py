@@ -152,15 +152,36 @@ class EpisodeStore:
         seed: int,
         mode: str = "active",
         source: str | None = None,
+        options: str | None = None,
     ) -> int:
-        """The ordinal of run `key`, creating the run (with its provenance) if new."""
-        rows = self.con.execute("SELECT run_id FROM runs ORDER BY rowid").fetchall()
+        """The ordinal of run `key`, creating the run (with its provenance) if new.
+
+        A run's episodes depend on its collection options (shard size, lanes); resuming
+        with other options would mix episodes of two different runs, so it is refused.
+        """
+        rows = self.con.execute("SELECT run_id, options FROM runs ORDER BY rowid").fetchall()
         keys = [r[0] for r in rows]
         if key in keys:
+            before = rows[keys.index(key)][1]
+            if before != options:
+                raise StorageError(
+                    f"run {key} was collected with {before}; resume it with the same options "
+                    f"(not {options}), or delete it: rpllearn experiences delete --run '{key}'"
+                )
             return keys.index(key) + 1
         self.con.execute(
-            "INSERT INTO runs VALUES (?, ?, ?, ?, ?, ?, ?, ?)",
-            [key, self.ir.sha256, __version__, experience_class, distribution, seed, mode, source],
+            "INSERT INTO runs VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
+            [
+                key,
+                self.ir.sha256,
+                __version__,
+                experience_class,
+                distribution,
+                seed,
+                mode,
+                source,
+                options,
+            ],
         )
         return len(keys) + 1
 

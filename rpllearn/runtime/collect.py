@@ -22,7 +22,7 @@ from rpllearn.compiler.pipeline import Compiled
 from rpllearn.errors import SimError
 from rpllearn.runtime.binding import Binding, pioneer_params
 from rpllearn.runtime.generator import Shard, parameterizations
-from rpllearn.sim.pioneer import FAILURE_REASONS, PioneerSim
+from rpllearn.sim.pioneer import FAILURE_REASONS, Percept, PioneerSim
 
 __all__ = [
     "CollectOptions",
@@ -80,6 +80,7 @@ class _Lanes:
         self.t_start = np.zeros(n)
         self.setup_cycles = np.zeros(n, np.int64)
         self.ptr = np.zeros(n, np.int64)  # cycles recorded by the current attempt
+        self.settled = np.zeros(n, np.int64)  # cycles a go_to routine has been at its pose
 
 
 def _leaves(step: Any) -> list[Any]:
@@ -108,8 +109,10 @@ def collect_shard(
     sim = PioneerSim(n_lanes, pioneer_params(ir), rng)
     leaves = _leaves(exp.PLAN)
     for leaf in leaves:
-        if leaf.op == "go_to" and leaf.via != "teleport":
+        if leaf.op == "go_to" and leaf.via not in ("teleport", "routine"):
             raise SimError(f"go_to via '{leaf.via}' is not supported by the simulator runtime")
+    # A go_to by routine drives from the last percept; before the first cycle, the truth.
+    percept = Percept(sim.x, sim.y, sim.theta, sim.v, sim.omega)
     raw_cols = list(ir.raw_columns)
     lanes = _Lanes(n_lanes)
     attempts_started = 0
@@ -142,6 +145,7 @@ def collect_shard(
         lanes.wait_until[idx] = np.nan
         lanes.t_start[idx] = 0.0
         lanes.setup_cycles[idx] = 0
+        lanes.settled[idx] = 0
         lanes.ptr[idx] = 0
         for v in commands.values():
             v[idx] = 0.0
@@ -179,7 +183,15 @@ def collect_shard(
                 at = active & (lanes.step == k)
                 if not at.any():
                     continue
-                if leaf.op == "go_to":
+                if leaf.op == "go_to" and leaf.via == "routine":
+                    still = _drive_to_pose(binding, leaf, params, percept, at, commands)
+                    # Done once at rest at the pose for longer than the command latency:
+                    # a turn commanded just before is still on its way to the wheels.
+                    lanes.settled[at] = np.where(still[at], lanes.settled[at] + 1, 0)
+                    done = at & (lanes.settled > sim.params.latency_cycles)
+                    lanes.settled[done] = 0
+                    lanes.step[done] += 1
+                elif leaf.op == "go_to":
                     pose = {binding.observed[var]: fn(params) for var, fn in leaf.bindings}
                     sim.teleport(
                         at,
@@ -215,8 +227,10 @@ def collect_shard(
             finish(broken & (sim.failure == code), STATUS_FAILED, FAILURE_REASONS[int(code)], None)
         live &= ~broken
         t_start = np.where(lanes.phase == RECORDING, lanes.t_start, 0.0)
+        # Failure conditions are about the episode: they apply once it has started (a lane
+        # that never reaches its start is aborted as 'never_started').
         for name, handler, cond in exp.FAILURES:
-            hit = live & cond(s, params, t, t_start)
+            hit = live & (lanes.phase == RECORDING) & cond(s, params, t, t_start)
             if not hit.any():
                 continue
             live &= ~hit
@@ -275,6 +289,39 @@ def collect_shard(
     batch = out.batch()
     abstract_episodes(compiled, batch)
     return batch
+
+
+_HEADING_TOLERANCE = np.radians(1.0)
+
+
+def _drive_to_pose(
+    binding: Binding,
+    leaf: Any,
+    params: Any,
+    percept: Percept,
+    at: BoolArray,
+    commands: dict[str, FloatArray],
+) -> BoolArray:
+    """One cycle of the programmed go_to routine: pure pursuit to the position, then turn
+    on the spot to the heading. Returns the lanes at the pose and at rest."""
+    from rpllearn.nav.pursuit import pure_pursuit
+
+    pose = {binding.observed[var]: fn(params) for var, fn in leaf.bindings}
+    tx = pose.get("x", percept.x)
+    ty = pose.get("y", percept.y)
+    far = np.hypot(percept.x - tx, percept.y - ty) > leaf.tolerance
+    c_v, c_w = pure_pursuit(percept.x, percept.y, percept.theta, tx, ty)
+    err = np.remainder(pose.get("theta", percept.theta) - percept.theta + np.pi, 2 * np.pi) - np.pi
+    turning = ~far & (np.abs(err) > _HEADING_TOLERANCE)
+    # The experience starts from rest: a lane is done once it has stopped at the pose.
+    moving = (np.abs(percept.v) > 0.02) | (np.abs(percept.omega) > 0.02)
+    still: BoolArray = at & ~far & ~turning & ~moving
+    v_var, w_var = binding.command_var["cmd_v"], binding.command_var["cmd_omega"]
+    commands[v_var][at] = np.where(far, c_v, 0.0)[at]
+    commands[w_var][at] = np.where(far, c_w, np.where(turning, np.clip(2.5 * err, -2.0, 2.0), 0.0))[
+        at
+    ]
+    return still
 
 
 class _Collector:

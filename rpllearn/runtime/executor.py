@@ -85,7 +85,12 @@ def collect(
     compiled.ir.experience_class(experience_class)  # a clear error for an unknown class
     key = run_key(experience_class, distribution, seed)
     with EpisodeStore(db, compiled.ir) as store:
-        ordinal = store.run_ordinal(key, experience_class, distribution, seed)
+        described = (
+            f"--shard-size {shard_size} --lanes {options.lanes} "
+            f"max_episode_steps={options.max_episode_steps} "
+            f"max_setup_steps={options.max_setup_steps}"
+        )
+        ordinal = store.run_ordinal(key, experience_class, distribution, seed, options=described)
         todo, done = pending_shards(store, key, size, shard_size, seed)
         report = CollectReport(key, size, skipped=done)
         start = time.perf_counter()

@@ -15,12 +15,14 @@ CREATE TABLE IF NOT EXISTS "runs" (
     "seed" BIGINT NOT NULL,
     "mode" VARCHAR NOT NULL,
     "source" VARCHAR,
+    "options" VARCHAR,
     PRIMARY KEY ("run_id")
 );
 COMMENT ON TABLE "runs" IS 'provenance of each collection run';
 COMMENT ON COLUMN "runs"."run_id" IS 'run key: class, distribution, seed';
 COMMENT ON COLUMN "runs"."mode" IS 'active or passive';
 COMMENT ON COLUMN "runs"."source" IS 'log file of a passive run';
+COMMENT ON COLUMN "runs"."options" IS 'collection options a resume must repeat';
 
 CREATE TABLE IF NOT EXISTS "episodes" (
     "episode_id" BIGINT NOT NULL,

@@ -1,0 +1,108 @@
+"""`rpllearn learn`: errors a user can act on, exit codes, and the files it writes."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from rpllearn.cli import app
+from rpllearn.compiler.pipeline import Compiled, ensure_compiled
+from rpllearn.db.store import EpisodeStore
+from rpllearn.errors import TrainError
+from rpllearn.learn.problem import learn_problem
+from rpllearn.runtime.executor import collect
+
+REPO = Path(__file__).resolve().parents[1]
+AGILO = REPO / "specs" / "agilo"
+RPLLEARN = Path(sys.executable).parent / "rpllearn"
+
+
+@pytest.fixture
+def work(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
+    monkeypatch.chdir(tmp_path)
+    return tmp_path
+
+
+@pytest.fixture
+def compiled(work: Path) -> Compiled:
+    return ensure_compiled([AGILO])
+
+
+@pytest.fixture
+def fast_only(compiled: Compiled, work: Path) -> Path:
+    """A database holding only `medium_curves_fast`: variant_3's experiences, not variant_1's."""
+    db = work / "fast.duckdb"
+    collect(compiled, db, "nav_experience", "medium_curves_fast")
+    return db
+
+
+def test_no_selected_experiences_is_a_train_error_naming_the_collect_command(
+    compiled: Compiled, fast_only: Path
+) -> None:
+    with pytest.raises(TrainError) as err:
+        learn_problem(compiled, fast_only, "variant_1")
+    message = str(err.value)
+    assert "no experiences selected for learning problem 'variant_1'" in message
+    assert "rpllearn collect <specs> -e nav_experience -d medium_curves" in message
+    assert not message.endswith("medium_curves_fast")
+
+
+def test_learn_exits_2_without_a_traceback_when_nothing_is_selected(
+    compiled: Compiled, fast_only: Path, work: Path
+) -> None:
+    out = subprocess.run(
+        [str(RPLLEARN), "learn", str(AGILO), "--problem", "variant_1", "--db", str(fast_only)],
+        capture_output=True,
+        text=True,
+        cwd=work,
+        check=False,
+    )
+    assert out.returncode == 2, out.stdout + out.stderr
+    assert "error: no experiences selected for learning problem 'variant_1'" in out.stderr
+    assert "-e nav_experience -d medium_curves" in out.stderr
+    assert "Traceback" not in out.stderr + out.stdout
+    assert not (work / "runs" / "agilo" / "models" / "variant_1.npz").exists()
+
+
+def test_learn_on_a_database_with_only_the_schema_exits_2(compiled: Compiled, work: Path) -> None:
+    db = work / "empty.duckdb"
+    with EpisodeStore(db, compiled.ir):
+        pass
+    result = CliRunner().invoke(app, ["learn", str(AGILO), "-p", "variant_3", "--db", str(db)])
+    assert result.exit_code == 2
+    assert "rpllearn collect <specs> -e nav_experience -d medium_curves_fast" in result.output
+    assert "Traceback" not in result.output
+
+
+def test_learn_without_a_database_exits_2(compiled: Compiled, work: Path) -> None:
+    result = CliRunner().invoke(
+        app, ["learn", str(AGILO), "-p", "variant_2", "--db", str(work / "missing.duckdb")]
+    )
+    assert result.exit_code == 2
+    assert "no episode database" in result.output and "rpllearn collect" in result.output
+
+
+def test_learn_unknown_problem_exits_2(compiled: Compiled, fast_only: Path) -> None:
+    result = CliRunner().invoke(
+        app, ["learn", str(AGILO), "-p", "variant_9", "--db", str(fast_only)]
+    )
+    assert result.exit_code == 2, result.output
+    assert "variant_9" in result.output
+    assert "Traceback" not in result.output
+
+
+def test_learn_writes_the_artifact_and_the_routine_module(
+    compiled: Compiled, fast_only: Path, work: Path
+) -> None:
+    result = CliRunner().invoke(
+        app,
+        ["learn", str(AGILO), "-p", "variant_3", "--db", str(fast_only), "--models", "m"],
+    )
+    assert result.exit_code == 0, result.output
+    assert "variant_3: " in result.output and " experiences, train mse " in result.output
+    assert (work / "m" / "variant_3.npz").is_file()
+    assert (work / "m" / "routine_variant_3.py").is_file()
