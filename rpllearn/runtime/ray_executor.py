@@ -29,6 +29,7 @@ def _collect_task(
     shard: Shard,
     options: CollectOptions,
 ) -> EpisodeBatch:
+    _chaos(shard)
     # Spec file names are part of the spec hash; resolve them as the driver did.
     os.chdir(cwd)
     from rpllearn.compiler.pipeline import compile_project
@@ -36,6 +37,23 @@ def _collect_task(
 
     compiled = compile_project([Path(p) for p in spec_paths], Path(out))
     return collect_shard(compiled, experience_class, distribution, shard, options)
+
+
+CHAOS_ENV = "RPLLEARN_CHAOS_KILL_ONCE"
+
+
+def _chaos(shard: Shard) -> None:
+    """Fault injection for tests of worker death: with RPLLEARN_CHAOS_KILL_ONCE=<path>, the
+    worker running shard 1 dies abruptly once (the path marks that it happened)."""
+    marker = os.environ.get(CHAOS_ENV)
+    if not marker or shard.index != 1:
+        return
+    try:
+        fd = os.open(marker, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
+    except FileExistsError:
+        return
+    os.close(fd)
+    os._exit(1)
 
 
 def ray_batches(

@@ -1,0 +1,141 @@
+"""Collection on a real local Ray instance equals the local executor, row for row."""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+from collections.abc import Iterator
+from pathlib import Path
+
+import duckdb
+import pytest
+
+from rpllearn.compiler.pipeline import ensure_compiled
+from rpllearn.runtime.executor import collect
+from rpllearn.runtime.ray_executor import CHAOS_ENV
+
+ray = pytest.importorskip("ray")
+pytestmark = pytest.mark.ray
+
+REPO = Path(__file__).resolve().parents[2]
+AGILO = REPO / "specs" / "agilo"
+SHARD = 128
+
+
+def dump(db: Path) -> dict[str, list[tuple[object, ...]]]:
+    with contextlib.closing(duckdb.connect(str(db), read_only=True)) as con:
+        tables = [r[0] for r in con.execute("SELECT table_name FROM duckdb_tables()").fetchall()]
+        return {
+            t: con.execute(f'SELECT * FROM "{t}" ORDER BY ALL').fetchall() for t in sorted(tables)
+        }
+
+
+@pytest.fixture(scope="module")
+def local_ray(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
+    """A local Ray instance with 2 CPUs; the worker of shard 1 dies once (chaos marker)."""
+    marker = tmp_path_factory.mktemp("chaos") / "killed"
+    ray.init(
+        num_cpus=2,
+        include_dashboard=False,
+        log_to_driver=False,
+        runtime_env={"env_vars": {CHAOS_ENV: str(marker)}},
+    )
+    try:
+        yield marker
+    finally:
+        ray.shutdown()
+
+
+def test_ray_equals_local_and_survives_a_dead_worker(
+    local_ray: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.chdir(tmp_path)
+    compiled = ensure_compiled([AGILO])
+    local = collect(
+        compiled, tmp_path / "local.duckdb", "nav_experience", "medium_curves", shard_size=SHARD
+    )
+    remote = collect(
+        compiled,
+        tmp_path / "ray.duckdb",
+        "nav_experience",
+        "medium_curves",
+        shard_size=SHARD,
+        executor="ray",
+        spec_paths=[AGILO],
+    )
+    assert local.stored == remote.stored == 697
+    # The worker of shard 1 was killed once, and Ray ran the task again.
+    assert local_ray.exists()
+    assert dump(tmp_path / "local.duckdb") == dump(tmp_path / "ray.duckdb")
+
+
+DRIVER = textwrap.dedent(
+    """
+    import sys
+    from pathlib import Path
+    import ray
+    from rpllearn.compiler.pipeline import ensure_compiled
+    from rpllearn.runtime.executor import collect
+
+    spec, db = Path(sys.argv[1]), Path(sys.argv[2])
+    ray.init(num_cpus=1, include_dashboard=False, log_to_driver=False)
+    compiled = ensure_compiled([spec])
+
+    def progress(report):
+        print(f"stored {report.stored + report.skipped}", flush=True)
+
+    collect(compiled, db, "nav_experience", "medium_curves_fast", shard_size=10,
+            executor="ray", spec_paths=[spec], progress=progress)
+    print("finished", flush=True)
+    """
+)
+
+
+def test_killed_ray_driver_resumes_to_the_local_result(
+    local_ray: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.chdir(tmp_path)
+    killed = tmp_path / "killed.duckdb"
+    env = {k: v for k, v in os.environ.items() if k != CHAOS_ENV}
+    proc = subprocess.Popen(
+        [sys.executable, "-c", DRIVER, str(AGILO), str(killed)],
+        cwd=tmp_path,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env,
+    )
+    assert proc.stdout is not None
+    stored = 0
+    for line in proc.stdout:
+        if line.startswith("stored"):
+            stored = int(line.split()[1])
+            if stored >= 50:
+                os.kill(proc.pid, signal.SIGKILL)
+                break
+        if line.startswith("finished"):
+            break
+    proc.wait(timeout=60)
+    assert proc.returncode == -signal.SIGKILL, "the driver finished before it could be killed"
+    compiled = ensure_compiled([AGILO])
+    with contextlib.closing(duckdb.connect(str(killed), read_only=True)) as con:
+        row = con.execute("SELECT count(*) FROM episodes").fetchone()
+    assert row is not None and 50 <= row[0] < 369 and row[0] % 10 == 0
+    resumed = collect(
+        compiled,
+        killed,
+        "nav_experience",
+        "medium_curves_fast",
+        shard_size=10,
+        executor="ray",
+        spec_paths=[AGILO],
+    )
+    assert resumed.skipped == row[0] and resumed.stored == 369 - row[0]
+    collect(
+        compiled, tmp_path / "whole.duckdb", "nav_experience", "medium_curves_fast", shard_size=10
+    )
+    assert dump(killed) == dump(tmp_path / "whole.duckdb")
