@@ -420,7 +420,7 @@ def learn(
                     db,
                     name,
                     models,
-                    progress=lambda i, tr, va: bar(i + 1, f"train mse {tr:.4f}  val mse {va:.4f}"),
+                    progress=lambda i, tr, va: bar(i, f"train mse {tr:.4f}  val mse {va:.4f}"),
                 )
 
         routine = _run(one)

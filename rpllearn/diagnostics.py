@@ -58,6 +58,7 @@ CODES: dict[str, str] = {
     "E062": "selection refers to an element outside the abstraction",
     "E063": "unknown programmed routine",
     "E064": "goal binds a variable that is not a state variable",
+    "E065": "unknown parameter of a programmed routine",
     # expressions (from rpllearn.spec.expr)
     "E101": "expression too long",
     "E102": "expression too large or too deeply nested",

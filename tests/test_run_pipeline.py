@@ -15,6 +15,10 @@ from PIL import Image
 from typer.testing import CliRunner
 
 from rpllearn.cli import app
+from rpllearn.compiler.pipeline import ensure_compiled
+from rpllearn.errors import TrainError
+from rpllearn.learn.problem import load_routine
+from rpllearn.nav.evaluate import learned_approach
 
 REPO = Path(__file__).resolve().parents[1]
 AGILO = REPO / "specs" / "agilo"
@@ -116,3 +120,8 @@ def test_run_spin_skill_learns_a_routine_that_faces_the_goal_heading(work: Path)
     assert (report / "report.md").read_text(encoding="utf-8").count("| spin_problem |") == 1
     for name in ("trajectories.png", "accuracy_time.png", "distribution_spin_problem.png"):
         _assert_png(report / name)
+    # the routine needs the goal heading; an evaluation that cannot give it is refused
+    compiled = ensure_compiled([SPIN])
+    routine = load_routine(compiled, "spin_problem", work / "runs" / "spin_skill" / "models")
+    with pytest.raises(TrainError, match="goal 'heading_goal' of 'face_heading' binds 'heading'"):
+        learned_approach(compiled, routine)

@@ -227,6 +227,7 @@ class RoutineIR:
     programmed: str | None
     learned_from: tuple[str, ...]
     subtask: str | None
+    parameters_si: tuple[tuple[str, float], ...] = ()
 
 
 @dataclass(frozen=True)

@@ -360,7 +360,13 @@ class _Lowerer:
                 for part in ("success", "failure")
             }
             routines = tuple(
-                RoutineIR(r.name, r.programmed, tuple(r.learned_from or ()), r.subtask)
+                RoutineIR(
+                    r.name,
+                    r.programmed,
+                    tuple(r.learned_from or ()),
+                    r.subtask,
+                    tuple((k, parse_quantity(q).si) for k, q in r.parameters.items()),
+                )
                 for r in task.routines
             )
             out.append(

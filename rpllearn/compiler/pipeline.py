@@ -79,6 +79,9 @@ def import_generated(out: Path, ir: ProjectIR) -> dict[str, ModuleType]:
     if key in _imported:
         return _imported[key]
     pkg_name = f"rpllearn_plan_{ir.name}_{ir.sha256[:12]}"
+    # Absolute: a relative search location would be resolved against whatever the working
+    # directory is at import time, and Python caches path finders by that string.
+    out = out.resolve()
     init = out / "__init__.py"
     spec = importlib.util.spec_from_file_location(
         pkg_name, init, submodule_search_locations=[str(out)]

@@ -38,7 +38,7 @@ from rpllearn.sim.pioneer import Percept, PioneerSim
 __all__ = ["EvalReport", "evaluate", "learned_approach", "spec_conditions"]
 
 FloatArray = NDArray[np.float64]
-PROGRAMMED: dict[str, Callable[[], Approach]] = {"pure_pursuit": pure_pursuit_approach}
+PROGRAMMED: dict[str, Callable[..., Approach]] = {"pure_pursuit": pure_pursuit_approach}
 
 
 @dataclass
@@ -94,10 +94,11 @@ def learned_approach(
     ir = compiled.ir
     lp = ir.problem(routine.problem)
     role_of = {v.name: v.role for v in ir.variables}
+    given = dict(goals or {})
     goal_vars: list[tuple[str, str]] = []
     for g in ir.task(lp.control_task).goal:
         role = str(role_of[g.binds])
-        if role not in ("x", "y") and (goals is None or role not in goals):
+        if role not in ("x", "y") and role not in given:
             raise TrainError(
                 f"goal '{g.name}' of '{lp.control_task}' binds '{g.binds}', which this "
                 "evaluation cannot set"
@@ -126,8 +127,7 @@ def learned_approach(
             elif role == "y":
                 values[var] = ty
             else:
-                assert goals is not None  # checked above
-                values[var] = goals[role]
+                values[var] = given[role]
         goal = state_mod.state_from_mapping(values)
         x, mask = inputs_fn(now, goal)
         outputs = outputs_fn(predict(x), mask)
@@ -200,7 +200,7 @@ def _routines(
     if baseline:
         for r in ir.task(task).routines:
             if r.programmed is not None and r.programmed in PROGRAMMED:
-                approaches[r.name] = PROGRAMMED[r.programmed]()
+                approaches[r.name] = PROGRAMMED[r.programmed](**dict(r.parameters_si))
     for p in problems:
         approaches[p] = learned_approach(compiled, load_routine(compiled, p, models_dir), goals)
     return task, approaches
@@ -246,7 +246,18 @@ def evaluate(
             n_tasks, params, np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(2,)))
         )
         if parent is not None:
-            results[name] = run_navigation(sim, tasks, approach, conditions, max_steps=max_steps)
+            bezier = dict(
+                next(r for r in parent.routines if r.programmed == "bezier").parameters_si
+            )
+            results[name] = run_navigation(
+                sim,
+                tasks,
+                approach,
+                conditions,
+                max_steps=max_steps,
+                lookahead=bezier.get("lookahead", 0.5),
+                handle=bezier.get("handle", 0.4),
+            )
         else:
             results[name] = run_navigation(
                 sim, tasks, approach, conditions, max_steps=max_steps, use_bezier=False

@@ -40,6 +40,18 @@ __all__ = [
 
 #: Programmed routines rpllearn ships; a ControlTask names them with `programmed:`.
 PROGRAMMED_ROUTINES = ("pure_pursuit", "bezier")
+#: The parameters each programmed routine takes, with their dimensions.
+ROUTINE_PARAMETERS: dict[str, dict[str, str]] = {
+    "bezier": {"lookahead": "length", "handle": "dimensionless"},
+    "pure_pursuit": {
+        "v_max": "length/time",
+        "omega_max": "angle/time",
+        "decel": "length/time**2",
+        "turn_in_place": "angle",
+        "heading_gain": "1/time",
+        "min_distance": "length",
+    },
+}
 LEARNING_SYSTEMS = ("torch", "SNNS")
 ACTIVATIONS = ("logistic", "tanh", "relu")
 LEARNING_FUNCTIONS = ("rprop", "adam", "sgd")
@@ -1025,6 +1037,26 @@ class _Checker:
                     f"(available: {', '.join(PROGRAMMED_ROUTINES)})",
                     (*path, "programmed"),
                 )
+            known = ROUTINE_PARAMETERS.get(routine.programmed or "", {})
+            unknown_routine = (
+                routine.programmed is not None and routine.programmed not in ROUTINE_PARAMETERS
+            )
+            # An unknown routine was reported above; its parameters are not checked against it.
+            for pname, text in {} if unknown_routine else routine.parameters.items():
+                ppath: PathT = (*path, "parameters", pname)
+                if pname not in known:
+                    hint = _did_you_mean(pname, known)
+                    takes = ", ".join(known) if known else "none"
+                    self.err(
+                        doc,
+                        "E065",
+                        f"routine '{routine.name}' takes no parameter '{pname}'{hint} "
+                        f"(it takes: {takes})",
+                        ppath,
+                        key=True,
+                    )
+                else:
+                    self.quantity(doc, text, ppath, known[pname])
             for k, lp in enumerate(routine.learned_from or []):
                 self.ref(doc, (*path, "learned_from", k), lp, m.LearningProblem)
             if routine.subtask is not None:

@@ -303,6 +303,9 @@ class Routine(_Model):
     programmed: Ident | None = None
     learned_from: list[Ident] | None = None
     subtask: Ident | None = None
+    parameters: dict[Ident, QuantityText | float] = Field(
+        default={}, description="parameters of a programmed routine, e.g. lookahead: 0.5 m"
+    )
 
     @model_validator(mode="after")
     def _programmed_or_learned(self) -> Routine:

@@ -43,3 +43,8 @@ routines:
   - name: bezier
     programmed: bezier
     subtask: navigate_without_orientation
+    parameters:
+      # the intermediate target: this far along the curve, and visible
+      lookahead: 0.8 m
+      # control points at this fraction of the start-goal distance
+      handle: 0.4

@@ -93,8 +93,9 @@ def compiled(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Compiled:
 
 def make_db(compiled: Compiled, db: Path, seed: int = 0) -> dict[str, NDArray[Any]]:
     """Fill the compiled schema by hand; returns every abstract row with its episode's facts."""
-    with EpisodeStore(db, compiled.ir):
-        pass  # creates the schema
+    with EpisodeStore(db, compiled.ir) as store:  # creates the schema
+        for run_id, (cls, dist) in RUNS.items():
+            store.run_ordinal(run_id, cls, dist, 0)
     rng = np.random.default_rng(seed)
     n = len(EPISODES) * STEPS
     rows: dict[str, NDArray[Any]] = {
@@ -117,11 +118,6 @@ def make_db(compiled: Compiled, db: Path, seed: int = 0) -> dict[str, NDArray[An
     rows["informative"] = np.array([EPISODES[i][2] for i in ep])
     rows["distribution"] = np.array([RUNS[run_names[r]][1] for r in rows["run"]])
     with contextlib.closing(duckdb.connect(str(db))) as con:
-        for run_id, (cls, dist) in RUNS.items():
-            con.execute(
-                "INSERT INTO runs VALUES (?, ?, ?, ?, ?, ?, ?, ?)",
-                [run_id, compiled.ir.sha256, "test", cls, dist, 0, "active", None],
-            )
         for i, (run, status, informative) in enumerate(EPISODES):
             con.execute(
                 "INSERT INTO episodes (episode_id, run_id, experience_class, param_index, "
@@ -263,11 +259,11 @@ CASES = {
     "max(a, b)": lambda a, b, c: np.maximum(a, b),
     "abs(a - b)": lambda a, b, c: np.abs(a - b),
     "max(abs(angle_diff(a, c)), min(hypot(a, b), clip(c, -0.5, 0.5))) * 3 - -b": (
-        lambda a, b, c: np.maximum(
-            np.abs(_wrap(a - c)), np.minimum(np.hypot(a, b), np.clip(c, -0.5, 0.5))
+        lambda a, b, c: (
+            np.maximum(np.abs(_wrap(a - c)), np.minimum(np.hypot(a, b), np.clip(c, -0.5, 0.5)))
+            * 3.0
+            + b
         )
-        * 3.0
-        + b
     ),
     "0.1 * 3 + a": lambda a, b, c: 0.1 * 3.0 + a,
 }
@@ -303,9 +299,9 @@ def test_expr_to_sql_evaluates_like_numpy(
 
 
 def test_expr_to_sql_scales_literals_to_si_and_refuses_unknown_names() -> None:
-    assert _con.execute(
-        "SELECT " + expr_to_sql(parse_expr("10 deg + 5 cm"), {})
-    ).fetchone() == (pytest.approx(math.radians(10) + 0.05, abs=1e-15),)
+    assert _con.execute("SELECT " + expr_to_sql(parse_expr("10 deg + 5 cm"), {})).fetchone() == (
+        pytest.approx(math.radians(10) + 0.05, abs=1e-15),
+    )
     # constants are DOUBLE, not DECIMAL: no decimal overflow in a product of literals
     big = expr_to_sql(parse_expr("1e15 * 1e15 * 1e15"), {})
     assert _con.execute("SELECT " + big).fetchone() == (pytest.approx(1e45),)
