@@ -103,6 +103,7 @@ def main() -> None:
         if args.ray:
             import ray
 
+            ray_shard = (size + 1) // 2  # two shards of ~2e5 robot-steps: one per worker
             for workers in (1, 2):
                 ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
                 try:
@@ -112,14 +113,14 @@ def main() -> None:
                         db,
                         "nav_experience",
                         "dense_curves",
-                        shard_size=4096,
-                        options=CollectOptions(lanes=4096),
+                        shard_size=ray_shard,
+                        options=CollectOptions(lanes=ray_shard),
                         executor="ray",
                         spec_paths=[Path("agilo")],
                     )
                     rows.append(
                         (
-                            f"Ray executor, {workers} worker(s), shards of 4096",
+                            f"Ray executor, {workers} worker(s), shards of {ray_shard}",
                             report.steps_per_second,
                         )
                     )

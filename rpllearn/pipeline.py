@@ -46,7 +46,7 @@ def plot_training_sets(
                 out / f"distribution_{name}.png",
                 f"{labels[0]} [{units[labels[0]] or '1'}]",
                 f"{labels[1]} [{units[labels[1]] or '1'}]",
-                f"{name}: {len(x)} selected experiences ({lp.abstraction}, {lp.distribution})",
+                f"{name}: {len(x)} selected experiences\n{lp.abstraction}, {lp.distribution}",
             )
         )
     return files
