@@ -223,7 +223,7 @@ def collect_shard(
         # The monitor (critic): failures first, then start, recording and end.
         live = active.copy()
         broken = live & sim.failed
-        for code in np.unique(sim.failure[broken]):
+        for code in np.unique(sim.failure[broken]) if broken.any() else ():
             finish(broken & (sim.failure == code), STATUS_FAILED, FAILURE_REASONS[int(code)], None)
         live &= ~broken
         t_start = np.where(lanes.phase == RECORDING, lanes.t_start, 0.0)
@@ -395,10 +395,10 @@ class _Collector:
         lookup = np.full(max(int(ids.max(initial=-1)), int(attempt.max(initial=-1))) + 1, -1)
         lookup[attempt] = np.arange(len(attempt))
         episode = lookup[ids] if len(ids) else np.empty(0, np.int64)
-        keep = episode >= 0
-        by_episode = np.argsort(episode[keep], kind="stable")  # cycles stay in time order
-        episode = episode[keep][by_episode]
-        rows = rows[keep][by_episode]
+        kept = np.flatnonzero(episode >= 0)
+        kept = kept[np.argsort(episode[kept], kind="stable")]  # cycles stay in time order
+        episode = episode[kept]
+        rows = rows[kept]
         lengths = np.bincount(episode, minlength=len(attempt))
         starts = np.cumsum(lengths) - lengths
         step = np.arange(len(episode), dtype=np.int64) - np.repeat(starts, lengths)
@@ -452,8 +452,12 @@ def abstract_episodes(compiled: Compiled, batch: EpisodeBatch) -> None:
     )
     t = np.asarray(batch.raw["t"][keep], np.float64)
     zero = np.zeros_like(t)
+    # Every abstraction of a class shares its feature language: compute the features once.
+    features = getattr(
+        compiled.module("features"), compiled.ir.experience_class(batch.experience_class).language
+    )(s, s0, t, zero)
     for name, fn in exp.ABSTRACTIONS.items():
-        cols = fn(s, s0, t, zero)
+        cols = fn(s, s0, t, zero, features)
         batch.abstract[name] = {
             "episode": episode,
             "step": step,

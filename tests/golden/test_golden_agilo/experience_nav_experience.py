@@ -189,9 +189,12 @@ PLAN = Step(
 # --- abstractions -----------------------------------------------------------------------
 
 
-def abstract_plain(s: State, s0: State, t: FloatArray, t_start: FloatArray) -> dict[str, FloatArray]:
+def abstract_plain(
+    s: State, s0: State, t: FloatArray, t_start: FloatArray, f: NavFeatures | None = None
+) -> dict[str, FloatArray]:
     """Abstraction `plain`: (d, phi) -> (c_trans, c_rot), declared units."""
-    f = nav_features(s, s0, t, t_start)
+    if f is None:
+        f = nav_features(s, s0, t, t_start)
     return {
         "d": f.d,
         "phi": f.phi / 0.017453292519943295,
@@ -237,9 +240,12 @@ def _reflect_reflected(
     return _mask(f.phi < 0.0, t)
 
 
-def abstract_reflected(s: State, s0: State, t: FloatArray, t_start: FloatArray) -> dict[str, FloatArray]:
+def abstract_reflected(
+    s: State, s0: State, t: FloatArray, t_start: FloatArray, f: NavFeatures | None = None
+) -> dict[str, FloatArray]:
     """Abstraction `reflected`: (d, phi) -> (c_trans, c_rot), declared units."""
-    f = nav_features(s, s0, t, t_start)
+    if f is None:
+        f = nav_features(s, s0, t, t_start)
     sign = np.where(_reflect_reflected(s, s0, f, t, t_start), -1.0, 1.0)
     return {
         "d": f.d,
@@ -278,7 +284,8 @@ def routine_outputs_reflected(y: FloatArray, mask: BoolArray) -> dict[str, Float
     }
 
 
-ABSTRACTIONS: dict[str, Callable[[State, State, FloatArray, FloatArray], dict[str, FloatArray]]] = {
+# Each takes (s, s0, t, t_start) and, optionally, the features already computed from them.
+ABSTRACTIONS: dict[str, Callable[..., dict[str, FloatArray]]] = {
     "plain": abstract_plain,
     "reflected": abstract_reflected,
 }

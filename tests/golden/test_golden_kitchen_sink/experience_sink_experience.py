@@ -217,9 +217,12 @@ PLAN = Step(
 # --- abstractions -----------------------------------------------------------------------
 
 
-def abstract_tuple_only(s: State, s0: State, t: FloatArray, t_start: FloatArray) -> dict[str, FloatArray]:
+def abstract_tuple_only(
+    s: State, s0: State, t: FloatArray, t_start: FloatArray, f: SinkFeatures | None = None
+) -> dict[str, FloatArray]:
     """Abstraction `tuple_only`: (dist, bearing, v, speed_ratio, shaped, near), declared units."""
-    f = sink_features(s, s0, t, t_start)
+    if f is None:
+        f = sink_features(s, s0, t, t_start)
     return {
         "dist": f.dist,
         "bearing": f.bearing / 0.017453292519943295,
@@ -267,9 +270,12 @@ def _reflect_mirrored(
     return _mask(np.logical_and((f.bearing < 0.0), np.logical_or(((t - t_start) > 0.0), np.logical_not(s0.x > 10.0))), t)
 
 
-def abstract_mirrored(s: State, s0: State, t: FloatArray, t_start: FloatArray) -> dict[str, FloatArray]:
+def abstract_mirrored(
+    s: State, s0: State, t: FloatArray, t_start: FloatArray, f: SinkFeatures | None = None
+) -> dict[str, FloatArray]:
     """Abstraction `mirrored`: (dist, bearing, w) -> (cv, cw), declared units."""
-    f = sink_features(s, s0, t, t_start)
+    if f is None:
+        f = sink_features(s, s0, t, t_start)
     sign = np.where(_reflect_mirrored(s, s0, f, t, t_start), -1.0, 1.0)
     return {
         "dist": f.dist,
@@ -311,7 +317,8 @@ def routine_outputs_mirrored(y: FloatArray, mask: BoolArray) -> dict[str, FloatA
     }
 
 
-ABSTRACTIONS: dict[str, Callable[[State, State, FloatArray, FloatArray], dict[str, FloatArray]]] = {
+# Each takes (s, s0, t, t_start) and, optionally, the features already computed from them.
+ABSTRACTIONS: dict[str, Callable[..., dict[str, FloatArray]]] = {
     "tuple_only": abstract_tuple_only,
     "mirrored": abstract_mirrored,
 }

@@ -184,9 +184,12 @@ PLAN = Step(
 # --- abstractions -----------------------------------------------------------------------
 
 
-def abstract_by_turn(s: State, s0: State, t: FloatArray, t_start: FloatArray) -> dict[str, FloatArray]:
+def abstract_by_turn(
+    s: State, s0: State, t: FloatArray, t_start: FloatArray, f: SpinFeatures | None = None
+) -> dict[str, FloatArray]:
     """Abstraction `by_turn`: (turned) -> (cmd_turn), declared units."""
-    f = spin_features(s, s0, t, t_start)
+    if f is None:
+        f = spin_features(s, s0, t, t_start)
     return {
         "turned": f.turned,
         "cmd_turn": s.cmd_turn,
@@ -228,9 +231,12 @@ def _reflect_mirrored(
     return _mask(f.turned < 0.0, t)
 
 
-def abstract_mirrored(s: State, s0: State, t: FloatArray, t_start: FloatArray) -> dict[str, FloatArray]:
+def abstract_mirrored(
+    s: State, s0: State, t: FloatArray, t_start: FloatArray, f: SpinFeatures | None = None
+) -> dict[str, FloatArray]:
     """Abstraction `mirrored`: (turned) -> (cmd_turn), declared units."""
-    f = spin_features(s, s0, t, t_start)
+    if f is None:
+        f = spin_features(s, s0, t, t_start)
     sign = np.where(_reflect_mirrored(s, s0, f, t, t_start), -1.0, 1.0)
     return {
         "turned": sign * f.turned,
@@ -264,7 +270,8 @@ def routine_outputs_mirrored(y: FloatArray, mask: BoolArray) -> dict[str, FloatA
     }
 
 
-ABSTRACTIONS: dict[str, Callable[[State, State, FloatArray, FloatArray], dict[str, FloatArray]]] = {
+# Each takes (s, s0, t, t_start) and, optionally, the features already computed from them.
+ABSTRACTIONS: dict[str, Callable[..., dict[str, FloatArray]]] = {
     "by_turn": abstract_by_turn,
     "mirrored": abstract_mirrored,
 }
