@@ -20,7 +20,7 @@ from rpllearn.compiler.ddl import render_ddl
 from rpllearn.compiler.ir import ExperienceClassIR, PlanIR, ProjectIR
 from rpllearn.errors import CompileError
 
-__all__ = ["Binding", "header", "render", "write_package"]
+__all__ = ["Binding", "header", "python_all", "render", "write_package"]
 
 
 def _camel(name: str) -> str:
@@ -54,7 +54,7 @@ def _pytuple(items: list[str] | tuple[str, ...]) -> str:
     return f"({inner},)" if len(items) == 1 else f"({inner})"
 
 
-def _pyall(items: list[str]) -> str:
+def python_all(items: list[str]) -> str:
     """An `__all__` list, sorted as ruff's RUF022 sorts it (constants, classes, functions)."""
 
     def key(name: str) -> tuple[int, str]:
@@ -79,7 +79,7 @@ def _env() -> jinja2.Environment:
     env.filters["pyfloat"] = _pyfloat
     env.filters["pytuple"] = _pytuple
     env.filters["bare"] = _bare
-    env.filters["pyall"] = _pyall
+    env.filters["pyall"] = python_all
     env.filters["pylist"] = _pylist
     env.filters["g12"] = _g12
     return env

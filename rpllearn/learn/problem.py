@@ -23,7 +23,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rpllearn import __version__
-from rpllearn.compiler.codegen import _pyall, header
+from rpllearn.compiler.codegen import python_all, header
 from rpllearn.compiler.ir import AbstractionIR, ProjectIR
 from rpllearn.compiler.pipeline import Compiled
 from rpllearn.db.store import EpisodeStore
@@ -162,7 +162,7 @@ def routine_source(ir: ProjectIR, problem: str, net: TrainedNet) -> str:
         raise TrainError("the routine module has no __all__")
     names = re.findall(r'"(\w+)"', match.group(1))
     names += ["NEGATE_INPUTS", "NEGATE_OUTPUTS", "command", "reflect_mask"]
-    text = text[: match.start()] + _pyall(names) + text[match.end() :]
+    text = text[: match.start()] + python_all(names) + text[match.end() :]
     if "NDArray" not in base.split("def ", 1)[0]:
         text = text.replace(
             "import numpy as np\n", "import numpy as np\nfrom numpy.typing import NDArray\n", 1

@@ -919,6 +919,33 @@ class _Checker:
                 key=True,
             )
 
+    def check_bindings(
+        self,
+        doc: Checked[Any],
+        bindings: Mapping[str, str],
+        path: PathT,
+        punits: Mapping[str, pint.Unit],
+        need: str,
+        need_msg: str,
+        plan_msg: str,
+    ) -> None:
+        """Plan bindings `variable: expression over parameters` (go_to poses, drive values)."""
+        for var, src in bindings.items():
+            sv = self.state.get(var)
+            if sv is None or not getattr(sv, need):
+                self.err(doc, "E043", f"{need_msg}, not '{var}'", (*path, var), key=True)
+                continue
+            self.expression(
+                doc,
+                (*path, var),
+                src,
+                dict(punits),
+                unit=self.units.get(var),
+                allowed=punits,
+                unknown_code="E042",
+                unknown_msg=plan_msg,
+            )
+
     def check_plan(
         self, doc: Checked[Any], node: m.PlanNode, path: PathT, punits: Mapping[str, pint.Unit]
     ) -> None:
@@ -931,50 +958,26 @@ class _Checker:
                 self.check_plan(doc, child, (*path, "seq", i), punits)
         elif node.go_to is not None:
             gpath: PathT = (*path, "go_to")
-            for var, src in node.go_to.pose.items():
-                sv = self.state.get(var)
-                if sv is None or not sv.observable:
-                    self.err(
-                        doc,
-                        "E043",
-                        f"go_to needs observable state variables, not '{var}'",
-                        (*gpath, "pose", var),
-                        key=True,
-                    )
-                    continue
-                self.expression(
-                    doc,
-                    (*gpath, "pose", var),
-                    src,
-                    env,
-                    unit=self.units.get(var),
-                    allowed=punits,
-                    unknown_code="E042",
-                    unknown_msg=plan_msg,
-                )
+            self.check_bindings(
+                doc,
+                node.go_to.pose,
+                (*gpath, "pose"),
+                punits,
+                "observable",
+                "go_to needs observable state variables",
+                plan_msg,
+            )
             self.quantity(doc, node.go_to.tolerance, (*gpath, "tolerance"), "length")
         elif node.drive is not None:
-            for var, src in node.drive.items():
-                sv = self.state.get(var)
-                if sv is None or not sv.controllable:
-                    self.err(
-                        doc,
-                        "E043",
-                        f"drive sets controllable state variables, not '{var}'",
-                        (*path, "drive", var),
-                        key=True,
-                    )
-                    continue
-                self.expression(
-                    doc,
-                    (*path, "drive", var),
-                    src,
-                    env,
-                    unit=self.units.get(var),
-                    allowed=punits,
-                    unknown_code="E042",
-                    unknown_msg=plan_msg,
-                )
+            self.check_bindings(
+                doc,
+                node.drive,
+                (*path, "drive"),
+                punits,
+                "controllable",
+                "drive sets controllable state variables",
+                plan_msg,
+            )
         elif node.wait is not None:
             self.expression(
                 doc,

@@ -7,7 +7,6 @@ works in a temporary directory of its own (commands compile into `build/<project
 
 from __future__ import annotations
 
-import contextlib
 import os
 import shutil
 import subprocess
@@ -25,50 +24,10 @@ from rpllearn.compiler.pipeline import Compiled, ensure_compiled
 from rpllearn.errors import RpllearnError, StorageError, TrainError
 from rpllearn.learn import TrainedNet
 from rpllearn.learn.problem import LearnedRoutine, learn_problem, load_routine, routine_source
-from rpllearn.runtime.executor import collect
 
 REPO = Path(__file__).resolve().parents[2]
 AGILO = REPO / "specs" / "agilo"
 VENV_BIN = Path(sys.executable).parent
-
-
-def _agilo_db(base: Path) -> Path:
-    """The agilo experiences, collected once per session (shared by several test files)."""
-    root = base / "agilo_experiences"
-    db = root / "agilo.duckdb"
-    if not (root / "done").exists():
-        shutil.rmtree(root, ignore_errors=True)
-        root.mkdir()
-        with contextlib.chdir(root):
-            compiled = ensure_compiled([AGILO])
-            for dist in ("medium_curves", "medium_curves_fast"):
-                collect(compiled, db, "nav_experience", dist)
-        (root / "done").touch()
-    return db
-
-
-def _agilo_models(base: Path, db: Path) -> Path:
-    """variant_1 and variant_2 learned once per session from the shared experiences."""
-    root = base / "agilo_models"
-    if not (root / "done").exists():
-        shutil.rmtree(root, ignore_errors=True)
-        root.mkdir()
-        with contextlib.chdir(root):
-            compiled = ensure_compiled([AGILO])
-            for problem in ("variant_1", "variant_2"):
-                learn_problem(compiled, db, problem, root / "models")
-        (root / "done").touch()
-    return root / "models"
-
-
-@pytest.fixture(scope="module")
-def agilo_db(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    return _agilo_db(tmp_path_factory.getbasetemp())
-
-
-@pytest.fixture(scope="module")
-def agilo_models(tmp_path_factory: pytest.TempPathFactory, agilo_db: Path) -> Path:
-    return _agilo_models(tmp_path_factory.getbasetemp(), agilo_db)
 
 
 @pytest.fixture

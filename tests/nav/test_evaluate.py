@@ -6,9 +6,7 @@ under pytest's base temporary directory (shared with tests/learn/test_problem.py
 
 from __future__ import annotations
 
-import contextlib
 import json
-import shutil
 from pathlib import Path
 from typing import Any
 
@@ -17,47 +15,10 @@ import pytest
 
 from rpllearn.compiler.pipeline import Compiled, ensure_compiled
 from rpllearn.errors import TrainError
-from rpllearn.learn.problem import learn_problem
 from rpllearn.nav.evaluate import EvalReport, evaluate
-from rpllearn.runtime.executor import collect
 
 REPO = Path(__file__).resolve().parents[2]
 AGILO = REPO / "specs" / "agilo"
-
-
-def _agilo_db(base: Path) -> Path:
-    """The agilo experiences, collected once per session (shared by several test files)."""
-    root = base / "agilo_experiences"
-    db = root / "agilo.duckdb"
-    if not (root / "done").exists():
-        shutil.rmtree(root, ignore_errors=True)
-        root.mkdir()
-        with contextlib.chdir(root):
-            compiled = ensure_compiled([AGILO])
-            for dist in ("medium_curves", "medium_curves_fast"):
-                collect(compiled, db, "nav_experience", dist)
-        (root / "done").touch()
-    return db
-
-
-def _agilo_models(base: Path, db: Path) -> Path:
-    """variant_1 and variant_2 learned once per session from the shared experiences."""
-    root = base / "agilo_models"
-    if not (root / "done").exists():
-        shutil.rmtree(root, ignore_errors=True)
-        root.mkdir()
-        with contextlib.chdir(root):
-            compiled = ensure_compiled([AGILO])
-            for problem in ("variant_1", "variant_2"):
-                learn_problem(compiled, db, problem, root / "models")
-        (root / "done").touch()
-    return root / "models"
-
-
-@pytest.fixture(scope="module")
-def agilo_models(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    base = tmp_path_factory.getbasetemp()
-    return _agilo_models(base, _agilo_db(base))
 
 
 @pytest.fixture
