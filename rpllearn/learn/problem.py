@@ -23,7 +23,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rpllearn import __version__
-from rpllearn.compiler.codegen import python_all, header
+from rpllearn.compiler.codegen import header, python_all
 from rpllearn.compiler.ir import AbstractionIR, ProjectIR
 from rpllearn.compiler.pipeline import Compiled
 from rpllearn.db.store import EpisodeStore
