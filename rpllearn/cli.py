@@ -306,6 +306,7 @@ def experiences_list(paths: SpecsArg, db: DbOpt = Path("experiences.duckdb")) ->
     table = Table(
         "run", "class", "mode", "episodes", "succeeded", "aborted", "failed", "informative"
     )
+    table.columns[0].overflow = "fold"  # run keys are long; never cut them
     for row in _run(lambda: list_runs(store)):
         table.add_row(*(str(x) for x in row))
     Console().print(table)

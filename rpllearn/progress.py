@@ -31,6 +31,7 @@ def collect_progress(total: int) -> Iterator[Callable[[CollectReport], None]]:
             failed = report.status.get("failed", 0) + report.status.get("aborted", 0)
             bar.update(
                 task,
+                total=report.total,
                 completed=report.stored + report.skipped,
                 detail=(
                     f"failed {failed}  restarted {report.restarted}  "
