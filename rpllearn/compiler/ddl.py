@@ -53,6 +53,7 @@ def tables(ir: ProjectIR) -> tuple[Table, ...]:
             "runs",
             (
                 Column("run_id", "VARCHAR", False, "run key: class, distribution, seed"),
+                Column("ordinal", "BIGINT", False, "the high 32 bits of its episode ids"),
                 Column("spec_sha256", "VARCHAR", False),
                 Column("rpllearn_version", "VARCHAR", False),
                 Column("experience_class", "VARCHAR", False),

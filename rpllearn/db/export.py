@@ -27,7 +27,7 @@ def list_runs(store: EpisodeStore) -> list[tuple[Any, ...]]:
                count(*) FILTER (WHERE e.status = 'failed'),
                count(*) FILTER (WHERE e.informative)
         FROM runs r LEFT JOIN episodes e USING (run_id)
-        GROUP BY r.run_id, r.experience_class, r.mode, r.rowid ORDER BY r.rowid
+        GROUP BY r.run_id, r.experience_class, r.mode, r.ordinal ORDER BY r.ordinal
         """
     )
 

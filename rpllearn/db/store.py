@@ -64,6 +64,8 @@ class EpisodeStore:
             # another project's database for writing fails with the same clear message.
             self._check_tables()
             if not read_only:
+                # Bulk inserts may then run in parallel; every read orders explicitly.
+                self.con.execute("SET preserve_insertion_order = false")
                 if self._has_table("schema_version"):
                     self._check_version()  # an old schema is reported, not migrated by DDL
                 self._ensure_schema()
@@ -159,7 +161,7 @@ class EpisodeStore:
         A run's episodes depend on its collection options (shard size, lanes); resuming
         with other options would mix episodes of two different runs, so it is refused.
         """
-        rows = self.con.execute("SELECT run_id, options FROM runs ORDER BY rowid").fetchall()
+        rows = self.con.execute("SELECT run_id, options, ordinal FROM runs").fetchall()
         keys = [r[0] for r in rows]
         if key in keys:
             before = rows[keys.index(key)][1]
@@ -168,11 +170,13 @@ class EpisodeStore:
                     f"run {key} was collected with {before}; resume it with the same options "
                     f"(not {options}), or delete it: rpllearn experiences delete --run '{key}'"
                 )
-            return keys.index(key) + 1
+            return int(rows[keys.index(key)][2])
+        ordinal = max((int(r[2]) for r in rows), default=0) + 1
         self.con.execute(
-            "INSERT INTO runs VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
+            "INSERT INTO runs VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
             [
                 key,
+                ordinal,
                 self.ir.sha256,
                 __version__,
                 experience_class,
@@ -183,7 +187,7 @@ class EpisodeStore:
                 options,
             ],
         )
-        return len(keys) + 1
+        return ordinal
 
     def stored_indices(self, key: str) -> set[int]:
         """Parameterization indices of run `key` already in the database."""
@@ -245,6 +249,8 @@ class EpisodeStore:
         arrow = pa.table(
             {k: v if isinstance(v, pa.Array) else pa.array(v) for k, v in columns.items()}
         )
+        # Row-group sized record batches let DuckDB scan (and insert) them in parallel.
+        arrow = pa.Table.from_batches(arrow.to_batches(max_chunksize=122_880), arrow.schema)
         self.con.register("_rpllearn_batch", arrow)
         try:
             cols = ", ".join(f'"{c}"' for c in columns)

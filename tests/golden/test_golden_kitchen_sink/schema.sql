@@ -8,6 +8,7 @@ COMMENT ON TABLE "schema_version" IS 'version of this schema';
 
 CREATE TABLE IF NOT EXISTS "runs" (
     "run_id" VARCHAR NOT NULL,
+    "ordinal" BIGINT NOT NULL,
     "spec_sha256" VARCHAR NOT NULL,
     "rpllearn_version" VARCHAR NOT NULL,
     "experience_class" VARCHAR NOT NULL,
@@ -20,6 +21,7 @@ CREATE TABLE IF NOT EXISTS "runs" (
 );
 COMMENT ON TABLE "runs" IS 'provenance of each collection run';
 COMMENT ON COLUMN "runs"."run_id" IS 'run key: class, distribution, seed';
+COMMENT ON COLUMN "runs"."ordinal" IS 'the high 32 bits of its episode ids';
 COMMENT ON COLUMN "runs"."mode" IS 'active or passive';
 COMMENT ON COLUMN "runs"."source" IS 'log file of a passive run';
 COMMENT ON COLUMN "runs"."options" IS 'collection options a resume must repeat';
