@@ -103,7 +103,14 @@ def collect(
             from rpllearn.runtime.ray_executor import ray_batches
 
             batches = ray_batches(
-                spec_paths, compiled.out, experience_class, distribution, todo, options, ray_address
+                compiled.ir.sha256,
+                spec_paths,
+                compiled.out,
+                experience_class,
+                distribution,
+                todo,
+                options,
+                ray_address,
             )
         else:
             raise StorageError(f"unknown executor '{executor}' (local or ray)")

@@ -13,6 +13,7 @@ from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
+from rpllearn.compiler.pipeline import Compiled
 from rpllearn.errors import RpllearnError
 from rpllearn.runtime.collect import CollectOptions, EpisodeBatch
 from rpllearn.runtime.generator import Shard
@@ -21,6 +22,7 @@ __all__ = ["ray_batches"]
 
 
 def _collect_task(
+    sha256: str,
     cwd: str,
     spec_paths: list[str],
     out: str,
@@ -35,11 +37,21 @@ def _collect_task(
     from rpllearn.compiler.pipeline import compile_project
     from rpllearn.runtime.collect import collect_shard
 
-    compiled = compile_project([Path(p) for p in spec_paths], Path(out))
+    key = (sha256, cwd, tuple(spec_paths), out)
+    compiled = _COMPILED.get(key)
+    if compiled is None:  # a worker process runs many tasks: compile once per process
+        compiled = compile_project([Path(p) for p in spec_paths], Path(out))
+        if compiled.ir.sha256 != sha256:
+            raise RpllearnError(
+                f"the Ray worker sees other specs than the driver in {cwd} "
+                f"(sha256 {compiled.ir.sha256[:12]} != {sha256[:12]}); share the spec files"
+            )
+        _COMPILED[key] = compiled
     return collect_shard(compiled, experience_class, distribution, shard, options)
 
 
 CHAOS_ENV = "RPLLEARN_CHAOS_KILL_ONCE"
+_COMPILED: dict[tuple[str, str, tuple[str, ...], str], Compiled] = {}
 
 
 def _chaos(shard: Shard) -> None:
@@ -57,6 +69,7 @@ def _chaos(shard: Shard) -> None:
 
 
 def ray_batches(
+    sha256: str,
     spec_paths: Sequence[Path],
     out: Path,
     experience_class: str,
@@ -84,6 +97,7 @@ def ray_batches(
         task = ray.remote(max_retries=max_retries)(_collect_task)
         refs = [
             task.remote(
+                sha256,
                 os.getcwd(),
                 [str(p) for p in spec_paths],
                 str(out),
