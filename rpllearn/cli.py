@@ -258,7 +258,8 @@ def collect(
         size = shard_size
         if shard_steps is not None:
             size = _run(lambda: shard_size_for_steps(compiled, experience_class, shard_steps))
-        with collect_progress(compiled.ir.distribution(dist).size if dist else 0) as progress:
+        total = _run(lambda: compiled.ir.distribution(dist).size)
+        with collect_progress(total) as progress:
             report = _run(
                 lambda: run_collect(
                     compiled,

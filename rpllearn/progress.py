@@ -23,7 +23,7 @@ def collect_progress(total: int) -> Iterator[Callable[[CollectReport], None]]:
         MofNCompleteColumn(),
         TextColumn("{task.fields[detail]}"),
         TimeElapsedColumn(),
-        transient=False,
+        transient=True,  # the summary line replaces the bar (and an error stands alone)
     ) as bar:
         task = bar.add_task("collect", total=total, detail="")
 
@@ -51,6 +51,7 @@ def task_progress(label: str, total: int) -> Iterator[Callable[[int, str], None]
         MofNCompleteColumn(),
         TextColumn("{task.fields[detail]}"),
         TimeElapsedColumn(),
+        transient=True,
     ) as bar:
         task = bar.add_task(label, total=total, detail="")
 

@@ -1,0 +1,30 @@
+"""`rpllearn collect` reports unknown names as errors (exit 2), never as tracebacks."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from rpllearn.cli import app
+
+AGILO = Path(__file__).resolve().parent.parent / "specs" / "agilo"
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["-e", "nav_experience", "-d", "nope"], "no distribution named 'nope'"),
+        (["-e", "nope"], "no experience class named 'nope'"),
+        (["-e", "nav_experience", "--executor", "nope"], "unknown executor 'nope'"),
+    ],
+)
+def test_unknown_names_are_errors(
+    args: list[str], message: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.chdir(tmp_path)
+    result = CliRunner().invoke(app, ["collect", str(AGILO), *args, "--db", "e.duckdb"])
+    assert result.exit_code == 2, result.output
+    assert message in result.output
+    assert "Traceback" not in result.output
