@@ -227,13 +227,13 @@ def collect(
     ] = None,
     shard_size: Annotated[
         int,
-        typer.Option("--shard-size", help="Parameterizations per shard (unit of storage)."),
+        typer.Option("--shard-size", min=1, help="Parameterizations per shard (unit of storage)."),
     ] = 256,
     shard_steps: Annotated[
         int | None,
         typer.Option("--shard-steps", help="Ray: about this many robot-steps per shard."),
     ] = None,
-    lanes: Annotated[int, typer.Option("--lanes", help="Robots simulated at once.")] = 4096,
+    lanes: Annotated[int, typer.Option("--lanes", min=1, help="Robots simulated at once.")] = 4096,
 ) -> None:
     """Collect experiences into the episode database (active or passive), resumably.
 
@@ -246,11 +246,10 @@ def collect(
     from rpllearn.runtime.executor import collect_passive, shard_size_for_steps
 
     compiled = _run(lambda: ensure_compiled(paths))
+    overrides = _parse_params(param)  # a usage error, reported by typer (exit 2)
     if passive is not None:
         log = passive
-        report = _run(
-            lambda: collect_passive(compiled, db, experience_class, log, _parse_params(param))
-        )
+        report = _run(lambda: collect_passive(compiled, db, experience_class, log, overrides))
     else:
         dist = distribution or _run(
             lambda: compiled.ir.experience_class(experience_class).distribution
@@ -439,7 +438,7 @@ def evaluate_(
     problems: Annotated[
         str, typer.Option("--problems", help="Comma-separated learning problems to compare.")
     ],
-    tasks: Annotated[int, typer.Option("--tasks", help="Random tasks per routine.")] = 100,
+    tasks: Annotated[int, typer.Option("--tasks", min=1, help="Random tasks per routine.")] = 100,
     seed: SeedOpt = 0,
     models: ModelsOpt = None,
     out: Annotated[
@@ -486,7 +485,7 @@ def run_(
     out: Annotated[
         Path | None, typer.Option("--out", "-o", help="Output directory [default: runs/<project>].")
     ] = None,
-    tasks: Annotated[int, typer.Option("--tasks", help="Random evaluation tasks.")] = 100,
+    tasks: Annotated[int, typer.Option("--tasks", min=1, help="Random evaluation tasks.")] = 100,
     seed: SeedOpt = 0,
 ) -> None:
     """The whole pipeline: validate, compile, collect, learn every problem, evaluate, report.

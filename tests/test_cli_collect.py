@@ -28,3 +28,21 @@ def test_unknown_names_are_errors(
     assert result.exit_code == 2, result.output
     assert message in result.output
     assert "Traceback" not in result.output
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["collect", str(AGILO), "-e", "nav_experience", "--param", "foo", "--passive", "x.log"],
+        ["collect", str(AGILO), "-e", "nav_experience", "--lanes", "0"],
+        ["evaluate", str(AGILO), "--problems", "variant_1", "--tasks", "0"],
+    ],
+)
+def test_bad_options_are_usage_errors(
+    args: list[str], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.chdir(tmp_path)
+    result = CliRunner().invoke(app, args)
+    assert result.exit_code == 2, result.output
+    assert "Traceback" not in result.output
+    assert "internal error" not in result.output
