@@ -88,6 +88,8 @@ def export(
     experience_class: str | None = None,
 ) -> list[Path]:
     """Export episodes: Parquet (one file per table), JSON Lines or the paper's log format."""
+    if fmt not in ("parquet", "jsonl", "paper"):
+        raise StorageError(f"unknown export format '{fmt}' (parquet, jsonl or paper)")
     where, params = _where(run, status, experience_class)
     out.mkdir(parents=True, exist_ok=True)
     if fmt == "parquet":
@@ -108,8 +110,6 @@ def export(
             store.con.execute(f"COPY ({sql}) TO '{_sql_path(path)}' (FORMAT PARQUET)", list(args))
             written.append(path)
         return written
-    if fmt not in ("jsonl", "paper"):
-        raise StorageError(f"unknown export format '{fmt}' (parquet, jsonl or paper)")
     log = compiled.module("log")
     episodes = store.arrays(
         f"SELECT episode_id, experience_class, status FROM episodes{where} ORDER BY episode_id",
