@@ -86,7 +86,7 @@ def main() -> None:
         rate = batch.robot_steps / (time.perf_counter() - t0)
         rows.append((f"simulate + monitor + abstract ({batch.n_episodes} episodes)", rate))
 
-        for shard_size in (size, 4096):
+        for shard_size in (size, (size + 1) // 2, 4096):
             db = work / f"local_{shard_size}.duckdb"
             report = collect(
                 compiled,

@@ -227,8 +227,12 @@ def collect(
     ] = None,
     shard_size: Annotated[
         int,
-        typer.Option("--shard-size", min=1, help="Parameterizations per shard (unit of storage)."),
-    ] = 256,
+        typer.Option(
+            "--shard-size",
+            min=1,
+            help="Parameterizations per shard: the unit of storage and of resuming.",
+        ),
+    ] = 4096,
     shard_steps: Annotated[
         int | None,
         typer.Option("--shard-steps", help="Ray: about this many robot-steps per shard."),

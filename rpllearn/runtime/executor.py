@@ -72,7 +72,7 @@ def collect(
     distribution: str,
     *,
     seed: int = 0,
-    shard_size: int = 256,
+    shard_size: int = 4096,
     options: CollectOptions | None = None,
     executor: str = "local",
     ray_address: str | None = None,
