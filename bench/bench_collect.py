@@ -8,7 +8,8 @@ tenfold finer grid, 16,441 parameterizations) and reports robot-steps per second
 * ``collect`` into a DuckDB file: the above plus Arrow bulk inserts (end to end),
 * with ``--ray``: the Ray executor with 1 and 2 workers (one writer), against the local one,
 
-with ratios against the baseline measured in the same run. A report, never a test.
+with ratios against the baseline measured in the same run. The local cases run after a
+warm-up collection and report the median of five runs. A report, never a test.
 """
 
 from __future__ import annotations
@@ -16,9 +17,11 @@ from __future__ import annotations
 import argparse
 import os
 import shutil
+import statistics
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -64,6 +67,13 @@ def _sim_only(compiled: Compiled, lanes: int, cycles: int) -> float:
     return lanes * cycles / (time.perf_counter() - t0)
 
 
+REPEAT = 5
+
+
+def _median(measure: Callable[[], float]) -> float:
+    return statistics.median(measure() for _ in range(REPEAT))
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="a coarser grid (fewer episodes)")
@@ -78,27 +88,36 @@ def main() -> None:
         base = _sim_only(compiled, lanes, 50)
         rows.append((f"simulator step+observe, {lanes} lanes (baseline)", base))
 
+        # A warm-up collection first: imports, page faults and DuckDB's first connection are
+        # not what this measures. Then each case is run REPEAT times; the median is reported.
+        collect(compiled, work / "warmup.duckdb", "nav_experience", "medium_curves")
         sh = shards(size, size, 0)[0]
-        t0 = time.perf_counter()
-        batch = collect_shard(
-            compiled, "nav_experience", "dense_curves", sh, CollectOptions(lanes=lanes)
-        )
-        rate = batch.robot_steps / (time.perf_counter() - t0)
-        rows.append((f"simulate + monitor + abstract ({batch.n_episodes} episodes)", rate))
+
+        def shard_rate() -> float:
+            t0 = time.perf_counter()
+            batch = collect_shard(
+                compiled, "nav_experience", "dense_curves", sh, CollectOptions(lanes=lanes)
+            )
+            return batch.robot_steps / (time.perf_counter() - t0)
+
+        rows.append(("simulate + monitor + abstract", _median(shard_rate)))
 
         for shard_size in (size, (size + 1) // 2, 4096):
-            db = work / f"local_{shard_size}.duckdb"
-            report = collect(
-                compiled,
-                db,
-                "nav_experience",
-                "dense_curves",
-                shard_size=shard_size,
-                options=CollectOptions(lanes=lanes),
-            )
-            rows.append(
-                (f"end to end into DuckDB, shards of {shard_size}", report.steps_per_second)
-            )
+
+            def e2e_rate(shard_size: int = shard_size) -> float:
+                db = work / f"local_{shard_size}.duckdb"
+                db.unlink(missing_ok=True)
+                report = collect(
+                    compiled,
+                    db,
+                    "nav_experience",
+                    "dense_curves",
+                    shard_size=shard_size,
+                    options=CollectOptions(lanes=lanes),
+                )
+                return report.steps_per_second
+
+            rows.append((f"end to end into DuckDB, shards of {shard_size}", _median(e2e_rate)))
 
         if args.ray:
             import ray
