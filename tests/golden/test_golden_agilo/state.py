@@ -23,9 +23,13 @@ __all__ = [
     "UNITS",
     "VARIABLES",
     "BoolArray",
+    "ControlVector",
     "FloatArray",
+    "PerceptVector",
     "State",
+    "control_of",
     "from_si",
+    "percept_of",
     "state_from_mapping",
     "to_si",
 ]
@@ -45,6 +49,35 @@ class State:
     v_rot: FloatArray  # velocity(robot) rotational, declared in deg/s
     c_trans: FloatArray  # command(robot) translational, declared in m/s
     c_rot: FloatArray  # command(robot) rotational, declared in deg/s
+
+
+@dataclass(frozen=True, slots=True)
+class PerceptVector:
+    """The percept vector over lanes, SI."""
+
+    x: FloatArray
+    y: FloatArray
+    theta: FloatArray
+    v_trans: FloatArray
+    v_rot: FloatArray
+
+
+@dataclass(frozen=True, slots=True)
+class ControlVector:
+    """The control signal vector over lanes, SI."""
+
+    c_trans: FloatArray
+    c_rot: FloatArray
+
+
+def percept_of(s: State) -> PerceptVector:
+    """The percept vector of a state."""
+    return PerceptVector(x=s.x, y=s.y, theta=s.theta, v_trans=s.v_trans, v_rot=s.v_rot)
+
+
+def control_of(s: State) -> ControlVector:
+    """The control signal vector of a state."""
+    return ControlVector(c_trans=s.c_trans, c_rot=s.c_rot)
 
 
 VARIABLES: tuple[str, ...] = ("x", "y", "theta", "v_trans", "v_rot", "c_trans", "c_rot")

@@ -23,9 +23,13 @@ __all__ = [
     "UNITS",
     "VARIABLES",
     "BoolArray",
+    "ControlVector",
     "FloatArray",
+    "PerceptVector",
     "State",
+    "control_of",
     "from_si",
+    "percept_of",
     "state_from_mapping",
     "to_si",
 ]
@@ -46,6 +50,36 @@ class State:
     ball_x: FloatArray  # position(ball) x, declared in m
     cv: FloatArray  # command(robot) translational, declared in m/s
     cw: FloatArray  # command(robot) rotational, declared in deg/s
+
+
+@dataclass(frozen=True, slots=True)
+class PerceptVector:
+    """The percept vector over lanes, SI."""
+
+    x: FloatArray
+    y: FloatArray
+    yaw: FloatArray
+    v: FloatArray
+    w: FloatArray
+    ball_x: FloatArray
+
+
+@dataclass(frozen=True, slots=True)
+class ControlVector:
+    """The control signal vector over lanes, SI."""
+
+    cv: FloatArray
+    cw: FloatArray
+
+
+def percept_of(s: State) -> PerceptVector:
+    """The percept vector of a state."""
+    return PerceptVector(x=s.x, y=s.y, yaw=s.yaw, v=s.v, w=s.w, ball_x=s.ball_x)
+
+
+def control_of(s: State) -> ControlVector:
+    """The control signal vector of a state."""
+    return ControlVector(cv=s.cv, cw=s.cw)
 
 
 VARIABLES: tuple[str, ...] = ("x", "y", "yaw", "v", "w", "ball_x", "cv", "cw")

@@ -23,9 +23,13 @@ __all__ = [
     "UNITS",
     "VARIABLES",
     "BoolArray",
+    "ControlVector",
     "FloatArray",
+    "PerceptVector",
     "State",
+    "control_of",
     "from_si",
+    "percept_of",
     "state_from_mapping",
     "to_si",
 ]
@@ -45,6 +49,35 @@ class State:
     turn_rate: FloatArray  # velocity(robot) rotational, declared in rad/s
     cmd_speed: FloatArray  # command(robot) translational, declared in cm/s
     cmd_turn: FloatArray  # command(robot) rotational, declared in rad/s
+
+
+@dataclass(frozen=True, slots=True)
+class PerceptVector:
+    """The percept vector over lanes, SI."""
+
+    px: FloatArray
+    py: FloatArray
+    heading: FloatArray
+    speed: FloatArray
+    turn_rate: FloatArray
+
+
+@dataclass(frozen=True, slots=True)
+class ControlVector:
+    """The control signal vector over lanes, SI."""
+
+    cmd_speed: FloatArray
+    cmd_turn: FloatArray
+
+
+def percept_of(s: State) -> PerceptVector:
+    """The percept vector of a state."""
+    return PerceptVector(px=s.px, py=s.py, heading=s.heading, speed=s.speed, turn_rate=s.turn_rate)
+
+
+def control_of(s: State) -> ControlVector:
+    """The control signal vector of a state."""
+    return ControlVector(cmd_speed=s.cmd_speed, cmd_turn=s.cmd_turn)
 
 
 VARIABLES: tuple[str, ...] = ("px", "py", "heading", "speed", "turn_rate", "cmd_speed", "cmd_turn")
