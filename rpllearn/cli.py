@@ -452,10 +452,15 @@ def evaluate_(
     baseline: Annotated[
         bool, typer.Option("--baseline/--no-baseline", help="Include programmed routines.")
     ] = True,
+    db: Annotated[
+        Path,
+        typer.Option("--db", help="Episode database, for the plots of the selected experiences."),
+    ] = Path("experiences.duckdb"),
 ) -> None:
     """Compare learned routines (and programmed baselines) on the same random tasks.
 
-    Writes report.md, report.json and PNG plots (trajectories, accuracy and time).
+    Writes report.md, report.json and PNG plots (trajectories, accuracy and time, and, when
+    the episode database is there, the selected experiences of each problem).
     Example: rpllearn evaluate specs/agilo --problems variant_1,variant_2,variant_3
     """
     from rpllearn.compiler.pipeline import ensure_compiled
@@ -478,6 +483,10 @@ def evaluate_(
                 progress=lambda i, name: bar(i, name),
             )
         )
+    if db.exists():
+        from rpllearn.pipeline import plot_training_sets
+
+        _run(lambda: plot_training_sets(compiled, db, names, target))
     typer.echo(report.table())
     typer.echo(f"report: {target / 'report.md'}")
 

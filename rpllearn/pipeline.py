@@ -49,6 +49,12 @@ def plot_training_sets(
                 f"{name}: {len(x)} selected experiences\n{lp.abstraction}, {lp.distribution}",
             )
         )
+    report = out / "report.md"
+    if report.exists():
+        links = "".join(
+            f"![selected experiences of {n}](distribution_{n}.png)\n\n" for n in problems
+        )
+        report.write_text(report.read_text(encoding="utf-8") + "\n" + links, encoding="utf-8")
     return files
 
 
