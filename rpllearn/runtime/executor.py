@@ -136,7 +136,8 @@ def collect(
                 settle()
                 pending = (writer.submit(store.write_batch, key, ordinal, batch), batch)
             settle()
-        report.seconds = time.perf_counter() - start
+    # Closing checkpoints the database: part of storing, so part of the time.
+    report.seconds = time.perf_counter() - start
     return report
 
 
