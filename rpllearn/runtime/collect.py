@@ -10,6 +10,7 @@ number of attempts, or `abort`). Finished lanes are refilled from the shard's qu
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -17,7 +18,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from rpllearn.compiler.ir import ProjectIR
+from rpllearn.compiler.ir import ExprIR, ProjectIR
 from rpllearn.compiler.pipeline import Compiled
 from rpllearn.errors import SimError
 from rpllearn.runtime.binding import Binding, pioneer_params
@@ -80,6 +81,7 @@ class _Lanes:
         self.t_start = np.zeros(n)
         self.setup_cycles = np.zeros(n, np.int64)
         self.ptr = np.zeros(n, np.int64)  # cycles recorded by the current attempt
+        self.elapsed = np.zeros(n)  # time of its last recorded cycle since the start
         self.settled = np.zeros(n, np.int64)  # cycles a go_to routine has been at its pose
 
 
@@ -147,6 +149,7 @@ def collect_shard(
         lanes.setup_cycles[idx] = 0
         lanes.settled[idx] = 0
         lanes.ptr[idx] = 0
+        lanes.elapsed[idx] = 0.0
         for v in commands.values():
             v[idx] = 0.0
         sim.reset(m, sim.x, sim.y, sim.theta)
@@ -164,6 +167,7 @@ def collect_shard(
                 failure,
                 lanes.attempt[idx],
                 informative[idx] if informative is not None else np.zeros(len(idx), np.bool_),
+                np.where(lanes.ptr[idx] > 0, lanes.elapsed[idx], 0.0),
             )
         lanes.phase[mask] = IDLE
         lanes.param[mask] = -1
@@ -248,7 +252,7 @@ def collect_shard(
             else:
                 finish(hit, STATUS_ABORTED, name, None)
         waiting = live & (lanes.phase == SETUP) & (lanes.step >= 1)
-        started = waiting & exp.start(s, params, t, t_start)
+        started = waiting & exp.start(s, params, t, t_start) if waiting.any() else waiting
         if started.any():
             lanes.phase[started] = RECORDING
             lanes.t_start[started] = t[started]
@@ -263,11 +267,14 @@ def collect_shard(
         rec = live & (lanes.phase == RECORDING)
         idx = np.flatnonzero(rec)
         if len(idx):
-            row = np.empty((len(idx), 1 + len(raw_cols)))
-            row[:, 0] = t[idx] - lanes.t_start[idx]
-            for j, col in enumerate(raw_cols):
-                row[:, 1 + j] = getattr(s, col)[idx]
-            out.record(lanes.attempt_id[idx], row)
+            elapsed = t[idx] - lanes.t_start[idx]
+            out.record(
+                lanes.attempt_id[idx],
+                lanes.ptr[idx],
+                elapsed,
+                [getattr(s, col)[idx] for col in raw_cols],
+            )
+            lanes.elapsed[idx] = elapsed
             lanes.ptr[idx] += 1
         ended = rec & exp.end(s, params, t, t_start)
         plan_done = rec & ~ended & (lanes.step >= len(leaves)) & (leaves[-1].op == "wait")
@@ -327,8 +334,10 @@ def _drive_to_pose(
 class _Collector:
     """Accumulates recorded cycles and finished episodes, then lays them out column-wise.
 
-    Recording appends one block of rows per cycle, keyed by the lane's attempt id; a
-    finished episode names its attempt. Rows of restarted attempts are dropped at the end.
+    Recording appends one block per column and cycle, keyed by the lane's attempt id and
+    the cycle's step within the attempt; a finished episode names its attempt. Rows stay
+    in recording order (the store orders nothing: every read orders explicitly); rows of
+    restarted attempts are dropped at the end.
     """
 
     def __init__(
@@ -339,17 +348,30 @@ class _Collector:
         self.params = params
         self.raw_cols = raw_cols
         self.rec_ids: list[NDArray[np.int64]] = []
-        self.rec_rows: list[FloatArray] = []
+        self.rec_step: list[NDArray[np.int64]] = []
+        self.rec_t: list[FloatArray] = []
+        self.rec_cols: list[list[FloatArray]] = [[] for _ in raw_cols]
         self.ep: dict[str, list[Any]] = {
-            k: [] for k in ("attempt_id", "param", "attempts", "informative", "status", "failure")
+            k: [] for k in ("attempt_id", "param", "attempts", "informative", "duration")
         }
+        self.ep_status: list[tuple[str, str | None, int]] = []
         self.ep_params: dict[str, list[FloatArray]] = {n: [] for n in params}
         self.count = 0
         self.robot_steps = 0
 
-    def record(self, attempt_ids: NDArray[np.int64], rows: FloatArray) -> None:
-        self.rec_ids.append(attempt_ids.copy())
-        self.rec_rows.append(rows)
+    def record(
+        self,
+        attempt_ids: NDArray[np.int64],
+        steps: NDArray[np.int64],
+        elapsed: FloatArray,
+        values: list[FloatArray],
+    ) -> None:
+        """One cycle of the recording lanes: fresh arrays (fancy-indexed), kept as given."""
+        self.rec_ids.append(attempt_ids)
+        self.rec_step.append(steps)
+        self.rec_t.append(elapsed)
+        for parts, v in zip(self.rec_cols, values, strict=True):
+            parts.append(v)
 
     def add(
         self,
@@ -360,21 +382,23 @@ class _Collector:
         failure: str | None,
         attempts: NDArray[np.int64],
         informative: BoolArray,
+        duration: FloatArray,
     ) -> None:
         n = len(attempt_ids)
-        self.ep["attempt_id"].append(attempt_ids.copy())
-        self.ep["param"].append(param_index.copy())
-        self.ep["attempts"].append(attempts.copy())
+        self.ep["attempt_id"].append(attempt_ids)
+        self.ep["param"].append(param_index)
+        self.ep["attempts"].append(attempts)
         self.ep["informative"].append(
             np.asarray(informative, np.bool_) & (status == STATUS_SUCCEEDED)
         )
-        self.ep["status"].extend([status] * n)
-        self.ep["failure"].extend([failure] * n)
+        self.ep["duration"].append(duration)
+        self.ep_status.append((status, failure, n))
         for k, v in params.items():
-            self.ep_params[k].append(v.copy())
+            self.ep_params[k].append(v)
         self.count += n
 
     def batch(self) -> EpisodeBatch:
+        """The batch, in declared units."""
         cls = self.ir.experience_class(self.experience_class)
         dist_params = {
             p.name: p for d in self.ir.distributions if d.of == cls.parameters for p in d.parameters
@@ -382,75 +406,90 @@ class _Collector:
         factors = {v.name: v.si_factor for v in self.ir.variables}
 
         def cat(parts: list[Any], dtype: Any) -> NDArray[Any]:
-            return np.concatenate(parts).astype(dtype) if parts else np.empty(0, dtype)
+            return np.concatenate(parts).astype(dtype, copy=False) if parts else np.empty(0, dtype)
 
         attempt = cat(self.ep["attempt_id"], np.int64)
         param = cat(self.ep["param"], np.int64)
-        order = np.argsort(param, kind="stable")  # storage order: the distribution's
-        attempt, param = attempt[order], param[order]
+        order = np.argsort(param, kind="stable")  # episodes in the distribution's order
+        attempt = attempt[order]
+        status = np.repeat([st for st, _, _ in self.ep_status], [n for *_, n in self.ep_status])
+        failure = [f for _, f, n in self.ep_status for _ in range(n)]
         ids = cat(self.rec_ids, np.int64)
-        n_cols = 1 + len(self.raw_cols)
-        rows = np.concatenate(self.rec_rows) if self.rec_rows else np.empty((0, n_cols))
         # Episode row of every recorded cycle (-1 for cycles of restarted attempts).
         lookup = np.full(max(int(ids.max(initial=-1)), int(attempt.max(initial=-1))) + 1, -1)
         lookup[attempt] = np.arange(len(attempt))
         episode = lookup[ids] if len(ids) else np.empty(0, np.int64)
-        kept = np.flatnonzero(episode >= 0)
-        kept = kept[np.argsort(episode[kept], kind="stable")]  # cycles stay in time order
-        episode = episode[kept]
-        rows = rows[kept]
-        lengths = np.bincount(episode, minlength=len(attempt))
-        starts = np.cumsum(lengths) - lengths
-        step = np.arange(len(episode), dtype=np.int64) - np.repeat(starts, lengths)
-        last = np.where(lengths > 0, starts + lengths - 1, 0)
-        duration = np.where(lengths > 0, rows[last, 0] if len(rows) else 0.0, 0.0)
-        status = [self.ep["status"][i] for i in order]
+        kept = episode >= 0
+        everything = bool(kept.all())
+
+        def column(parts: list[Any], dtype: Any) -> NDArray[Any]:
+            whole = cat(parts, dtype)
+            return whole if everything else whole[kept]
+
+        if not everything:
+            episode = episode[kept]
+        si = {c: column(parts, np.float64) for c, parts in zip(self.raw_cols, self.rec_cols, strict=True)}
         episodes: dict[str, Any] = {
-            "param_index": param,
+            "param_index": param[order],
             **{
                 f"param_{n}": cat(self.ep_params[n], np.float64)[order] / dist_params[n].si_factor
                 for n in self.params
             },
-            "status": status,
-            "failure": [self.ep["failure"][i] for i in order],
+            "status": status[order].tolist(),
+            "failure": [failure[i] for i in order],
             "attempts": cat(self.ep["attempts"], np.int32)[order],
             "informative": cat(self.ep["informative"], np.bool_)[order],
-            "n_steps": lengths.astype(np.int32),
-            "duration": np.asarray(duration, np.float64),
+            "n_steps": np.bincount(episode, minlength=len(attempt)).astype(np.int32),
+            "duration": cat(self.ep["duration"], np.float64)[order],
         }
         raw: dict[str, Any] = {
-            "episode": episode.astype(np.int64),
-            "step": step.astype(np.int32),
-            "t": rows[:, 0],
-            **{c: rows[:, 1 + j] / factors[c] for j, c in enumerate(self.raw_cols)},
+            "episode": episode,
+            "step": column(self.rec_step, np.int32),
+            "t": column(self.rec_t, np.float64),
+            **{c: v if factors[c] == 1.0 else v / factors[c] for c, v in si.items()},
         }
         return EpisodeBatch(self.experience_class, episodes, raw, {}, self.robot_steps)
 
 
 def abstract_episodes(compiled: Compiled, batch: EpisodeBatch) -> None:
-    """Compute every abstraction of the batch's informative episodes (in place)."""
+    """Compute every abstraction of the batch's informative episodes (in place).
+
+    Rows may come in any order. The abstraction reads the values as stored (in declared
+    units), so a stored or exported episode abstracts to exactly the same rows.
+    """
     ir = compiled.ir
     exp = compiled.module(f"experience_{batch.experience_class}")
     state_mod = compiled.module("state")
-    keep = (
-        batch.episodes["informative"][batch.raw["episode"]]
-        if batch.n_episodes
-        else np.zeros(0, np.bool_)
-    )
-    episode = batch.raw["episode"][keep]
-    step = batch.raw["step"][keep]
+    informative = batch.episodes["informative"] if batch.n_episodes else np.zeros(0, np.bool_)
+    every = bool(informative.all())
+    keep = None if every else informative[batch.raw["episode"]]
+
+    def kept(v: NDArray[Any]) -> NDArray[Any]:
+        return v if keep is None else v[keep]
+
+    episode = kept(batch.raw["episode"])
+    step = kept(batch.raw["step"])
     factors = {v.name: v.si_factor for v in ir.variables}
-    values = {c: np.asarray(batch.raw[c][keep]) * factors[c] for c in ir.raw_columns}
+    values = {
+        c: kept(batch.raw[c]) if factors[c] == 1.0 else kept(batch.raw[c]) * factors[c]
+        for c in ir.raw_columns
+    }
     # Variables outside the vectors are not recorded; they read as NaN in abstractions.
     for v in ir.variables:
-        values.setdefault(v.name, np.full(len(episode), np.nan))
+        if v.name not in values:
+            values[v.name] = np.full(len(episode), np.nan)
     s = state_mod.state_from_mapping(values)
+    # The initial state of every row: the values at its episode's step 0. Only variables
+    # some expression reads as initial(...) are gathered; the others are never read.
     first = np.flatnonzero(step == 0)
-    pos = np.searchsorted(first, np.arange(len(episode)), side="right") - 1
+    first_row = np.zeros(max(batch.n_episodes, 1), np.int64)
+    first_row[episode[first]] = first
+    src = first_row[episode]
+    used = _initial_names(ir)
     s0 = state_mod.state_from_mapping(
-        {k: v[first][pos] if len(first) else v for k, v in values.items()}
+        {k: v[src] if k in used else v for k, v in values.items()}
     )
-    t = np.asarray(batch.raw["t"][keep], np.float64)
+    t = np.asarray(kept(batch.raw["t"]), np.float64)
     zero = np.zeros_like(t)
     # Every abstraction of a class shares its feature language: compute the features once.
     features = getattr(
@@ -463,3 +502,34 @@ def abstract_episodes(compiled: Compiled, batch: EpisodeBatch) -> None:
             "step": step,
             **{k: np.asarray(v) for k, v in cols.items()},
         }
+
+
+_INITIAL_NAMES: dict[str, frozenset[str]] = {}
+
+
+def _initial_names(ir: ProjectIR) -> frozenset[str]:
+    """Every name any expression of the project reads as initial(name)."""
+    found = _INITIAL_NAMES.get(ir.sha256)
+    if found is None:
+        names: set[str] = set()
+        seen: set[int] = set()
+
+        def walk(node: object) -> None:
+            if id(node) in seen:
+                return
+            seen.add(id(node))
+            if isinstance(node, ExprIR):
+                names.update(node.initial_names)
+            elif dataclasses.is_dataclass(node) and not isinstance(node, type):
+                for f in dataclasses.fields(node):
+                    walk(getattr(node, f.name))
+            elif isinstance(node, tuple | list):
+                for item in node:
+                    walk(item)
+            elif isinstance(node, dict):
+                for item in node.values():
+                    walk(item)
+
+        walk(ir)
+        found = _INITIAL_NAMES[ir.sha256] = frozenset(names)
+    return found
