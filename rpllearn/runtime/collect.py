@@ -36,6 +36,7 @@ FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
 
 SETUP, RECORDING, IDLE = 0, 1, 2
+_COMPACT_MIN_LANES = 64  # below this many lanes, idle lanes are cheaper than compacting
 STATUS_SUCCEEDED, STATUS_ABORTED, STATUS_FAILED = "succeeded", "aborted", "failed"
 
 
@@ -83,6 +84,11 @@ class _Lanes:
         self.ptr = np.zeros(n, np.int64)  # cycles recorded by the current attempt
         self.elapsed = np.zeros(n)  # time of its last recorded cycle since the start
         self.settled = np.zeros(n, np.int64)  # cycles a go_to routine has been at its pose
+
+    def select(self, idx: NDArray[np.int64]) -> None:
+        """Keep the lanes `idx` only (see `PioneerSim.select`)."""
+        for name, value in vars(self).items():
+            setattr(self, name, value[idx])
 
 
 def _leaves(step: Any) -> list[Any]:
@@ -291,6 +297,17 @@ def collect_shard(
         idle = lanes.phase == IDLE
         if idle.any() and next_job < len(queue):
             assign(idle)
+        elif n_lanes >= 2 * _COMPACT_MIN_LANES and next_job >= len(queue):
+            # Nothing left to refill with: once half the lanes are idle, stop simulating them.
+            alive = np.flatnonzero(~idle)
+            if 0 < len(alive) <= n_lanes // 2:
+                sim.select(alive)
+                lanes.select(alive)
+                for per_lane in (lane_params, commands):
+                    for key in per_lane:
+                        per_lane[key] = per_lane[key][alive]
+                percept = Percept(*(a[alive] for a in percept))
+                n_lanes = len(alive)
         if progress is not None:
             progress(out.count, out.robot_steps)
     batch = out.batch()
@@ -428,7 +445,10 @@ class _Collector:
 
         if not everything:
             episode = episode[kept]
-        si = {c: column(parts, np.float64) for c, parts in zip(self.raw_cols, self.rec_cols, strict=True)}
+        si = {
+            c: column(parts, np.float64)
+            for c, parts in zip(self.raw_cols, self.rec_cols, strict=True)
+        }
         episodes: dict[str, Any] = {
             "param_index": param[order],
             **{
@@ -486,9 +506,7 @@ def abstract_episodes(compiled: Compiled, batch: EpisodeBatch) -> None:
     first_row[episode[first]] = first
     src = first_row[episode]
     used = _initial_names(ir)
-    s0 = state_mod.state_from_mapping(
-        {k: v[src] if k in used else v for k, v in values.items()}
-    )
+    s0 = state_mod.state_from_mapping({k: v[src] if k in used else v for k, v in values.items()})
     t = np.asarray(kept(batch.raw["t"]), np.float64)
     zero = np.zeros_like(t)
     # Every abstraction of a class shares its feature language: compute the features once.

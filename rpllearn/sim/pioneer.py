@@ -157,7 +157,8 @@ class PioneerSim:
     ``x``, ``y``, ``theta``, ``v``, ``omega``, ``t`` (time since the lane's reset),
     ``failed`` (bool) and ``failure`` (int8 code into :data:`FAILURE_REASONS`), and the
     latency buffers ``cmd_trans``, ``cmd_rot`` of shape ``(latency_cycles, n)``.
-    The arrays are updated in place; references to them stay valid across steps.
+    The arrays are updated in place; references to them stay valid across steps (until
+    :meth:`select` drops lanes).
     """
 
     def __init__(self, n_lanes: int, params: PioneerParams, rng: np.random.Generator) -> None:
@@ -271,6 +272,29 @@ class PioneerSim:
         self.failed[m] = False
         self.failure[m] = FAILURE_NONE
         return m
+
+    def select(self, lanes: ArrayLike) -> None:
+        """Keep only the lanes ``lanes`` (indices, in the order given); drop the others.
+
+        Each kept lane continues exactly where it was (pose, speeds, time, failure and
+        its pending commands). The state arrays are replaced, so references taken before
+        no longer follow the simulator. Used to stop simulating lanes that have finished.
+        """
+        idx = np.asarray(lanes)
+        if idx.ndim != 1 or idx.dtype.kind not in "iu" or len(idx) < 1:
+            raise SimError(
+                f"lanes must be a non-empty 1-d integer array, got {idx.dtype} {idx.shape}"
+            )
+        if idx.min() < 0 or idx.max() >= self._n or len(np.unique(idx)) != len(idx):
+            raise SimError(f"lanes must be distinct indices in [0, {self._n}), got {idx.tolist()}")
+        self.x, self.y, self.theta = self.x[idx], self.y[idx], self.theta[idx]
+        self.v, self.omega, self.t = self.v[idx], self.omega[idx], self.t[idx]
+        self.failed, self.failure = self.failed[idx], self.failure[idx]
+        self.cmd_trans, self.cmd_rot = self.cmd_trans[:, idx], self.cmd_rot[:, idx]
+        n = self._n = len(idx)
+        self._s = [np.empty(n, np.float64) for _ in range(10)]
+        self._noise = np.empty((2, n), np.float64)
+        self._b1, self._b2, self._ok = (np.empty(n, np.bool_) for _ in range(3))
 
     # -- dynamics ---------------------------------------------------------------------
 

@@ -316,8 +316,21 @@ def _reduce(func: Callable[[_Array, _Array], _Array]) -> Callable[[Sequence[_Arr
 
 
 def _wrap(a: _Array) -> _Array:
-    out: _Array = np.remainder(a + np.pi, 2.0 * np.pi) - np.pi
+    out: _Array = a - 6.283185307179586 * np.floor((a + 3.141592653589793) * 0.15915494309189535)
     return out
+
+
+def _emit_wrap(arg: str) -> str:
+    """Numpy source wrapping ``arg`` into [-pi, pi): ``a - 2 pi floor((a + pi) / 2 pi)``.
+
+    The interpreter's arithmetic, about three times cheaper than ``np.remainder``; the
+    result may pass an end of the interval by a rounding error. ``arg`` is evaluated
+    once: it is the argument of the lambda.
+    """
+    return (
+        "(lambda _a: _a - 6.283185307179586 * np.floor((_a + 3.141592653589793)"
+        f" * 0.15915494309189535))({arg})"
+    )
 
 
 def _fn(
@@ -374,11 +387,11 @@ FUNCTIONS: Final[Mapping[str, FunctionDef]] = MappingProxyType(
                 _np_call("np.sign"), _unary(np.sign)),
             _fn("angle_diff", (2, 2), "angle_diff(a, b)", "a - b wrapped into [-pi, pi)",
                 _rule_angles,
-                lambda a: f"(np.remainder((({a[0]} - {a[1]}) + np.pi), (2.0 * np.pi)) - np.pi)",
+                lambda a: _emit_wrap(f"{a[0]} - {a[1]}"),
                 lambda a: _wrap(a[0] - a[1])),
             _fn("wrap_angle", (1, 1), "wrap_angle(a)", "a wrapped into [-pi, pi)",
                 _rule_angles,
-                lambda a: f"(np.remainder(({a[0]} + np.pi), (2.0 * np.pi)) - np.pi)",
+                lambda a: _emit_wrap(a[0]),
                 lambda a: _wrap(a[0])),
             _fn("initial", (1, 1), "initial(name)",
                 "the value of a name at the start of the episode", _rule_same, None, None),

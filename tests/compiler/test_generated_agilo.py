@@ -33,8 +33,9 @@ DECLARED = {
 
 
 def wrap(a: Arr) -> Arr:
-    """An angle in rad wrapped into [-pi, pi), as `angle_diff` does."""
-    return np.remainder(a + np.pi, 2.0 * np.pi) - np.pi
+    """An angle in rad wrapped into [-pi, pi), as `angle_diff` does: unchanged inside."""
+    inside = (a >= -np.pi) & (a < np.pi)
+    return np.where(inside, a, np.remainder(a + np.pi, 2.0 * np.pi) - np.pi)
 
 
 @st.composite

@@ -262,6 +262,40 @@ def test_reset_by_mask_touches_only_masked_lanes() -> None:
     assert not sim.cmd_trans[:, mask].any()
 
 
+@pytest.mark.parametrize("latency", [0, 2])
+def test_select_keeps_lanes_that_continue_exactly_where_they_were(latency: int) -> None:
+    # Without actuation noise each lane's path does not depend on the others, so the kept
+    # lanes must continue bit-identically to the same lanes of a simulator that kept all.
+    params = dataclasses.replace(QUIET, latency_cycles=latency)
+    whole, part = _sim(6, params), _sim(6, params)
+    v = np.linspace(-0.5, 0.9, 6)
+    w = np.linspace(1.0, -2.0, 6)
+    for sim in (whole, part):
+        sim.reset(np.ones(6, bool), np.arange(6.0), -1.0, 0.5)
+        for k in range(5):
+            sim.step(v * (k + 1) / 5, w)
+        sim.step(np.array([0.3, 0.3, math.nan, 0.3, 0.3, 0.3]), w)  # lane 2 fails
+    keep = np.array([4, 2, 0])
+    part.select(keep)
+    assert part.n_lanes == 3
+    for a, b in zip(_state(whole), _state(part), strict=True):
+        np.testing.assert_array_equal(a[..., keep], b)
+    for k in range(4):
+        whole.step(v * 0.5, w + k)
+        part.step((v * 0.5)[keep], (w + k)[keep])
+    for a, b in zip(_state(whole), _state(part), strict=True):
+        np.testing.assert_array_equal(a[..., keep], b)
+    assert part.failure_names() == ["none", "non-finite command", "none"]
+
+
+@pytest.mark.parametrize("bad", [[], [0, 0], [6], [-1], [[0]], [0.5]])
+def test_select_refuses_anything_but_distinct_lane_indices(bad: list[object]) -> None:
+    sim = _sim(6)
+    with pytest.raises(SimError, match="lanes must be"):
+        sim.select(np.asarray(bad))
+    assert sim.n_lanes == 6
+
+
 def test_teleport_keeps_time() -> None:
     sim = _sim(2)
     sim.reset(np.ones(2, bool), 0.0, 0.0, 0.0)

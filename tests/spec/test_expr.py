@@ -405,6 +405,32 @@ def assert_same(a: Any, b: Any) -> None:
         np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-12, equal_nan=True)
 
 
+def test_emitted_wrap_stays_in_range_agrees_with_remainder_and_reads_its_argument_once() -> None:
+    values = {
+        "theta": np.concatenate(
+            [
+                np.random.default_rng(3).uniform(-40.0, 40.0, 10_000),
+                np.pi * np.arange(-9, 10),
+                np.nextafter(np.pi * np.arange(-9, 10), 0.0),
+            ]
+        )
+    }
+    values["theta_end"] = np.zeros_like(values["theta"])
+    expr = parse_expr("angle_diff(theta, theta_end)")
+    got = run_emitted(expr, values, {})
+    assert np.all(got >= -np.pi - 1e-14) and np.all(got < np.pi + 1e-14)
+    want = np.remainder(values["theta"] + np.pi, 2.0 * np.pi) - np.pi
+    # The same angle: equal up to rounding, or the two ends of the interval.
+    err = np.abs(got - want)
+    assert np.all((err < 1e-12) | (np.abs(err - 2.0 * np.pi) < 1e-12))
+    assert_same(got, evaluate(expr, values, {}))
+    # Nesting does not repeat the argument's text: the source grows linearly.
+    nested = "theta"
+    for _ in range(12):
+        nested = f"angle_diff({nested}, theta_end)"
+    assert len(emit_numpy(parse_expr(nested), ENV, emitted_names(parse_expr(nested)))) < 2000
+
+
 def test_emit_exact_text() -> None:
     names = {"x": "s.x", "y": "s.y", "initial(x)": "s0.x", "initial(y)": "s0.y"}
     names |= {"theta": "s.theta", "theta_end": "p.theta_end", "t": "t", "t_start": "t_start"}
@@ -419,7 +445,8 @@ def test_emit_exact_text() -> None:
         "np.logical_or((np.abs(s.x) > 6.0), (np.abs(s.y) > 4.0))"
     )
     assert emit("angle_diff(theta, theta_end) >= 0 deg") == (
-        "((np.remainder(((s.theta - p.theta_end) + np.pi), (2.0 * np.pi)) - np.pi) >= 0.0)"
+        "((lambda _a: _a - 6.283185307179586 * np.floor((_a + 3.141592653589793)"
+        " * 0.15915494309189535))(s.theta - p.theta_end) >= 0.0)"
     )
     assert emit("0 m < x <= 50 cm") == "((0.0 < s.x) & (s.x <= 0.5))"
     assert emit("min(x, y, 1 m)") == "np.minimum(np.minimum(s.x, s.y), 1.0)"
@@ -445,13 +472,19 @@ def test_emit_is_deterministic_and_checked() -> None:
         emit_numpy(parse_expr("x > y"), ENV, {"x": "s.x", "y": "__import__('os')"})
 
 
+def _wrap_reference(a: Any) -> Any:
+    """Angles wrapped into [-pi, pi): unchanged when already inside, else by remainder."""
+    inside = (a >= -np.pi) & (a < np.pi)
+    return np.where(inside, a, np.remainder(a + np.pi, 2 * np.pi) - np.pi)
+
+
 REPRESENTATIVE: list[tuple[str, Callable[[dict[str, Any], dict[str, Any]], Any]]] = [
     ("hypot(x - initial(x), y - initial(y))",
      lambda v, v0: np.hypot(v["x"] - v0["x"], v["y"] - v0["y"])),
     ("t - t_start > 10 s", lambda v, v0: v["t"] - v["t_start"] > 10.0),
     ("abs(x) > 6 m or abs(y) > 4 m", lambda v, v0: (np.abs(v["x"]) > 6) | (np.abs(v["y"]) > 4)),
     ("angle_diff(theta, theta_end) >= 0 deg",
-     lambda v, v0: (v["theta"] - v["theta_end"] + np.pi) % (2 * np.pi) - np.pi >= 0),
+     lambda v, v0: _wrap_reference(v["theta"] - v["theta_end"]) >= 0),
     ("phi < 0 deg", lambda v, v0: v["phi"] < 0),
     ("c_trans >= 0.6 m/s", lambda v, v0: v["c_trans"] >= 0.6),
     ("x**2 + 1 m**2", lambda v, v0: v["x"] ** 2 + 1.0),
@@ -464,8 +497,7 @@ REPRESENTATIVE: list[tuple[str, Callable[[dict[str, Any], dict[str, Any]], Any]]
     ("not (x > y) and -x < 2 * y", lambda v, v0: ~(v["x"] > v["y"]) & (-v["x"] < 2 * v["y"])),
     ("v_rot > 5 deg/s", lambda v, v0: v["v_rot"] > 5 * np.pi / 180),
     ("x * y / d - d * 3 ** 2", lambda v, v0: v["x"] * v["y"] / v["d"] - v["d"] * 9.0),
-    ("wrap_angle(theta - 3 turn)",
-     lambda v, v0: (v["theta"] - 6 * np.pi + np.pi) % (2 * np.pi) - np.pi),
+    ("wrap_angle(theta - 3 turn)", lambda v, v0: _wrap_reference(v["theta"] - 6 * np.pi)),
 ]  # fmt: skip
 
 floats = st.floats(-100.0, 100.0, allow_nan=False, allow_subnormal=False)

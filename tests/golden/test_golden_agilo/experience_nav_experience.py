@@ -102,12 +102,12 @@ def _mask(value: BoolArray | bool, t: FloatArray) -> BoolArray:
 
 def start(s: State, p: Params, t: FloatArray, t_start: FloatArray) -> BoolArray:
     """Start condition. specs/agilo/experience.yaml:24: hypot(x - x_s, y - y_s) < 0.05 m and abs(angle_diff(theta, theta_s)) < 2 deg"""
-    return _mask(np.logical_and((np.hypot((s.x - p.x_s), (s.y - p.y_s)) < 0.05), (np.abs(np.remainder(((s.theta - p.theta_s) + np.pi), (2.0 * np.pi)) - np.pi) < 0.03490658503988659)), t)
+    return _mask(np.logical_and((np.hypot((s.x - p.x_s), (s.y - p.y_s)) < 0.05), (np.abs((lambda _a: _a - 6.283185307179586 * np.floor((_a + 3.141592653589793) * 0.15915494309189535))(s.theta - p.theta_s)) < 0.03490658503988659)), t)
 
 
 def end(s: State, p: Params, t: FloatArray, t_start: FloatArray) -> BoolArray:
     """End condition. specs/agilo/experience.yaml:25: angle_diff(theta, theta_end) >= 0 deg"""
-    return _mask((np.remainder(((s.theta - p.theta_end) + np.pi), (2.0 * np.pi)) - np.pi) >= 0.0, t)
+    return _mask((lambda _a: _a - 6.283185307179586 * np.floor((_a + 3.141592653589793) * 0.15915494309189535))(s.theta - p.theta_end) >= 0.0, t)
 
 
 def informative(s: State, p: Params, t: FloatArray, t_start: FloatArray) -> BoolArray:

@@ -31,9 +31,9 @@ def nav_features(s: State, s0: State, t: FloatArray, t_start: FloatArray) -> Nav
     # specs/agilo/features.yaml:9: hypot(x - initial(x), y - initial(y))
     f_d = np.broadcast_to(np.hypot((s.x - s0.x), (s.y - s0.y)), t.shape).astype(np.float64)
     # specs/agilo/features.yaml:13: angle_diff(atan2(y - initial(y), x - initial(x)), initial(theta))
-    f_phi = np.broadcast_to(np.remainder(((np.arctan2((s.y - s0.y), (s.x - s0.x)) - s0.theta) + np.pi), (2.0 * np.pi)) - np.pi, t.shape).astype(np.float64)
+    f_phi = np.broadcast_to((lambda _a: _a - 6.283185307179586 * np.floor((_a + 3.141592653589793) * 0.15915494309189535))(np.arctan2((s.y - s0.y), (s.x - s0.x)) - s0.theta), t.shape).astype(np.float64)
     # specs/agilo/features.yaml:17: angle_diff(theta, initial(theta))
-    f_dtheta = np.broadcast_to(np.remainder(((s.theta - s0.theta) + np.pi), (2.0 * np.pi)) - np.pi, t.shape).astype(np.float64)
+    f_dtheta = np.broadcast_to((lambda _a: _a - 6.283185307179586 * np.floor((_a + 3.141592653589793) * 0.15915494309189535))(s.theta - s0.theta), t.shape).astype(np.float64)
     # specs/agilo/features.yaml:21: t - t_start
     f_elapsed = np.broadcast_to(t - t_start, t.shape).astype(np.float64)
     return NavFeatures(

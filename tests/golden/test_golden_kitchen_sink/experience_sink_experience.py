@@ -102,7 +102,7 @@ def _mask(value: BoolArray | bool, t: FloatArray) -> BoolArray:
 
 def start(s: State, p: Params, t: FloatArray, t_start: FloatArray) -> BoolArray:
     """Start condition. tests/compiler/data/kitchen_sink/rest.yaml:46: hypot(x - x0, y - y0) < 5 cm and abs(angle_diff(yaw, yaw0)) < 3 deg"""
-    return _mask(np.logical_and((np.hypot((s.x - p.x0), (s.y - p.y0)) < 0.05), (np.abs(np.remainder(((s.yaw - p.yaw0) + np.pi), (2.0 * np.pi)) - np.pi) < 0.05235987755982989)), t)
+    return _mask(np.logical_and((np.hypot((s.x - p.x0), (s.y - p.y0)) < 0.05), (np.abs((lambda _a: _a - 6.283185307179586 * np.floor((_a + 3.141592653589793) * 0.15915494309189535))(s.yaw - p.yaw0)) < 0.05235987755982989)), t)
 
 
 def end(s: State, p: Params, t: FloatArray, t_start: FloatArray) -> BoolArray:

@@ -28,7 +28,7 @@ class SpinFeatures:
 def spin_features(s: State, s0: State, t: FloatArray, t_start: FloatArray) -> SpinFeatures:
     """Compute `spin_features` for state `s`, relative to the initial state `s0`."""
     # tests/data/spin_skill/model.yaml:18: angle_diff(heading, initial(heading))
-    f_turned = np.broadcast_to(np.remainder(((s.heading - s0.heading) + np.pi), (2.0 * np.pi)) - np.pi, t.shape).astype(np.float64)
+    f_turned = np.broadcast_to((lambda _a: _a - 6.283185307179586 * np.floor((_a + 3.141592653589793) * 0.15915494309189535))(s.heading - s0.heading), t.shape).astype(np.float64)
     # tests/data/spin_skill/model.yaml:19: hypot(px - initial(px), py - initial(py))
     f_drift = np.broadcast_to(np.hypot((s.px - s0.px), (s.py - s0.py)), t.shape).astype(np.float64)
     # tests/data/spin_skill/model.yaml:20: t - t_start

@@ -31,7 +31,7 @@ class FaceHeadingGoal:
 
 def face_heading__success_facing(s: State, g: FaceHeadingGoal, t: FloatArray, t_start: FloatArray) -> BoolArray:
     """tests/data/spin_skill/spin.yaml:63: abs(angle_diff(heading, heading_goal)) < 0.05 rad"""
-    return _mask(np.abs(np.remainder(((s.heading - g.heading_goal) + np.pi), (2.0 * np.pi)) - np.pi) < 0.05, t)
+    return _mask(np.abs((lambda _a: _a - 6.283185307179586 * np.floor((_a + 3.141592653589793) * 0.15915494309189535))(s.heading - g.heading_goal)) < 0.05, t)
 
 
 def face_heading__failure_too_slow(s: State, g: FaceHeadingGoal, t: FloatArray, t_start: FloatArray) -> BoolArray:
