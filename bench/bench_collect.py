@@ -1,15 +1,20 @@
-"""End-to-end collection throughput: ``python bench/bench_collect.py [--quick] [--ray]``.
+"""End-to-end collection throughput: ``python bench/bench_collect.py [options]``.
+
+Options: ``--quick`` (a coarser grid), ``--one-core``, ``--ray``.
 
 Collects a dense variant of the AGILO navigation distribution (``medium_curves`` at a
 tenfold finer grid, 16,441 parameterizations) and reports robot-steps per second of
 
 * the simulator alone (``step`` + ``observe``) at the same number of lanes: the baseline,
 * ``collect_shard``: simulate + monitor (generated critic) + abstract,
+* storing alone: one shard's episodes written into a fresh DuckDB file (open, insert,
+  commit, close), the rate storage allows however fast the rest is,
 * ``collect`` into a DuckDB file: the above plus Arrow bulk inserts (end to end),
 * with ``--ray``: the Ray executor with 1 and 2 workers (one writer), against the local one,
 
 with ratios against the baseline measured in the same run. The local cases run after a
-warm-up collection and report the median of five runs. A report, never a test.
+warm-up collection and report the median of five runs. ``--one-core`` first restricts the
+process (and so DuckDB's threads) to one CPU. A report, never a test.
 """
 
 from __future__ import annotations
@@ -30,8 +35,9 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from rpllearn.compiler.pipeline import Compiled, ensure_compiled  # noqa: E402
+from rpllearn.db.store import EpisodeStore, run_key  # noqa: E402
 from rpllearn.runtime.binding import pioneer_params  # noqa: E402
-from rpllearn.runtime.collect import CollectOptions, collect_shard  # noqa: E402
+from rpllearn.runtime.collect import CollectOptions, EpisodeBatch, collect_shard  # noqa: E402
 from rpllearn.runtime.executor import collect  # noqa: E402
 from rpllearn.runtime.generator import shards  # noqa: E402
 from rpllearn.sim import PioneerSim  # noqa: E402
@@ -78,7 +84,10 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="a coarser grid (fewer episodes)")
     ap.add_argument("--ray", action="store_true", help="also measure the Ray executor")
+    ap.add_argument("--one-core", action="store_true", help="run the process on one CPU only")
     args = ap.parse_args()
+    if args.one_core:
+        os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
     work = Path(tempfile.mkdtemp(prefix="rpllearn-bench-"))
     try:
         compiled = _project(work, "0.05" if args.quick else "0.02")
@@ -102,7 +111,23 @@ def main() -> None:
 
         rows.append(("simulate + monitor + abstract", _median(shard_rate)))
 
-        for shard_size in (size, (size + 1) // 2, 4096):
+        prepared = collect_shard(
+            compiled, "nav_experience", "dense_curves", sh, CollectOptions(lanes=lanes)
+        )
+        key = run_key("nav_experience", "dense_curves", 0)
+
+        def store_rate(batch: EpisodeBatch = prepared) -> float:
+            db = work / "store_only.duckdb"
+            db.unlink(missing_ok=True)
+            t0 = time.perf_counter()
+            with EpisodeStore(db, compiled.ir) as store:
+                store.write_batch(key, store.run_ordinal(key, "-", "-", 0), batch)
+            return batch.robot_steps / (time.perf_counter() - t0)
+
+        rows.append(("storing alone (one shard into a fresh DuckDB file)", _median(store_rate)))
+        del prepared
+
+        for shard_size in dict.fromkeys((size, min(size, 16384), min(size, 4096))):
 
             def e2e_rate(shard_size: int = shard_size) -> float:
                 db = work / f"local_{shard_size}.duckdb"

@@ -232,7 +232,7 @@ def collect(
             min=1,
             help="Parameterizations per shard: the unit of storage and of resuming.",
         ),
-    ] = 4096,
+    ] = 16384,
     shard_steps: Annotated[
         int | None,
         typer.Option("--shard-steps", help="Ray: about this many robot-steps per shard."),

@@ -7,8 +7,9 @@ the same command skips the parameterizations already stored.
 
 from __future__ import annotations
 
+import contextlib
 import re
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
@@ -16,6 +17,7 @@ from typing import Any
 import duckdb
 import numpy as np
 import pyarrow as pa
+from numpy.typing import NDArray
 
 from rpllearn import __version__
 from rpllearn.compiler.ddl import SCHEMA_VERSION, tables
@@ -45,6 +47,7 @@ class EpisodeStore:
     def __init__(self, path: Path, ir: ProjectIR, *, read_only: bool = False) -> None:
         self.path = path
         self.ir = ir
+        self._open = False  # a batch transaction is open (begin_batch .. commit_batch)
         if read_only and not path.exists():
             raise StorageError(f"no episode database at {path}; run 'rpllearn collect' first")
         try:
@@ -62,13 +65,14 @@ class EpisodeStore:
         try:
             # Tables of other specs are reported before any DDL touches them, so opening
             # another project's database for writing fails with the same clear message.
-            self._check_tables()
+            present = self._check_tables()
             if not read_only:
                 # Bulk inserts may then run in parallel; every read orders explicitly.
                 self.con.execute("SET preserve_insertion_order = false")
-                if self._has_table("schema_version"):
+                if "schema_version" in present:
                     self._check_version()  # an old schema is reported, not migrated by DDL
-                self._ensure_schema()
+                if present != {t.name for t in tables(self.ir)}:
+                    self._ensure_schema()
             self._check_version()
         except BaseException:
             self.con.close()
@@ -110,29 +114,26 @@ class EpisodeStore:
                 f"expects {SCHEMA_VERSION}"
             )
 
-    def _has_table(self, name: str) -> bool:
-        row = self.con.execute(
-            "SELECT count(*) FROM duckdb_tables() WHERE table_name = ?", [name]
-        ).fetchone()
-        return row is not None and row[0] > 0
+    def _check_tables(self) -> set[str]:
+        """Every table of this project's schema that exists has this project's columns.
 
-    def _check_tables(self) -> None:
-        """Every table of this project's schema that exists has this project's columns."""
+        Returns the names of the schema's tables that exist.
+        """
         expected = {t.name: t.column_names for t in tables(self.ir)}
-        for name, cols in expected.items():
-            have = tuple(
-                r[0]
-                for r in self.con.execute(
-                    "SELECT column_name FROM duckdb_columns() WHERE table_name = ? "
-                    "ORDER BY column_index",
-                    [name],
-                ).fetchall()
-            )
-            if have and have != cols:
+        have: dict[str, list[str]] = {}
+        for table, column in self.con.execute(
+            "SELECT table_name, column_name FROM duckdb_columns() "
+            "WHERE schema_name = 'main' ORDER BY table_name, column_index"
+        ).fetchall():
+            if table in expected:
+                have.setdefault(table, []).append(column)
+        for name, cols in have.items():
+            if tuple(cols) != expected[name]:
                 raise StorageError(
                     f"table {name} in {self.path} was made by other specs (columns "
-                    f"{', '.join(have)}); use another --db for this project"
+                    f"{', '.join(cols)}); use another --db for this project"
                 )
+        return set(have)
 
     @contextmanager
     def transaction(self) -> Iterator[None]:
@@ -200,10 +201,54 @@ class EpisodeStore:
 
     def write_batch(self, key: str, ordinal: int, batch: EpisodeBatch) -> int:
         """Store a batch in one transaction; returns the number of episodes stored."""
+        self.begin_batch(key, ordinal, batch)
+        return self.commit_batch(key, ordinal, batch)
+
+    def begin_batch(self, key: str, ordinal: int, batch: EpisodeBatch) -> None:
+        """Open the batch's transaction and insert its episodes and raw steps.
+
+        The abstract experiences may still be computed meanwhile: `commit_batch` inserts
+        them and commits, `rollback` drops everything since `begin_batch`.
+        """
+        self._guard(key, lambda: self._begin(key, ordinal, batch))
+
+    def commit_batch(self, key: str, ordinal: int, batch: EpisodeBatch) -> int:
+        """Insert the batch's abstract experiences and commit; returns the episodes stored."""
+        self._guard(key, lambda: self._commit(ordinal, batch))
+        return batch.n_episodes
+
+    def rollback(self) -> None:
+        """Drop an open batch transaction, if there is one."""
+        if self._open:
+            self._open = False
+            with contextlib.suppress(duckdb.Error):  # DuckDB may have ended it already
+                self.con.execute("ROLLBACK")
+
+    def _guard(self, key: str, step: Callable[[], None]) -> None:
+        try:
+            step()
+        except BaseException as exc:
+            self.rollback()
+            if isinstance(exc, duckdb.ConstraintException):
+                raise StorageError(f"episodes of run {key} are already stored: {exc}") from None
+            if isinstance(exc, duckdb.Error):
+                raise StorageError(f"cannot store episodes in {self.path}: {exc}") from None
+            raise
+
+    def _ids(self, ordinal: int, batch: EpisodeBatch) -> NDArray[np.int64]:
+        ids: NDArray[np.int64] = (np.int64(ordinal) << _EPISODE_BITS) | batch.episodes[
+            "param_index"
+        ]
+        return ids
+
+    def _begin(self, key: str, ordinal: int, batch: EpisodeBatch) -> None:
+        if self._open:
+            raise StorageError("a batch is already being stored on this connection")
+        self.con.execute("BEGIN TRANSACTION")
+        self._open = True
         if batch.n_episodes == 0:
-            return 0
-        ids = (np.int64(ordinal) << _EPISODE_BITS) | batch.episodes["param_index"]
-        cls = self.ir.experience_class(batch.experience_class)
+            return
+        ids = self._ids(ordinal, batch)
         episodes_table = next(t for t in tables(self.ir) if t.name == "episodes")
         params = [c for c in episodes_table.column_names if c.startswith("param_")]
         n = batch.n_episodes
@@ -219,31 +264,35 @@ class EpisodeStore:
             episode_cols[p] = pa.array(values, from_pandas=True)
         for c in ("status", "failure", "attempts", "informative", "n_steps", "duration"):
             episode_cols[c] = batch.episodes[c]
-        raw_cols: dict[str, Any] = {
-            "episode_id": ids[batch.raw["episode"]],
-            "step": batch.raw["step"],
-            "t": batch.raw["t"],
-            **{c: batch.raw[c] for c in self.ir.raw_columns},
-        }
-        try:
-            with self.transaction():
-                self._insert("episodes", episode_cols)
-                self._insert("raw_steps", raw_cols)
-                for ab in cls.abstractions:
-                    cols = batch.abstract.get(ab.name)
-                    if cols is None or len(cols["episode"]) == 0:
-                        continue
-                    data = {
-                        "episode_id": ids[cols["episode"]],
-                        "step": cols["step"],
-                        **{e.name: cols[e.name] for e in ab.elements},
-                    }
-                    self._insert(cls.abstract_table(ab.name), data)
-        except duckdb.ConstraintException as exc:
-            raise StorageError(f"episodes of run {key} are already stored: {exc}") from None
-        except duckdb.Error as exc:
-            raise StorageError(f"cannot store episodes in {self.path}: {exc}") from None
-        return n
+        self._insert("episodes", episode_cols)
+        self._insert(
+            "raw_steps",
+            {
+                "episode_id": ids[batch.raw["episode"]],
+                "step": batch.raw["step"],
+                "t": batch.raw["t"],
+                **{c: batch.raw[c] for c in self.ir.raw_columns},
+            },
+        )
+
+    def _commit(self, ordinal: int, batch: EpisodeBatch) -> None:
+        if not self._open:
+            raise StorageError("commit_batch without begin_batch")
+        if batch.n_episodes:
+            ids = self._ids(ordinal, batch)
+            cls = self.ir.experience_class(batch.experience_class)
+            for ab in cls.abstractions:
+                cols = batch.abstract.get(ab.name)
+                if cols is None or len(cols["episode"]) == 0:
+                    continue
+                data = {
+                    "episode_id": ids[cols["episode"]],
+                    "step": cols["step"],
+                    **{e.name: cols[e.name] for e in ab.elements},
+                }
+                self._insert(cls.abstract_table(ab.name), data)
+        self.con.execute("COMMIT")
+        self._open = False
 
     def _insert(self, table: str, columns: dict[str, Any]) -> None:
         arrow = pa.table(

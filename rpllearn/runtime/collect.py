@@ -104,8 +104,14 @@ def collect_shard(
     shard: Shard,
     options: CollectOptions = CollectOptions(),
     progress: Callable[[int, int], None] | None = None,
+    *,
+    abstract: bool = True,
 ) -> EpisodeBatch:
-    """Collect the episodes of one shard; deterministic for the shard's seed."""
+    """Collect the episodes of one shard; deterministic for the shard's seed.
+
+    With `abstract=False` the abstract experiences are left to the caller
+    (`abstract_episodes`), who may compute them while the raw ones are being stored.
+    """
     ir = compiled.ir
     exp = compiled.module(f"experience_{experience_class}")
     binding = Binding(ir, compiled.module("state"))
@@ -311,7 +317,8 @@ def collect_shard(
         if progress is not None:
             progress(out.count, out.robot_steps)
     batch = out.batch()
-    abstract_episodes(compiled, batch)
+    if abstract:
+        abstract_episodes(compiled, batch)
     return batch
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import time
 from collections import Counter
 from collections.abc import Callable, Iterable, Sequence
@@ -12,7 +13,12 @@ from pathlib import Path
 from rpllearn.compiler.pipeline import Compiled
 from rpllearn.db.store import EpisodeStore, run_key
 from rpllearn.errors import StorageError
-from rpllearn.runtime.collect import CollectOptions, EpisodeBatch, collect_shard
+from rpllearn.runtime.collect import (
+    CollectOptions,
+    EpisodeBatch,
+    abstract_episodes,
+    collect_shard,
+)
 from rpllearn.runtime.generator import Shard, shards
 
 __all__ = ["CollectReport", "Progress", "collect", "pending_shards"]
@@ -72,7 +78,7 @@ def collect(
     distribution: str,
     *,
     seed: int = 0,
-    shard_size: int = 4096,
+    shard_size: int = 16384,
     options: CollectOptions | None = None,
     executor: str = "local",
     ray_address: str | None = None,
@@ -97,7 +103,8 @@ def collect(
         batches: Iterable[EpisodeBatch]
         if executor == "local":
             batches = (
-                collect_shard(compiled, experience_class, distribution, sh, options) for sh in todo
+                collect_shard(compiled, experience_class, distribution, sh, options, abstract=False)
+                for sh in todo
             )
         elif executor == "ray":
             from rpllearn.runtime.ray_executor import ray_batches
@@ -116,25 +123,37 @@ def collect(
             raise StorageError(f"unknown executor '{executor}' (local or ray)")
         if progress is not None:
             progress(report)
-        # One writer thread: shard k is stored while shard k+1 is simulated (numpy and
-        # DuckDB release the GIL for their bulk work). Writes stay in shard order.
+        # One writer thread: shard k is stored while shard k+1 is simulated, and a local
+        # shard's raw experiences are inserted while its abstract ones are computed (numpy
+        # and DuckDB release the GIL for their bulk work). Writes stay in shard order.
         with ThreadPoolExecutor(max_workers=1, thread_name_prefix="rpllearn-writer") as writer:
-            pending: tuple[Future[int], EpisodeBatch] | None = None
+            pending: tuple[Future[None], Future[int], EpisodeBatch] | None = None
 
             def settle() -> None:
                 nonlocal pending
                 if pending is None:
                     return
-                future, done = pending
+                begun, committed, done = pending
                 pending = None
-                _account(report, done, future.result())
+                begun.result()  # the first error, if storing failed
+                _account(report, done, committed.result())
                 report.seconds = time.perf_counter() - start
                 if progress is not None:
                     progress(report)
 
             for batch in batches:
                 settle()
-                pending = (writer.submit(store.write_batch, key, ordinal, batch), batch)
+                begun = writer.submit(store.begin_batch, key, ordinal, batch)
+                if executor == "local":
+                    try:
+                        abstract_episodes(compiled, batch)
+                    except BaseException:
+                        with contextlib.suppress(Exception):
+                            begun.result()
+                        writer.submit(store.rollback).result()
+                        raise
+                committed = writer.submit(store.commit_batch, key, ordinal, batch)
+                pending = (begun, committed, batch)
             settle()
     # Closing checkpoints the database: part of storing, so part of the time.
     report.seconds = time.perf_counter() - start
