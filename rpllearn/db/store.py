@@ -210,10 +210,14 @@ class EpisodeStore:
         The abstract experiences may still be computed meanwhile: `commit_batch` inserts
         them and commits, `rollback` drops everything since `begin_batch`.
         """
+        if self._open:
+            raise StorageError("a batch is already being stored on this connection")
         self._guard(key, lambda: self._begin(key, ordinal, batch))
 
     def commit_batch(self, key: str, ordinal: int, batch: EpisodeBatch) -> int:
         """Insert the batch's abstract experiences and commit; returns the episodes stored."""
+        if not self._open:
+            raise StorageError("commit_batch without begin_batch")
         self._guard(key, lambda: self._commit(ordinal, batch))
         return batch.n_episodes
 
@@ -242,8 +246,6 @@ class EpisodeStore:
         return ids
 
     def _begin(self, key: str, ordinal: int, batch: EpisodeBatch) -> None:
-        if self._open:
-            raise StorageError("a batch is already being stored on this connection")
         self.con.execute("BEGIN TRANSACTION")
         self._open = True
         if batch.n_episodes == 0:
@@ -276,8 +278,6 @@ class EpisodeStore:
         )
 
     def _commit(self, ordinal: int, batch: EpisodeBatch) -> None:
-        if not self._open:
-            raise StorageError("commit_batch without begin_batch")
         if batch.n_episodes:
             ids = self._ids(ordinal, batch)
             cls = self.ir.experience_class(batch.experience_class)
@@ -301,11 +301,15 @@ class EpisodeStore:
         # Row-group sized record batches let DuckDB scan (and insert) them in parallel.
         arrow = pa.Table.from_batches(arrow.to_batches(max_chunksize=122_880), arrow.schema)
         self.con.register("_rpllearn_batch", arrow)
+        cols = ", ".join(f'"{c}"' for c in columns)
         try:
-            cols = ", ".join(f'"{c}"' for c in columns)
             self.con.execute(f'INSERT INTO "{table}" ({cols}) SELECT {cols} FROM _rpllearn_batch')
-        finally:
-            self.con.unregister("_rpllearn_batch")
+        except BaseException:
+            # In an aborted transaction unregistering fails too; the insert's error counts.
+            with contextlib.suppress(duckdb.Error):
+                self.con.unregister("_rpllearn_batch")
+            raise
+        self.con.unregister("_rpllearn_batch")
 
     # --- reading --------------------------------------------------------------------------
 

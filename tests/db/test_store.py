@@ -131,3 +131,47 @@ def test_missing_database_read_only_is_a_clear_error(work: Path) -> None:
     proc = cli(work, "experiences", "list", str(AGILO), "--db", str(work / "none.duckdb"))
     assert_clear_error(proc, "no episode database", "rpllearn collect")
     assert not (work / "none.duckdb").exists()
+
+
+def test_a_batch_is_stored_whole_or_not_at_all(work: Path) -> None:
+    from rpllearn.db.store import run_key
+    from rpllearn.runtime.collect import collect_shard
+    from rpllearn.runtime.generator import shards
+
+    compiled = ensure_compiled([SPIN])
+    size = compiled.ir.distribution("spins").size
+    shard = shards(size, size, 0)[0]
+    batch = collect_shard(compiled, "spin_experience", "spins", shard, abstract=False)
+    key = run_key("spin_experience", "spins", 0)
+
+    def counts(store: EpisodeStore) -> list[int]:
+        names = ["episodes", "raw_steps", *(f"abstract_spin_experience__{a}" for a in
+                 ("by_turn", "mirrored"))]  # fmt: skip
+        return [store.query(f'SELECT count(*) FROM "{t}"')[0][0] for t in names]
+
+    with EpisodeStore(work / "e.duckdb", compiled.ir) as store:
+        ordinal = store.run_ordinal(key, "spin_experience", "spins", 0)
+        # Episodes and raw steps are in, the abstraction is still being computed: a
+        # rollback (an error in between) leaves nothing of the batch.
+        store.begin_batch(key, ordinal, batch)
+        store.rollback()
+        assert counts(store) == [0, 0, 0, 0]
+        with pytest.raises(StorageError, match="without begin_batch"):
+            store.commit_batch(key, ordinal, batch)
+
+        from rpllearn.runtime.collect import abstract_episodes
+
+        store.begin_batch(key, ordinal, batch)
+        with pytest.raises(StorageError, match="already being stored"):
+            store.begin_batch(key, ordinal, batch)
+        abstract_episodes(compiled, batch)
+        assert store.commit_batch(key, ordinal, batch) == batch.n_episodes
+        stored = counts(store)
+        assert stored[0] == batch.n_episodes and min(stored) > 0
+
+        # Storing the same episodes again fails as a whole, and the store stays usable.
+        with pytest.raises(StorageError, match="already stored"):
+            store.write_batch(key, ordinal, batch)
+        assert counts(store) == stored
+    with EpisodeStore(work / "e.duckdb", compiled.ir, read_only=True) as store:
+        assert counts(store) == stored

@@ -205,6 +205,31 @@ def test_same_seed_gives_the_same_database_and_another_seed_other_raw_steps(work
     assert [r[1:] for r in da["raw_steps"]] != [r[1:] for r in dc["raw_steps"]]
 
 
+def test_without_noise_episodes_do_not_depend_on_how_many_lanes_run_at_once(
+    work: Path,
+) -> None:
+    # 50 lanes are refilled from the queue; 369 lanes run every parameterization at once
+    # and drop finished lanes from the simulator (PioneerSim.select) as they idle. With a
+    # noise-free robot the lane layout must not change a single stored value.
+    spec = spec_copy(AGILO, work / "quiet")
+    robot = spec / "robot.yaml"
+    for old, new in (
+        ("actuation_noise: 0.02", "actuation_noise: 0"),
+        ("perception_noise_xy: 0.005 m", "perception_noise_xy: 0 m"),
+        ("perception_noise_theta: 0.1 deg", "perception_noise_theta: 0 deg"),
+        ("perception_noise_v: 0.005 m/s", "perception_noise_v: 0 m/s"),
+        ("perception_noise_omega: 0.3 deg/s", "perception_noise_omega: 0 deg/s"),
+    ):
+        edit(robot, old, new)
+    few, many = work / "few.duckdb", work / "many.duckdb"
+    run(spec, few, "nav_experience", "medium_curves_fast", lanes=50, shard_size=369)
+    run(spec, many, "nav_experience", "medium_curves_fast", lanes=369, shard_size=369)
+    a, b = dump(few), dump(many)
+    for table in ("episodes", "raw_steps", PLAIN, REFLECTED):
+        assert len(a[table]) > 0
+        assert a[table] == b[table], f"{table} depends on the number of lanes"
+
+
 def test_non_finite_drive_command_fails_its_episodes_and_never_stores_nan(work: Path) -> None:
     spec = spec_copy(SPIN, work / "nan_spin")
     # NaN for run_time 1.0 s (sqrt of -0.2), finite for 1.5 s and 2.0 s
