@@ -316,6 +316,7 @@ class ProjectIR:
     elements: tuple[LearningElementIR, ...]
     problems: tuple[LearningProblemIR, ...]
     robot: RobotIR
+    initial_names: frozenset[str] = frozenset()  # names any expression reads as initial()
     extra: dict[str, str] = field(default_factory=dict, compare=False)
 
     def variable(self, name: str) -> VariableIR:

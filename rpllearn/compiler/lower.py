@@ -85,6 +85,7 @@ class _Lowerer:
         self.units["t_start"] = _SECOND
         self.state_names = [v.name for v in sv_doc.model.variables]
         self.feature_units: dict[str, dict[str, pint.Unit]] = {}
+        self.initial_names: set[str] = set()  # read as initial(name) by some expression
 
     def expr(
         self,
@@ -97,11 +98,13 @@ class _Lowerer:
         typ = check_expr(parsed, env)
         source = _get(doc.model, path)
         pos = doc.raw.pos(tuple(path))
+        initial = tuple(initial_names_used(parsed))
+        self.initial_names.update(initial)
         return ExprIR(
             source=source,
             python=emit_numpy(parsed, env, names),
             names=tuple(names_used(parsed)),
-            initial_names=tuple(initial_names_used(parsed)),
+            initial_names=initial,
             unit="" if typ.is_bool or typ.unit is None else format_unit(typ.unit),
             is_bool=typ.is_bool,
             file=pos.file,
@@ -474,6 +477,11 @@ class _Lowerer:
     def project(self, name: str) -> ProjectIR:
         variables = self.variables()
         languages = self.languages()
+        classes = self.classes()
+        distributions = self.distributions()
+        tasks = self.tasks()
+        elements = self.elements()
+        problems = self.problems()
         return ProjectIR(
             name=name,
             sha256=self.p.sha256,
@@ -483,12 +491,13 @@ class _Lowerer:
             percept=tuple(self.sv.model.percept_vector),
             control=tuple(self.sv.model.control_vector),
             languages=languages,
-            classes=self.classes(),
-            distributions=self.distributions(),
-            tasks=self.tasks(),
-            elements=self.elements(),
-            problems=self.problems(),
+            classes=classes,
+            distributions=distributions,
+            tasks=tasks,
+            elements=elements,
+            problems=problems,
             robot=self.robot(),
+            initial_names=frozenset(self.initial_names),  # every expression is lowered now
         )
 
 

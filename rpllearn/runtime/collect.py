@@ -10,7 +10,6 @@ number of attempts, or `abort`). Finished lanes are refilled from the shard's qu
 
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -18,7 +17,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from rpllearn.compiler.ir import ExprIR, ProjectIR
+from rpllearn.compiler.ir import ProjectIR
 from rpllearn.compiler.pipeline import Compiled
 from rpllearn.errors import SimError
 from rpllearn.runtime.binding import Binding, pioneer_params
@@ -436,7 +435,7 @@ class _Collector:
         param = cat(self.ep["param"], np.int64)
         order = np.argsort(param, kind="stable")  # episodes in the distribution's order
         attempt = attempt[order]
-        status = np.repeat([st for st, _, _ in self.ep_status], [n for *_, n in self.ep_status])
+        status = [st for st, _, n in self.ep_status for _ in range(n)]
         failure = [f for _, f, n in self.ep_status for _ in range(n)]
         ids = cat(self.rec_ids, np.int64)
         # Episode row of every recorded cycle (-1 for cycles of restarted attempts).
@@ -462,7 +461,7 @@ class _Collector:
                 f"param_{n}": cat(self.ep_params[n], np.float64)[order] / dist_params[n].si_factor
                 for n in self.params
             },
-            "status": status[order].tolist(),
+            "status": [status[i] for i in order],
             "failure": [failure[i] for i in order],
             "attempts": cat(self.ep["attempts"], np.int32)[order],
             "informative": cat(self.ep["informative"], np.bool_)[order],
@@ -512,7 +511,7 @@ def abstract_episodes(compiled: Compiled, batch: EpisodeBatch) -> None:
     first_row = np.zeros(max(batch.n_episodes, 1), np.int64)
     first_row[episode[first]] = first
     src = first_row[episode]
-    used = _initial_names(ir)
+    used = ir.initial_names
     s0 = state_mod.state_from_mapping({k: v[src] if k in used else v for k, v in values.items()})
     t = np.asarray(kept(batch.raw["t"]), np.float64)
     zero = np.zeros_like(t)
@@ -527,34 +526,3 @@ def abstract_episodes(compiled: Compiled, batch: EpisodeBatch) -> None:
             "step": step,
             **{k: np.asarray(v) for k, v in cols.items()},
         }
-
-
-_INITIAL_NAMES: dict[str, frozenset[str]] = {}
-
-
-def _initial_names(ir: ProjectIR) -> frozenset[str]:
-    """Every name any expression of the project reads as initial(name)."""
-    found = _INITIAL_NAMES.get(ir.sha256)
-    if found is None:
-        names: set[str] = set()
-        seen: set[int] = set()
-
-        def walk(node: object) -> None:
-            if id(node) in seen:
-                return
-            seen.add(id(node))
-            if isinstance(node, ExprIR):
-                names.update(node.initial_names)
-            elif dataclasses.is_dataclass(node) and not isinstance(node, type):
-                for f in dataclasses.fields(node):
-                    walk(getattr(node, f.name))
-            elif isinstance(node, tuple | list):
-                for item in node:
-                    walk(item)
-            elif isinstance(node, dict):
-                for item in node.values():
-                    walk(item)
-
-        walk(ir)
-        found = _INITIAL_NAMES[ir.sha256] = frozenset(names)
-    return found
