@@ -33,9 +33,8 @@ DECLARED = {
 
 
 def wrap(a: Arr) -> Arr:
-    """An angle in rad wrapped into [-pi, pi), as `angle_diff` does: unchanged inside."""
-    inside = (a >= -np.pi) & (a < np.pi)
-    return np.where(inside, a, np.remainder(a + np.pi, 2.0 * np.pi) - np.pi)
+    """An angle in rad wrapped into [-pi, pi) with the arithmetic `angle_diff` lowers to."""
+    return a - 2.0 * np.pi * np.floor((a + np.pi) * (1.0 / (2.0 * np.pi)))
 
 
 @st.composite

@@ -473,9 +473,11 @@ def test_emit_is_deterministic_and_checked() -> None:
 
 
 def _wrap_reference(a: Any) -> Any:
-    """Angles wrapped into [-pi, pi): unchanged when already inside, else by remainder."""
-    inside = (a >= -np.pi) & (a < np.pi)
-    return np.where(inside, a, np.remainder(a + np.pi, 2 * np.pi) - np.pi)
+    """Angles wrapped into [-pi, pi) with the documented arithmetic of `angle_diff`.
+
+    How it relates to `np.remainder` is the subject of its own test above.
+    """
+    return a - 2.0 * np.pi * np.floor((a + np.pi) * (1.0 / (2.0 * np.pi)))
 
 
 REPRESENTATIVE: list[tuple[str, Callable[[dict[str, Any], dict[str, Any]], Any]]] = [
