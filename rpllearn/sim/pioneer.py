@@ -9,7 +9,11 @@ distinguished by boolean masks, never by per-lane Python branches (the Gymnasium
 The model of one control cycle, shared exactly with :mod:`rpllearn.sim.reference`:
 
 1. The command ``(c_trans, c_rot)`` enters a latency ring buffer; the command applied in
-   this cycle is the one given ``latency_cycles`` cycles ago (zero after a reset).
+   this cycle is the one given ``latency_cycles`` cycles ago. A reset fills every slot of
+   the masked lanes' buffer with their start velocities ``(v, omega)`` (keyword arguments of
+   :meth:`PioneerSim.reset`, default ``0.0``: at rest, zero commands), as if those had been
+   the commands in force before the reset; a robot reset at speed therefore cruises at that
+   speed until the first command given after the reset reaches the wheels.
 2. Wheel saturation: the desired wheel speeds ``v -/+ omega * b / 2`` are scaled down by one
    common factor if either exceeds ``max_wheel_speed``, so a curve keeps its radius but is
    driven more slowly (translation and rotation compete for wheel speed).
@@ -226,49 +230,99 @@ class PioneerSim:
 
     # -- set-up -----------------------------------------------------------------------
 
-    def reset(self, mask: ArrayLike, x: ArrayLike, y: ArrayLike, theta: ArrayLike) -> None:
-        """Put the masked lanes at pose ``(x, y, theta)``, at rest, with ``t = 0``.
+    def reset(
+        self,
+        mask: ArrayLike,
+        x: ArrayLike,
+        y: ArrayLike,
+        theta: ArrayLike,
+        *,
+        v: ArrayLike = 0.0,
+        omega: ArrayLike = 0.0,
+    ) -> None:
+        """Put the masked lanes at pose ``(x, y, theta)`` moving at ``(v, omega)``, ``t = 0``.
 
-        ``mask`` is a bool array of shape ``(n,)``; ``x``, ``y``, ``theta`` are scalars or
-        arrays of shape ``(n,)`` (only their masked entries are used). The command buffer
-        and failure state of the masked lanes are cleared; other lanes are untouched.
+        ``mask`` is a bool array of shape ``(n,)``; ``x``, ``y``, ``theta`` and the
+        keyword-only ``v`` (m/s) and ``omega`` (rad/s) are scalars or arrays of shape
+        ``(n,)`` (only their masked entries are used). The masked lanes get the true
+        velocities ``v``, ``omega`` (default ``0.0``: at rest), every slot of their command
+        buffer holds ``(v, omega)`` (the commands that produced that velocity), so they keep
+        cruising at it until the commands given after the reset reach the wheels
+        (``latency_cycles`` steps later), and their failure state is cleared; other lanes
+        are untouched. Velocities beyond the wheel limit are not clamped: the
+        buffered commands are saturated like any other. Non-finite masked entries or
+        wrong shapes raise :class:`SimError` before anything is changed.
         """
-        m = self._place(mask, x, y, theta)
+        m = self._place(mask, x, y, theta, v, omega)
         self.t[m] = 0.0
 
-    def teleport(self, mask: ArrayLike, x: ArrayLike, y: ArrayLike, theta: ArrayLike) -> None:
-        """Like :meth:`reset` but keep the lanes' time ``t`` (used to set up situations)."""
-        self._place(mask, x, y, theta)
+    def teleport(
+        self,
+        mask: ArrayLike,
+        x: ArrayLike,
+        y: ArrayLike,
+        theta: ArrayLike,
+        *,
+        v: ArrayLike = 0.0,
+        omega: ArrayLike = 0.0,
+    ) -> None:
+        """Like :meth:`reset` (same ``v``, ``omega``) but keep the lanes' time ``t``."""
+        self._place(mask, x, y, theta, v, omega)
+
+    def _lane_values(
+        self, name: str, value: ArrayLike, m: NDArray[np.bool_]
+    ) -> NDArray[np.float64]:
+        # The masked entries of a scalar or (n,) argument, validated finite.
+        n = self._n
+        arr = np.asarray(value, dtype=np.float64)
+        try:
+            arr = np.broadcast_to(arr, (n,))
+        except ValueError:
+            raise SimError(
+                f"{name} must be a scalar or shape ({n},), got shape {arr.shape}"
+            ) from None
+        sel: NDArray[np.float64] = arr[m]
+        if not np.isfinite(sel).all():
+            raise SimError(f"non-finite {name} in reset/teleport of lanes {np.flatnonzero(m)}")
+        return sel
+
+    def _speed(
+        self, name: str, value: ArrayLike, m: NDArray[np.bool_]
+    ) -> float | NDArray[np.float64]:
+        # A float (the default 0.0 included) is assigned as a scalar: no allocation, and
+        # for 0.0 exactly the assignments of a reset at rest.
+        if isinstance(value, float):
+            if not math.isfinite(value) and bool(m.any()):
+                raise SimError(f"non-finite {name} in reset/teleport of lanes {np.flatnonzero(m)}")
+            return value
+        return self._lane_values(name, value, m)
 
     def _place(
-        self, mask: ArrayLike, x: ArrayLike, y: ArrayLike, theta: ArrayLike
+        self,
+        mask: ArrayLike,
+        x: ArrayLike,
+        y: ArrayLike,
+        theta: ArrayLike,
+        v: ArrayLike,
+        omega: ArrayLike,
     ) -> NDArray[np.bool_]:
         n = self._n
         m = np.asarray(mask)
         if m.dtype != np.bool_ or m.shape != (n,):
             raise SimError(f"mask must be a bool array of shape ({n},), got {m.dtype} {m.shape}")
-        pose = []
-        for name, value in (("x", x), ("y", y), ("theta", theta)):
-            arr = np.asarray(value, dtype=np.float64)
-            try:
-                arr = np.broadcast_to(arr, (n,))
-            except ValueError:
-                raise SimError(
-                    f"{name} must be a scalar or shape ({n},), got shape {arr.shape}"
-                ) from None
-            sel = arr[m]
-            if not np.isfinite(sel).all():
-                raise SimError(f"non-finite {name} in reset/teleport of lanes {np.flatnonzero(m)}")
-            pose.append(sel)
-        th = np.array(pose[2], dtype=np.float64)
+        px = self._lane_values("x", x, m)
+        py = self._lane_values("y", y, m)
+        th = self._lane_values("theta", theta, m)  # a fresh copy, wrapped in place below
+        sv = self._speed("v", v, m)
+        sw = self._speed("omega", omega, m)
         wrap_angle(th)
-        self.x[m] = pose[0]
-        self.y[m] = pose[1]
+        self.x[m] = px
+        self.y[m] = py
         self.theta[m] = th
-        self.v[m] = 0.0
-        self.omega[m] = 0.0
-        self.cmd_trans[:, m] = 0.0
-        self.cmd_rot[:, m] = 0.0
+        self.v[m] = sv
+        self.omega[m] = sw
+        self.cmd_trans[:, m] = sv
+        self.cmd_rot[:, m] = sw
         self.failed[m] = False
         self.failure[m] = FAILURE_NONE
         return m

@@ -79,20 +79,35 @@ class PioneerReference:
         """Name of the failure reason (``"none"`` while the robot is alive)."""
         return FAILURE_REASONS[self.failure]
 
-    def reset(self, x: float, y: float, theta: float) -> None:
-        """Put the robot at ``(x, y, theta)``, at rest, with cleared commands and ``t = 0``."""
-        self.teleport(x, y, theta)
+    def reset(
+        self, x: float, y: float, theta: float, *, v: float = 0.0, omega: float = 0.0
+    ) -> None:
+        """Put the robot at ``(x, y, theta)`` moving at ``(v, omega)``, with ``t = 0``.
+
+        ``v`` (m/s) and ``omega`` (rad/s) default to ``0.0`` (at rest). Every slot of the
+        command buffer holds ``(v, omega)``, the commands in force before the reset, so the
+        robot keeps cruising until the commands given after the reset take effect; the
+        failure state is cleared. A non-finite argument raises :class:`SimError`.
+        """
+        self.teleport(x, y, theta, v=v, omega=omega)
         self.t = 0.0
 
-    def teleport(self, x: float, y: float, theta: float) -> None:
-        """Like :meth:`reset` but keep ``t``."""
+    def teleport(
+        self, x: float, y: float, theta: float, *, v: float = 0.0, omega: float = 0.0
+    ) -> None:
+        """Like :meth:`reset` (same ``v``, ``omega``) but keep ``t``."""
         x, y, theta = float(x), float(y), float(theta)
         if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(theta)):
             raise SimError(f"non-finite pose ({x}, {y}, {theta}) in reset/teleport")
+        v, omega = float(v), float(omega)
+        if not math.isfinite(v):
+            raise SimError(f"non-finite v {v} in reset/teleport")
+        if not math.isfinite(omega):
+            raise SimError(f"non-finite omega {omega} in reset/teleport")
         self.x, self.y, self.theta = x, y, wrap_angle_scalar(theta)
-        self.v = 0.0
-        self.omega = 0.0
-        self.commands = deque([(0.0, 0.0)] * self._latency)
+        self.v = v
+        self.omega = omega
+        self.commands = deque([(v, omega)] * self._latency)
         self.failed = False
         self.failure = FAILURE_NONE
 
