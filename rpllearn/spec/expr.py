@@ -15,6 +15,15 @@ tree-walking interpreter used to cross-check it.
 Dimension checking follows pint, so an angle is compatible with a plain number (the radian is
 dimensionless) but never with a length or a time.
 
+The callable functions are listed in :data:`FUNCTIONS`: elementwise math (``abs``, ``sqrt``,
+``hypot``, trigonometry, ``min``, ``max``, ``clip``...), angle wrapping (``angle_diff``,
+``wrap_angle``), ``initial(name)``, and ``min_travel_time(distance, v0, v_max, a_max)``, the least
+time to cover a distance from speed ``v0`` under a top speed and an acceleration limit, without
+stopping at the end. It is a lower bound usable in conditions such as
+``min_travel_time(hypot(x_goal - x, y_goal - y), v_trans, 0.6 m/s, 0.5 m/s**2) > t_max - t``,
+works for any dimension of ``distance`` (metres with m/s and m/s**2, or degrees with deg/s and
+deg/s**2 for turning) and gives a time in seconds; see :func:`_travel_time` for the formula.
+
 Error codes: E101 too long, E102 too many nodes or too deeply nested, E103 syntax error,
 E104 construct not allowed, E105 unknown function, E106 wrong number of arguments,
 E107 unknown name, E108 incompatible units, E109 unknown unit in a quantity literal,
@@ -288,6 +297,40 @@ def _rule_angles(call: Call, units: Sequence[pint.Unit]) -> pint.Unit:
     return radian
 
 
+_SECOND: Final = parse_unit("s")
+# The parameters of min_travel_time() and the power of time that separates each from distance.
+_TRAVEL_PARAMS: Final = (("distance", 0), ("v0", 1), ("v_max", 1), ("a_max", 2))
+
+
+def _rule_travel_time(call: Call, units: Sequence[pint.Unit]) -> pint.Unit:
+    """Distance in some dimension X, speeds in X/time, acceleration in X/time**2; a time.
+
+    Each argument implies an X; the largest group of arguments that agree on it (the earliest
+    on a tie) sets X, so the caret lands on the odd one out, e.g. on ``1 s`` in
+    ``min_travel_time(1 m, 1 m/s, 1 m/s, 1 s)``.
+    """
+    implied = [
+        _as_unit(unit * _SECOND**power)
+        for unit, (_, power) in zip(units, _TRAVEL_PARAMS, strict=True)
+    ]
+    agree = [sum(is_compatible(a, b) for b in implied) for a in implied]
+    ref = agree.index(max(agree))
+    for arg, unit, dim, (param, power) in zip(
+        call.args, units, implied, _TRAVEL_PARAMS, strict=True
+    ):
+        if not is_compatible(dim, implied[ref]):
+            expected = _as_unit(implied[ref] / _SECOND**power)
+            raise ExprError(
+                "E108",
+                f"{call.func}() needs {param} in {dimension_name(expected)} to match "
+                f"{_TRAVEL_PARAMS[ref][0]} in {_describe(units[ref])}, got {_describe(unit)}"
+                f"{_in(call)}",
+                arg.offset,
+                arg.length,
+            )
+    return _SECOND
+
+
 def _nest(func: str) -> Callable[[Sequence[str]], str]:
     def emit(args: Sequence[str]) -> str:
         out = args[0]
@@ -330,6 +373,59 @@ def _emit_wrap(arg: str) -> str:
     return (
         "(lambda _a: _a - 6.283185307179586 * np.floor((_a + 3.141592653589793)"
         f" * 0.15915494309189535))({arg})"
+    )
+
+
+def _travel_time(args: Sequence[_Array]) -> _Array:
+    """``min_travel_time(distance, v0, v_max, a_max)`` over SI arrays.
+
+    The least time to cover ``distance`` starting at speed ``v0`` along it, with top speed
+    ``v_max`` and acceleration limit ``a_max``, without having to stop at the end: accelerate
+    to ``v_max``, then cruise. ``v0`` is clipped into ``[0, v_max]`` (moving away, or faster
+    than allowed, is treated as the bounding case) and a negative ``distance`` counts as 0, so
+    the result is a lower bound, never below ``distance / v_max`` and never negative. With
+    ``u`` the clipped speed and ``x`` the distance, reaching ``v_max`` takes
+    ``r = (v_max - u) / a_max`` and the distance ``e = (v_max**2 - u**2) / (2 a_max)``; the
+    time is ``r + (x - e) / v_max`` if ``x >= e``, else ``(sqrt(u**2 + 2 a_max x) - u) / a_max``,
+    computed as ``2 x / (sqrt(u**2 + 2 a_max x) + u)`` so that short distances keep their
+    precision (the subtraction would cancel) and ``x = u = 0`` gives 0.
+
+    Limits must be positive: ``v_max <= 0``, ``a_max <= 0`` or a nan argument give nan, never
+    an error. An infinite ``a_max`` or ``v_max`` means no such limit. :func:`_emit_travel_time`
+    is the same arithmetic in the same order, so emitted and interpreted results are equal bit
+    for bit; the emitted numpy is quiet for finite arguments and finite positive limits, and
+    otherwise may warn (as ``x / 0`` does) while giving the same result.
+    """
+    d, v0, v_max, a_max = args
+    x = np.maximum(d, 0.0)
+    u = np.minimum(np.maximum(v0, 0.0), v_max)
+    r = (v_max - u) / a_max
+    e = (v_max - u) * (v_max + u) / (2.0 * a_max)
+    # u**2 + 2 a x >= 0 for valid limits; the max only keeps masked lanes (a < 0) quiet.
+    w = np.sqrt(np.maximum(u * u + 2.0 * a_max * x, 0.0)) + u
+    # w is 0 only for x = u = 0, where the time is 0; a nan w stays nan.
+    t = np.where(x >= e, r + (x - e) / v_max, 2.0 * x / np.where(w == 0.0, 1.0, w))
+    out: _Array = np.where((v_max > 0.0) & (a_max > 0.0), t, np.nan)
+    return out
+
+
+def _emit_travel_time(args: Sequence[str]) -> str:
+    """Numpy source of :func:`_travel_time`; each argument is evaluated once.
+
+    The arguments and the intermediate values are parameters of nested lambdas (``_d, _v,
+    _m, _a``, then ``_x, _u``, ``_r, _e`` and ``_w``). The argument texts are evaluated
+    outside every lambda, so they cannot clash with these names. Both branches of the inner
+    ``np.where`` are finite for finite arguments and finite positive limits, so nothing warns.
+    """
+    d, v0, v_max, a_max = args
+    return (
+        "(lambda _d, _v, _m, _a: np.where((_m > 0.0) & (_a > 0.0),"
+        " (lambda _x, _u: (lambda _r, _e: np.where(_x >= _e, _r + (_x - _e) / _m,"
+        " (lambda _w: 2.0 * _x / np.where(_w == 0.0, 1.0, _w))"
+        "(np.sqrt(np.maximum(_u * _u + 2.0 * _a * _x, 0.0)) + _u)))"
+        "((_m - _u) / _a, (_m - _u) * (_m + _u) / (2.0 * _a)))"
+        "(np.maximum(_d, 0.0), np.minimum(np.maximum(_v, 0.0), _m)), np.nan))"
+        f"({d}, {v0}, {v_max}, {a_max})"
     )
 
 
@@ -393,6 +489,10 @@ FUNCTIONS: Final[Mapping[str, FunctionDef]] = MappingProxyType(
                 _rule_angles,
                 lambda a: _emit_wrap(a[0]),
                 lambda a: _wrap(a[0])),
+            _fn("min_travel_time", (4, 4), "min_travel_time(distance, v0, v_max, a_max)",
+                "least time to cover distance from speed v0 with top speed v_max and"
+                " acceleration limit a_max, not stopping at the end (a lower bound, in s)",
+                _rule_travel_time, _emit_travel_time, _travel_time),
             _fn("initial", (1, 1), "initial(name)",
                 "the value of a name at the start of the episode", _rule_same, None, None),
         ]

@@ -359,7 +359,8 @@ def test_angle_results_are_radians() -> None:
 def test_function_table() -> None:
     expected = {
         "abs", "sqrt", "hypot", "atan2", "sin", "cos", "tan", "asin", "acos", "atan", "exp",
-        "log", "min", "max", "clip", "sign", "angle_diff", "wrap_angle", "initial",
+        "log", "min", "max", "clip", "sign", "angle_diff", "wrap_angle", "min_travel_time",
+        "initial",
     }  # fmt: skip
     assert set(FUNCTIONS) == expected
     assert FUNCTIONS["min"].max_args is None and FUNCTIONS["min"].min_args == 2
