@@ -21,6 +21,7 @@ from rpllearn.errors import RpllearnError, SpecError
 if TYPE_CHECKING:
     from rpllearn.compiler.pipeline import Compiled
     from rpllearn.db.store import EpisodeStore
+    from rpllearn.evaluate import EvalReport
     from rpllearn.learn.problem import LearnedRoutine
 
 __all__ = ["ExitCode", "app", "main"]
@@ -439,56 +440,104 @@ def learn(
 @app.command("evaluate")
 def evaluate_(
     paths: SpecsArg,
+    task: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--task",
+            "-t",
+            help="Control task to evaluate (repeatable; default: every task that declares an "
+            "evaluation and uses --problems if given).",
+        ),
+    ] = None,
     problems: Annotated[
-        str, typer.Option("--problems", help="Comma-separated learning problems to compare.")
-    ],
-    tasks: Annotated[int, typer.Option("--tasks", min=1, help="Random tasks per routine.")] = 100,
-    seed: SeedOpt = 0,
+        str | None,
+        typer.Option(
+            "--problems",
+            help="Comma-separated learning problems whose routines to compare (default: all).",
+        ),
+    ] = None,
+    tasks: Annotated[
+        int | None,
+        typer.Option(
+            "--tasks", min=1, max=100_000, help="Test tasks (default: as the evaluation declares)."
+        ),
+    ] = None,
+    seed: Annotated[
+        int | None,
+        typer.Option("--seed", min=0, help="Seed of the test tasks (default: as declared)."),
+    ] = None,
     models: ModelsOpt = None,
     out: Annotated[
         Path | None,
         typer.Option("--out", "-o", help="Report directory [default: runs/<project>/report]."),
     ] = None,
     baseline: Annotated[
-        bool, typer.Option("--baseline/--no-baseline", help="Include programmed routines.")
+        bool,
+        typer.Option("--baseline/--no-baseline", help="Include the programmed-only routines."),
     ] = True,
     db: Annotated[
         Path,
         typer.Option("--db", help="Episode database, for the plots of the selected experiences."),
     ] = Path("experiences.duckdb"),
 ) -> None:
-    """Compare learned routines (and programmed baselines) on the same random tasks.
+    """Compare the routines of control tasks on the test tasks their specs declare.
 
-    Writes report.md, report.json and PNG plots (trajectories, accuracy and time, and, when
-    the episode database is there, the selected experiences of each problem).
-    Example: rpllearn evaluate specs/agilo --problems variant_1,variant_2,variant_3
+    Every routine (learned variants and programmed baselines) meets the same test tasks and
+    the same simulator noise. Writes report.md, report.json, PNG plots and the first courses
+    as logs (and, when the episode database is there, the selected experiences of each
+    problem). Example: rpllearn evaluate specs/agilo --problems variant_2,variant_3 --seed 1
     """
     from rpllearn.compiler.pipeline import ensure_compiled
-    from rpllearn.nav.evaluate import evaluate
+    from rpllearn.evaluate import evaluable_tasks, evaluate, problems_of
     from rpllearn.progress import task_progress
 
     compiled = _run(lambda: ensure_compiled(paths))
-    names = [p.strip() for p in problems.split(",") if p.strip()]
-    target = out or Path("runs") / compiled.ir.name / "report"
-    with task_progress("evaluate", len(names) + 2) as bar:
-        report = _run(
-            lambda: evaluate(
-                compiled,
-                names,
-                target,
-                n_tasks=tasks,
-                seed=seed,
-                models_dir=models,
-                baseline=baseline,
-                progress=lambda i, name: bar(i, name),
-            )
+    ir = compiled.ir
+    names = [p.strip() for p in problems.split(",") if p.strip()] if problems else None
+    _run(lambda: [ir.problem(name) for name in names or []])  # an unknown name is an error
+    chosen = task or _run(lambda: evaluable_tasks(ir, names))
+    if not chosen:
+        typer.echo(
+            "error: no control task declares an evaluation"
+            + (f" that uses {', '.join(names)}" if names else "")
+            + "; add 'evaluation:' to a ControlTask",
+            err=True,
         )
-    if db.exists():
-        from rpllearn.pipeline import plot_training_sets
+        raise typer.Exit(ExitCode.ERROR)
+    base = out or Path("runs") / ir.name / "report"
+    for task_name in chosen:
+        target = base / task_name if len(chosen) > 1 else base
 
-        _run(lambda: plot_training_sets(compiled, db, names, target))
+        def one(task_name: str = task_name, target: Path = target) -> EvalReport:
+            with task_progress(f"evaluate {task_name}", 1) as bar:
+                report = evaluate(
+                    compiled,
+                    task_name,
+                    target,
+                    problems=names,
+                    n_tasks=tasks,
+                    seed=seed,
+                    models_dir=models,
+                    baseline=baseline,
+                    progress=lambda i, n, what: bar(i, what, total=n),
+                )
+            if db.exists():
+                from rpllearn.pipeline import plot_training_sets
+
+                uses = problems_of(ir, ir.task(task_name))
+                used = [p for p in names or [q.name for q in ir.problems] if p in uses]
+                plot_training_sets(compiled, db, used, target)
+            return report
+
+        _print_report(_run(one))
+        typer.echo(f"report: {target / 'report.md'}")
+
+
+def _print_report(report: EvalReport) -> None:
+    typer.echo(f"\n{report.task} ({report.n_tasks} test tasks, seed {report.seed}):")
     typer.echo(report.table())
-    typer.echo(f"report: {target / 'report.md'}")
+    typer.echo("paired on the same tasks (a - b, mean [95% interval]):")
+    typer.echo(report.paired_table("all"))
 
 
 @app.command("run")
@@ -498,11 +547,17 @@ def run_(
     out: Annotated[
         Path | None, typer.Option("--out", "-o", help="Output directory [default: runs/<project>].")
     ] = None,
-    tasks: Annotated[int, typer.Option("--tasks", min=1, help="Random evaluation tasks.")] = 100,
+    tasks: Annotated[
+        int | None,
+        typer.Option(
+            "--tasks", min=1, max=100_000, help="Test tasks (default: as each evaluation declares)."
+        ),
+    ] = None,
     seed: SeedOpt = 0,
 ) -> None:
     """The whole pipeline: validate, compile, collect, learn every problem, evaluate, report.
 
+    Evaluates every control task that declares an evaluation and uses a learned routine.
     Example: rpllearn run specs/agilo
     """
     from rpllearn.compiler.pipeline import ensure_compiled
@@ -534,8 +589,7 @@ def run_(
             f"learned {r.problem}: {r.metadata['n_selected']} experiences -> {r.module_path}"
         )
     for report in result.reports:
-        typer.echo(f"\n{report.task} ({report.n_tasks} tasks, seed {report.seed}):")
-        typer.echo(report.table())
+        _print_report(report)
     typer.echo(f"report and plots in {target / 'report'}")
 
 

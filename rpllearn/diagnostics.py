@@ -59,6 +59,15 @@ CODES: dict[str, str] = {
     "E063": "unknown programmed routine",
     "E064": "goal binds a variable that is not a state variable",
     "E065": "unknown parameter of a programmed routine",
+    # control tasks: routines and evaluation
+    "E066": "a routine needs a goal or subtask its control task does not give",
+    "E067": "a learned routine's problem learns another control task",
+    "E068": "a routine commands what is not a command of its control task",
+    "E069": "a step of a routine sequence never ends",
+    "E070": "the simulator cannot set this state variable at the start of a test task",
+    "E071": "goal parameter without test values, or test values of no goal parameter",
+    "E072": "the test tasks cannot be drawn",
+    "E073": "test tasks do not fit the field",
     # expressions (from rpllearn.spec.expr)
     "E101": "expression too long",
     "E102": "expression too large or too deeply nested",

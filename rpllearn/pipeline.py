@@ -9,8 +9,8 @@ from pathlib import Path
 import numpy as np
 
 from rpllearn.compiler.pipeline import Compiled
+from rpllearn.evaluate import EvalReport, evaluable_tasks, evaluate, problems_of
 from rpllearn.learn.problem import LearnedRoutine, learn_problem, select_training_set
-from rpllearn.nav.evaluate import EvalReport, evaluate
 from rpllearn.runtime.executor import CollectReport, collect
 
 __all__ = ["RunResult", "plot_training_sets", "run_all"]
@@ -28,7 +28,7 @@ def plot_training_sets(
     compiled: Compiled, db: Path, problems: Sequence[str], out: Path
 ) -> list[Path]:
     """Fig. 6: the selected abstract experiences of each problem (first two inputs)."""
-    from rpllearn.nav.plots import plot_distribution
+    from rpllearn.evaluate.plots import plot_distribution
 
     ir = compiled.ir
     files = []
@@ -63,13 +63,15 @@ def run_all(
     db: Path,
     out: Path,
     *,
-    n_tasks: int = 100,
+    n_tasks: int | None = None,
     seed: int = 0,
     spec_paths: Sequence[Path] = (),
     on_collect: Callable[[CollectReport], None] | None = None,
     on_stage: Callable[[str], None] | None = None,
 ) -> RunResult:
-    """Collect what the learning problems need, learn each, evaluate them by control task."""
+    """Collect what the learning problems need, learn each, and evaluate every control task
+    that declares an evaluation and uses a learned routine (with its declared test tasks;
+    `n_tasks` overrides their number). `seed` is the collection's."""
     ir = compiled.ir
     result = RunResult()
     say = on_stage or (lambda _msg: None)
@@ -83,14 +85,15 @@ def run_all(
     for p in ir.problems:
         say(f"learn {p.name}")
         result.learned.append(learn_problem(compiled, db, p.name, models))
-    by_task: dict[str, list[str]] = {}
-    for p in ir.problems:
-        by_task.setdefault(p.control_task, []).append(p.name)
-    for task, problems in by_task.items():
-        say(f"evaluate {', '.join(problems)} on {task}")
-        report_dir = out / "report" / task if len(by_task) > 1 else out / "report"
-        result.reports.append(
-            evaluate(compiled, problems, report_dir, n_tasks=n_tasks, seed=seed, models_dir=models)
+    problems = [p.name for p in ir.problems]
+    tasks = evaluable_tasks(ir, problems)
+    for task in tasks:
+        say(f"evaluate {task}")
+        report_dir = out / "report" / task if len(tasks) > 1 else out / "report"
+        report = evaluate(
+            compiled, task, report_dir, problems=problems, n_tasks=n_tasks, models_dir=models
         )
-        result.files.extend(plot_training_sets(compiled, db, problems, report_dir))
+        result.reports.append(report)
+        used = [p for p in problems if p in problems_of(ir, ir.task(task))]
+        result.files.extend(plot_training_sets(compiled, db, used, report_dir))
     return result

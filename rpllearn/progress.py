@@ -43,8 +43,8 @@ def collect_progress(total: int) -> Iterator[Callable[[CollectReport], None]]:
 
 
 @contextmanager
-def task_progress(label: str, total: int) -> Iterator[Callable[[int, str], None]]:
-    """A generic bar: call with (completed, detail)."""
+def task_progress(label: str, total: int) -> Iterator[Callable[..., None]]:
+    """A generic bar: call with (completed, detail), and `total=` once it is known."""
     with Progress(
         TextColumn(f"[bold]{label}"),
         BarColumn(),
@@ -55,7 +55,7 @@ def task_progress(label: str, total: int) -> Iterator[Callable[[int, str], None]
     ) as bar:
         task = bar.add_task(label, total=total, detail="")
 
-        def update(done: int, detail: str = "") -> None:
-            bar.update(task, completed=done, detail=detail)
+        def update(done: int, detail: str = "", total: int | None = None) -> None:
+            bar.update(task, completed=done, detail=detail, total=total)
 
         yield update

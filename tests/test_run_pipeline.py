@@ -1,4 +1,4 @@
-"""`rpllearn run`: specs to report in one command, for agilo and for the spin skill.
+"""`rpllearn run`: specs to report in one command, for agilo, the spin and the cruise skill.
 
 Each test runs in a temporary working directory: the project compiles into
 `build/<project>` there, and the database and `runs/<project>` land there too.
@@ -15,14 +15,11 @@ from PIL import Image
 from typer.testing import CliRunner
 
 from rpllearn.cli import app
-from rpllearn.compiler.pipeline import ensure_compiled
-from rpllearn.errors import TrainError
-from rpllearn.learn.problem import load_routine
-from rpllearn.nav.evaluate import learned_approach
 
 REPO = Path(__file__).resolve().parents[1]
 AGILO = REPO / "specs" / "agilo"
 SPIN = REPO / "tests" / "data" / "spin_skill"
+CRUISE = REPO / "tests" / "data" / "cruise_skill"
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
 
@@ -52,7 +49,7 @@ def test_run_agilo_end_to_end_then_again_and_feed_its_logs_to_passive_collection
     work: Path,
 ) -> None:
     output = _invoke("run", str(AGILO), "--tasks", "20")
-    assert "collected active:nav_experience/medium_curves/seed=0: 697 new, 0 already stored" in (
+    assert "collected active:nav_experience/medium_curves/seed=0: 861 new, 0 already stored" in (
         output
     )
     for p in ("variant_1", "variant_2", "variant_3"):
@@ -63,19 +60,24 @@ def test_run_agilo_end_to_end_then_again_and_feed_its_logs_to_passive_collection
     assert md.startswith("# Evaluation of `navigate_with_orientation`")
     routines = ("pure_pursuit", "variant_1", "variant_2", "variant_3")
     for name in routines:
+        # the main table, the table over successes and the outcomes
         rows = [line for line in md.splitlines() if line.startswith(f"| {name} |")]
-        assert len(rows) == 1, name
-        assert rows[0].count("|") == 7
+        assert len(rows) == 3, name
+        assert rows[0].count("|") == 7  # routine, success, 3 metrics, 1 lower-bound ratio
+    for a, b in (("pure_pursuit", "variant_1"), ("variant_2", "variant_3")):
+        assert sum(line.startswith(f"| {a} - {b} |") for line in md.splitlines()) == 2
     data = json.loads((report / "report.json").read_text(encoding="utf-8"))
-    assert (data["task"], data["mode"], data["n_tasks"], data["seed"]) == (
-        "navigate_with_orientation",
-        "bezier",
-        20,
-        0,
-    )
+    assert (data["task"], data["n_tasks"], data["seed"]) == ("navigate_with_orientation", 20, 0)
+    assert [m["name"] for m in data["metrics"]] == ["position_error", "angle_deviation", "time"]
     assert list(data["summaries"]) == list(routines)
-    assert all(s["n"] == 20 for s in data["summaries"].values())
-    pngs = ["trajectories.png", "accuracy_time.png"]
+    for s in data["summaries"].values():
+        assert s["n"] == 20
+        assert sum(s["outcomes"].values()) == 20
+        for key in ("success_rate", "success_ci_lo", "success_ci_hi", "time_mean", "time_median"):
+            assert key in s
+    pairs = {(r["a"], r["b"]) for r in data["paired"]}
+    assert len(pairs) == 6
+    pngs = ["trajectories.png", "metrics.png", "courses.png"]
     pngs += [f"distribution_variant_{i}.png" for i in (1, 2, 3)]
     for name in pngs:
         _assert_png(report / name)
@@ -88,10 +90,10 @@ def test_run_agilo_end_to_end_then_again_and_feed_its_logs_to_passive_collection
 
     # a second run reuses the stored experiences and reports the same results
     again = _invoke("run", str(AGILO), "--tasks", "20")
-    assert "collected active:nav_experience/medium_curves/seed=0: 0 new, 697 already stored" in (
+    assert "collected active:nav_experience/medium_curves/seed=0: 0 new, 861 already stored" in (
         again
     )
-    assert "medium_curves_fast/seed=0: 0 new, 369 already stored" in again
+    assert "medium_curves_fast/seed=0: 0 new, 533 already stored" in again
     assert json.loads((report / "report.json").read_text(encoding="utf-8")) == data
 
     # the evaluation's JSON Lines logs are recorded courses: passive collection reads them
@@ -105,23 +107,40 @@ def test_run_agilo_end_to_end_then_again_and_feed_its_logs_to_passive_collection
     ), line
 
 
-def test_run_spin_skill_learns_a_routine_that_faces_the_goal_heading(work: Path) -> None:
-    output = _invoke("run", str(SPIN), "--tasks", "20")
+def test_run_spin_skill_evaluates_its_declared_turning_starts(work: Path) -> None:
+    output = _invoke("run", str(SPIN))
     assert "collected active:spin_experience/spins/seed=0: 90 new" in output
     assert "learned spin_problem: " in output
     report = work / "runs" / "spin_skill" / "report"
     data = json.loads((report / "report.json").read_text(encoding="utf-8"))
-    assert (data["task"], data["mode"], data["n_tasks"]) == ("face_heading", "direct", 20)
-    summary = data["summaries"]["spin_problem"]
-    # Observed: 1.00 for seeds 0-3 (20 tasks), mean final heading error about 2 deg, under
-    # the 0.05 rad (2.9 deg) of `facing`. A routine not told the goal heading got 0.15.
-    assert summary["success_rate"] >= 0.8
-    assert summary["angle_error_mean_deg"] < 2.9
-    assert (report / "report.md").read_text(encoding="utf-8").count("| spin_problem |") == 1
-    for name in ("trajectories.png", "accuracy_time.png", "distribution_spin_problem.png"):
+    # the evaluation the spec declares: 50 tasks, seed 3, its own metrics
+    assert (data["task"], data["n_tasks"], data["seed"]) == ("face_heading", 50, 3)
+    assert [m["name"] for m in data["metrics"]] == ["heading_error", "time", "drift"]
+    assert list(data["summaries"]) == ["spin_problem", "programmed_turn"]
+    learned = data["summaries"]["spin_problem"]
+    # Observed (seed 3): 1.00 for both routines, mean final heading error about 2.2 deg
+    # (learned) and 2.6 deg (programmed), under the 0.05 rad (2.9 deg) of `facing`.
+    assert learned["success_rate"] >= 0.9
+    assert learned["heading_error_median"] < 2.9
+    assert learned["time_ratio_median"] >= 1.0  # no routine beats the physical lower bound
+    for name in ("metrics.png", "courses.png", "trajectories.png", "distribution_spin_problem.png"):
         _assert_png(report / name)
-    # the routine needs the goal heading; an evaluation that cannot give it is refused
-    compiled = ensure_compiled([SPIN])
-    routine = load_routine(compiled, "spin_problem", work / "runs" / "spin_skill" / "models")
-    with pytest.raises(TrainError, match="goal 'heading_goal' of 'face_heading' binds 'heading'"):
-        learned_approach(compiled, routine)
+
+
+def test_run_cruise_skill_a_speed_goal_from_moving_starts(work: Path) -> None:
+    output = _invoke("run", str(CRUISE))
+    assert "collected active:speed_change/speed_steps/seed=0: 162 new" in output
+    report = work / "runs" / "cruise_skill" / "report"
+    data = json.loads((report / "report.json").read_text(encoding="utf-8"))
+    assert (data["task"], data["n_tasks"], data["seed"]) == ("reach_speed", 60, 4)
+    s = data["summaries"]
+    assert list(s) == ["speed_problem", "set_point", "proportional"]
+    # Observed (seed 4): the learned routine settles on 0.95 of the tasks, the hand-written
+    # expression routines on all; every one settles within the tolerance of `settled`.
+    assert s["speed_problem"]["success_rate"] >= 0.85
+    assert s["set_point"]["success_rate"] == 1.0
+    for row in s.values():
+        assert row["speed_error_median_succeeded"] < 0.1  # km/h
+    md = (report / "report.md").read_text(encoding="utf-8")
+    assert "speed_error [km/h] mean / median" in md
+    _assert_png(report / "courses.png")

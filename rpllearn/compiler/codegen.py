@@ -17,7 +17,7 @@ import jinja2
 
 from rpllearn import __version__
 from rpllearn.compiler.ddl import render_ddl
-from rpllearn.compiler.ir import ExperienceClassIR, PlanIR, ProjectIR
+from rpllearn.compiler.ir import ExperienceClassIR, PlanIR, ProjectIR, RoutineIR
 from rpllearn.errors import CompileError
 
 __all__ = ["Binding", "header", "python_all", "render", "write_package"]
@@ -82,7 +82,30 @@ def _env() -> jinja2.Environment:
     env.filters["pyall"] = python_all
     env.filters["pylist"] = _pylist
     env.filters["g12"] = _g12
+    env.filters["routine_spec"] = _routine_spec
     return env
+
+
+def _routine_spec(r: RoutineIR, indent: int) -> str:
+    """The `RoutineSpec(...)` literal of a routine and its steps, at `indent` spaces, with a
+    trailing comma: the generated expressions in the order of the IR."""
+    pad = " " * indent
+    outputs = [f'("{var}", {r.fn}__out_{var})' for var, _ in r.outputs]
+    until = f"{r.fn}__until" if r.until is not None else "None"
+    lines = [
+        f"{pad}RoutineSpec(",
+        f'{pad}    name="{r.name}",',
+        f"{pad}    outputs={_tuple_src(outputs) if outputs else '()'},",
+        f"{pad}    until={until},",
+    ]
+    if r.steps:
+        lines.append(f"{pad}    steps=(")
+        lines.extend(_routine_spec(step, indent + 8) for step in r.steps)
+        lines.append(f"{pad}    ),")
+    else:
+        lines.append(f"{pad}    steps=(),")
+    lines.append(f"{pad}),")
+    return "\n".join(lines)
 
 
 def header(ir: ProjectIR) -> str:

@@ -9,9 +9,12 @@ unit of each element is kept, with the factor that converts it to SI, for the ed
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Protocol, TypeVar
+from typing import Literal, Protocol, TypeVar
 
+from rpllearn.diagnostics import SourcePos
 from rpllearn.errors import CompileError
+from rpllearn.spec.expr import Expr
+from rpllearn.spec.sampling import Draw
 
 __all__ = [
     "AbstractionIR",
@@ -19,6 +22,7 @@ __all__ = [
     "DetectIR",
     "DistributionIR",
     "ElementIR",
+    "EvaluationIR",
     "ExperienceClassIR",
     "ExprIR",
     "FailureIR",
@@ -27,11 +31,13 @@ __all__ = [
     "LanguageIR",
     "LearningElementIR",
     "LearningProblemIR",
+    "MetricIR",
     "ParameterIR",
     "PlanIR",
     "ProjectIR",
     "RobotIR",
     "RoutineIR",
+    "RoutineKind",
     "SelectionIR",
     "ValuesIR",
     "VariableIR",
@@ -50,6 +56,7 @@ class ExprIR:
     is_bool: bool
     file: str
     line: int
+    tree: Expr | None = field(default=None, compare=False, repr=False)  # the checked tree
 
 
 @dataclass(frozen=True)
@@ -221,13 +228,58 @@ class GoalIR:
     si_factor: float
 
 
+RoutineKind = Literal["programmed", "learned", "expression", "sequence"]
+
+
 @dataclass(frozen=True)
 class RoutineIR:
+    """A routine of a control task; a sequence holds its steps, each with `until`.
+
+    `fn` prefixes the generated names of its expressions (outputs, until, parameters).
+    A programmed routine's `parameters_si` holds every parameter: the catalog's defaults
+    with the spec's values over them.
+    """
+
     name: str
-    programmed: str | None
-    learned_from: tuple[str, ...]
-    subtask: str | None
+    kind: RoutineKind
+    fn: str
+    programmed: str | None = None
+    learned_from: tuple[str, ...] = ()
+    subtask: str | None = None
     parameters_si: tuple[tuple[str, float], ...] = ()
+    outputs: tuple[tuple[str, ExprIR], ...] = ()
+    steps: tuple[RoutineIR, ...] = ()
+    until: ExprIR | None = None
+
+
+@dataclass(frozen=True)
+class MetricIR:
+    """A metric of an evaluation, reported in its declared unit."""
+
+    name: str
+    unit: str
+    si_factor: float
+    expr: ExprIR
+    on_failure: ExprIR | None
+    lower_bound: ExprIR | None
+
+
+@dataclass(frozen=True)
+class EvaluationIR:
+    """The declared evaluation of a control task: how its test tasks are drawn, and metrics.
+
+    `settable` are the state variables a test task sets (the others start at 0);
+    `positions` locates each draw and `require` condition (key path -> file:line:col).
+    """
+
+    tasks: int
+    seed: int
+    time_limit: float
+    draws: tuple[Draw, ...]
+    require: tuple[ExprIR, ...]
+    metrics: tuple[MetricIR, ...]
+    settable: tuple[str, ...]
+    positions: dict[tuple[str | int, ...], SourcePos] = field(default_factory=dict, compare=False)
 
 
 @dataclass(frozen=True)
@@ -239,6 +291,10 @@ class ControlTaskIR:
     success: tuple[tuple[str, ExprIR], ...]
     failure: tuple[tuple[str, ExprIR], ...]
     routines: tuple[RoutineIR, ...]
+    evaluation: EvaluationIR | None = None
+
+    def routine(self, name: str) -> RoutineIR:
+        return _find(self.routines, name, "routine")
 
 
 @dataclass(frozen=True)
@@ -296,6 +352,7 @@ class RobotIR:
     perception_noise_omega: float
     field_x: tuple[float, float]
     field_y: tuple[float, float]
+    limits: tuple[tuple[str, float], ...] = ()  # the catalog's robot limits, SI
 
 
 @dataclass(frozen=True)
@@ -317,7 +374,6 @@ class ProjectIR:
     problems: tuple[LearningProblemIR, ...]
     robot: RobotIR
     initial_names: frozenset[str] = frozenset()  # names any expression reads as initial()
-    extra: dict[str, str] = field(default_factory=dict, compare=False)
 
     def variable(self, name: str) -> VariableIR:
         return next(v for v in self.variables if v.name == name)

@@ -8,12 +8,14 @@ from typing import Any
 
 import pint
 
+from rpllearn import catalog
 from rpllearn.compiler.ir import (
     AbstractionIR,
     ControlTaskIR,
     DetectIR,
     DistributionIR,
     ElementIR,
+    EvaluationIR,
     ExperienceClassIR,
     ExprIR,
     FailureIR,
@@ -22,6 +24,7 @@ from rpllearn.compiler.ir import (
     LanguageIR,
     LearningElementIR,
     LearningProblemIR,
+    MetricIR,
     ParameterIR,
     PlanIR,
     ProjectIR,
@@ -31,24 +34,15 @@ from rpllearn.compiler.ir import (
     ValuesIR,
     VariableIR,
 )
+from rpllearn.diagnostics import SourcePos
 from rpllearn.spec import models as m
-from rpllearn.spec.check import Checked, SpecProject, parse_quantity
+from rpllearn.spec.check_task import robot_si, variable_role
 from rpllearn.spec.expr import check_expr, emit_numpy, initial_names_used, names_used
+from rpllearn.spec.project import Checked, PathT, SpecProject, parse_quantity
+from rpllearn.spec.sampling import Draw, DrawKind, Target
 from rpllearn.spec.units import format_unit, parse_unit, si_factor, ureg
 
-__all__ = ["ROLES", "lower", "name_map"]
-
-# (quantity, dim) -> the simulator quantity a state variable denotes.
-ROLES: dict[tuple[str, str | None], str] = {
-    ("position", "x"): "x",
-    ("position", "y"): "y",
-    ("orientation", None): "theta",
-    ("orientation", "yaw"): "theta",
-    ("velocity", "translational"): "v",
-    ("velocity", "rotational"): "omega",
-    ("command", "translational"): "cmd_v",
-    ("command", "rotational"): "cmd_omega",
-}
+__all__ = ["lower", "name_map"]
 
 _SECOND = ureg.parse_units("s")
 
@@ -85,7 +79,10 @@ class _Lowerer:
         self.units["t_start"] = _SECOND
         self.state_names = [v.name for v in sv_doc.model.variables]
         self.feature_units: dict[str, dict[str, pint.Unit]] = {}
-        self.initial_names: set[str] = set()  # read as initial(name) by some expression
+        # Read as initial(name) by an expression evaluated on experiences (features,
+        # reflections, the critic): abstraction gathers the episode-start values of these.
+        self.initial_names: set[str] = set()
+        self.on_experiences = True
 
     def expr(
         self,
@@ -99,7 +96,8 @@ class _Lowerer:
         source = _get(doc.model, path)
         pos = doc.raw.pos(tuple(path))
         initial = tuple(initial_names_used(parsed))
-        self.initial_names.update(initial)
+        if self.on_experiences:
+            self.initial_names.update(initial)
         return ExprIR(
             source=source,
             python=emit_numpy(parsed, env, names),
@@ -109,6 +107,7 @@ class _Lowerer:
             is_bool=typ.is_bool,
             file=pos.file,
             line=pos.line,
+            tree=parsed,
         )
 
     def variables(self) -> tuple[VariableIR, ...]:
@@ -119,6 +118,7 @@ class _Lowerer:
             entity = rest.rstrip(") ").strip()
             unit = self.units[v.name]
             f = si_factor(unit)
+            simulated = variable_role(v)
             out.append(
                 VariableIR(
                     name=v.name,
@@ -130,7 +130,7 @@ class _Lowerer:
                     observable=v.observable,
                     controllable=v.controllable,
                     bounds_si=(v.bounds[0] * f, v.bounds[1] * f) if v.bounds else None,
-                    role=ROLES.get((quantity, v.dim)) if entity == "robot" else None,
+                    role=simulated.role if simulated is not None else None,
                 )
             )
         return tuple(out)
@@ -346,6 +346,13 @@ class _Lowerer:
         return PlanIR("wait", duration=self.expr(doc, (*path, "wait"), env, names))
 
     def tasks(self) -> tuple[ControlTaskIR, ...]:
+        self.on_experiences = False  # a control task's expressions run in its evaluation
+        try:
+            return self._tasks()
+        finally:
+            self.on_experiences = True
+
+    def _tasks(self) -> tuple[ControlTaskIR, ...]:
         out = []
         for doc in self.p.of_kind(m.ControlTask).values():
             task = doc.model
@@ -353,7 +360,8 @@ class _Lowerer:
                 GoalIR(n, g.binds, g.unit, si_factor(parse_unit(g.unit)))
                 for n, g in task.goal.items()
             )
-            env = {**self.units, **{g.name: parse_unit(g.unit) for g in goal}}
+            goal_units = {g.name: parse_unit(g.unit) for g in goal}
+            env = {**self.units, **goal_units}
             names = name_map(self.state_names, goal=[g.name for g in goal])
             conds = {
                 part: tuple(
@@ -363,15 +371,12 @@ class _Lowerer:
                 for part in ("success", "failure")
             }
             routines = tuple(
-                RoutineIR(
-                    r.name,
-                    r.programmed,
-                    tuple(r.learned_from or ()),
-                    r.subtask,
-                    tuple((k, parse_quantity(q).si) for k, q in r.parameters.items()),
-                )
-                for r in task.routines
+                self.routine(doc, r, ("routines", j), f"{task.name}__r{j}", env, names, r.name)
+                for j, r in enumerate(task.routines)
             )
+            evaluation = None
+            if task.evaluation is not None:
+                evaluation = self.evaluation(doc, task.evaluation, goal_units)
             out.append(
                 ControlTaskIR(
                     task.name,
@@ -381,9 +386,132 @@ class _Lowerer:
                     conds["success"],
                     conds["failure"],
                     routines,
+                    evaluation,
                 )
             )
         return tuple(out)
+
+    def routine(
+        self,
+        doc: Checked[m.ControlTask],
+        r: m.Routine | m.RoutineStep,
+        path: PathT,
+        fn: str,
+        env: Mapping[str, pint.Unit],
+        names: Mapping[str, str],
+        name: str,
+    ) -> RoutineIR:
+        """One routine; expressions read the state (`s`), the goal (`g`) and parameters."""
+        until = None
+        if isinstance(r, m.RoutineStep) and r.until is not None:
+            until = self.expr(doc, (*path, "until"), env, names)
+        if r.programmed is not None:
+            params = catalog.PROGRAMMED_ROUTINES[r.programmed].defaults()
+            params.update({k: parse_quantity(q).si for k, q in r.parameters.items()})
+            return RoutineIR(
+                name,
+                "programmed",
+                fn,
+                programmed=r.programmed,
+                subtask=r.subtask,
+                parameters_si=tuple(params.items()),
+                until=until,
+            )
+        if r.learned_from is not None:
+            return RoutineIR(name, "learned", fn, learned_from=tuple(r.learned_from), until=until)
+        if r.outputs is not None:
+            quantities = {k: parse_quantity(q) for k, q in r.parameters.items()}
+            penv = {**env, **{k: q.unit for k, q in quantities.items()}}
+            pnames = {**names, **{k: f"{fn}__p_{k}" for k in quantities}}
+            outputs = tuple(
+                (var, self.expr(doc, (*path, "outputs", var), penv, pnames)) for var in r.outputs
+            )
+            return RoutineIR(
+                name,
+                "expression",
+                fn,
+                parameters_si=tuple((k, q.si) for k, q in quantities.items()),
+                outputs=outputs,
+                until=until,
+            )
+        assert r.sequence is not None
+        steps = tuple(
+            self.routine(doc, step, (*path, "sequence", i), f"{fn}_s{i}", env, names, f"{name}.{i}")
+            for i, step in enumerate(r.sequence)
+        )
+        return RoutineIR(name, "sequence", fn, steps=steps, until=until)
+
+    def evaluation(
+        self, doc: Checked[m.ControlTask], ev: m.Evaluation, goal_units: Mapping[str, pint.Unit]
+    ) -> EvaluationIR:
+        """The declared test tasks (draws interpreted by the sampler) and generated metrics."""
+        limits = {lim.name: ureg.parse_units(lim.unit) for lim in catalog.ROBOT_LIMITS}
+        limits = {k: u for k, u in limits.items() if k not in self.units and k not in goal_units}
+        draws: list[Draw] = []
+        positions: dict[PathT, SourcePos] = {}
+        sections: tuple[tuple[Target, dict[str, m.DrawSpec]], ...] = (
+            ("draw", ev.draw),
+            ("initial", ev.initial),
+            ("goal", ev.goal),
+        )
+        for target, values in sections:
+            for name, spec in values.items():
+                path: PathT = ("evaluation", target, name)
+                positions[path] = doc.raw.pos(path)
+                draws.append(_draw(self.p, doc, name, target, spec, path))
+        base = {**self.units, **goal_units, **limits}
+        aux_units: dict[str, pint.Unit] = {}
+        for d in draws:
+            if d.target == "draw":
+                aux_units[d.name] = _draw_unit(ev.draw[d.name], d, {**base, **aux_units})
+        require = []
+        for j in range(len(ev.require)):
+            path = ("evaluation", "require", j)
+            positions[path] = doc.raw.pos(path)
+            names = {k: k for k in (*base, *aux_units)}
+            names.update({f"initial({v})": f"s0.{v}" for v in self.state_names})
+            require.append(self.expr(doc, path, {**base, **aux_units}, names))
+        metric_env = {**base, "time_limit": _SECOND}
+        names = name_map(self.state_names, goal=list(goal_units))
+        names.update({k: f"LIMITS.{k}" for k in limits})
+        names["time_limit"] = "time_limit"
+        metrics = []
+        for j, metric in enumerate(ev.metrics):
+            path = ("evaluation", "metrics", j)
+            unit = parse_unit(metric.unit)
+
+            def part(key: str, given: str | None, path: PathT = path) -> ExprIR | None:
+                if given is None:
+                    return None
+                return self.expr(doc, (*path, key), metric_env, names)
+
+            expr = part("expr", metric.expr)
+            assert expr is not None
+            metrics.append(
+                MetricIR(
+                    metric.name,
+                    metric.unit,
+                    si_factor(unit),
+                    expr,
+                    part("on_failure", metric.on_failure),
+                    part("lower_bound", metric.lower_bound),
+                )
+            )
+        settable = tuple(
+            v.name
+            for v in self.sv.model.variables
+            if v.observable and (q := variable_role(v)) is not None and q.settable
+        )
+        return EvaluationIR(
+            tasks=ev.tasks,
+            seed=ev.seed,
+            time_limit=parse_quantity(ev.time_limit).si,
+            draws=tuple(draws),
+            require=tuple(require),
+            metrics=tuple(metrics),
+            settable=settable,
+            positions=positions,
+        )
 
     def elements(self) -> tuple[LearningElementIR, ...]:
         out = []
@@ -457,6 +585,8 @@ class _Lowerer:
             return parse_quantity(text).si
 
         cycle = si(r.control_cycle)
+        fields = robot_si(r)
+        assert fields is not None  # the checker parsed every quantity
         return RobotIR(
             name=r.name,
             control_cycle=cycle,
@@ -472,6 +602,7 @@ class _Lowerer:
             perception_noise_omega=si(r.perception_noise_omega),
             field_x=(si(w.x_range[0]), si(w.x_range[1])),
             field_y=(si(w.y_range[0]), si(w.y_range[1])),
+            limits=tuple((lim.name, lim.derive(fields)) for lim in catalog.ROBOT_LIMITS),
         )
 
     def project(self, name: str) -> ProjectIR:
@@ -506,6 +637,41 @@ def _get(model: Any, path: Sequence[str | int]) -> str:
     for part in path:
         obj = obj[part] if isinstance(part, int) or isinstance(obj, dict) else getattr(obj, part)
     return str(obj)
+
+
+def _draw(
+    project: SpecProject,
+    doc: Checked[m.ControlTask],
+    name: str,
+    target: Target,
+    spec: m.DrawSpec,
+    path: PathT,
+) -> Draw:
+    if isinstance(spec, str):
+        return Draw(name, target, "expr", (), project.expr(doc, path), path)
+    kind: DrawKind
+    items: tuple[str | float, ...]
+    if isinstance(spec, m.Uniform):
+        kind, items = "uniform", spec.uniform
+    elif isinstance(spec, m.Normal):
+        kind, items = "normal", spec.normal
+    else:
+        kind, items = "choice", tuple(spec.choice)
+    values = tuple(parse_quantity(q).si for q in items)
+    return Draw(name, target, kind, values, None, path)
+
+
+def _draw_unit(spec: m.DrawSpec, d: Draw, env: Mapping[str, pint.Unit]) -> pint.Unit:
+    """The unit of an auxiliary draw: of its first value, or of its expression."""
+    if isinstance(spec, m.Uniform):
+        return parse_quantity(spec.uniform[0]).unit
+    if isinstance(spec, m.Normal):
+        return parse_quantity(spec.normal[0]).unit
+    if isinstance(spec, m.Choice):
+        return parse_quantity(spec.choice[0]).unit
+    assert d.expr is not None
+    unit = check_expr(d.expr, env).unit
+    return unit if unit is not None else ureg.parse_units("dimensionless")
 
 
 def project_name(paths: Sequence[Path]) -> str:

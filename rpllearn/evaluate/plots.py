@@ -1,24 +1,24 @@
-"""Figures of the navigation evaluation in the style of the paper (figs. 6, 7 and 8).
+"""Figures of an evaluation, in the style of the paper (figs. 6, 7 and 8).
 
 matplotlib is imported inside each function, with the non-interactive Agg backend, so that
-importing :mod:`rpllearn.nav` stays cheap and no window is ever opened. Each function writes
-one PNG and returns its path.
+importing :mod:`rpllearn.evaluate` stays cheap and no window is ever opened. Each function
+writes one PNG and returns its path.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
-from rpllearn.nav.bezier import sample
-from rpllearn.nav.drive import NavResult
+from rpllearn.evaluate.episodes import Episodes
+from rpllearn.evaluate.stats import mean_interval
 
-__all__ = ["plot_accuracy_time", "plot_distribution", "plot_trajectories"]
+__all__ = ["plot_courses", "plot_distribution", "plot_metrics", "plot_trajectories"]
 
 _DPI = 110
 
@@ -41,19 +41,25 @@ def _save(fig: Any, path: Path) -> Path:
 
 
 def plot_trajectories(
-    results: Mapping[str, NavResult],
+    results: Mapping[str, Episodes],
     path: Path,
     *,
+    xy: tuple[str, str],
+    heading: str | None,
+    velocity: tuple[str, str] | None,
+    goals: Sequence[tuple[float, float, float | None]],
     n_show: int = 6,
     velocity_scale: float = 0.35,
     every: int = 2,
 ) -> Path:
     """Fig. 7: one panel per routine with the first ``n_show`` tasks' courses.
 
-    The Bezier curve to follow is drawn as small triangles; the robot's course as short
-    lines orthogonal to its heading, ``velocity_scale`` metres long per m/s of translational
-    velocity, coloured by the rotational velocity (deg/s, one colour scale for all panels).
-    Every ``every``-th control cycle is drawn so that the lines do not overlap.
+    ``xy`` names the position variables, ``heading`` the orientation and ``velocity`` the
+    (translational, rotational) velocity variables (SI traces). A path the routine followed
+    (a Bezier curve) is drawn as small triangles; with a heading and velocities, the
+    robot's course as short lines orthogonal to its heading, ``velocity_scale`` metres long
+    per m/s, coloured by the rotational velocity (deg/s, one scale for all panels); else
+    as a line. ``goals`` are the goal positions (and headings) of the tasks shown.
     """
     plt = _pyplot()
     from matplotlib.collections import LineCollection
@@ -62,60 +68,114 @@ def plot_trajectories(
     names = list(results)
     if not names:
         raise ValueError("no results to plot")
-    omegas = [np.abs(r.omega[:, :n_show]) for r in results.values()]
-    finite = [o[np.isfinite(o)] for o in omegas]
-    w_max = max((float(f.max()) for f in finite if f.size), default=1.0)
-    w_lim = max(math.degrees(w_max), 1.0)
-    norm = Normalize(-w_lim, w_lim)
-    cmap = plt.get_cmap("coolwarm")
+    norm = cmap = None
+    if heading is not None and velocity is not None:
+        omegas = [np.abs(r.trace[velocity[1]][:, :n_show]) for r in results.values()]
+        finite = [o[np.isfinite(o)] for o in omegas]
+        w_max = max((float(f.max()) for f in finite if f.size), default=1.0)
+        w_lim = max(math.degrees(w_max), 1.0)
+        norm = Normalize(-w_lim, w_lim)
+        cmap = plt.get_cmap("coolwarm")
 
     fig, axes = plt.subplots(
         1, len(names), figsize=(5.0 * len(names), 4.6), squeeze=False, constrained_layout=True
     )
     for ax, name in zip(axes[0], names, strict=True):
         res = results[name]
-        k = min(n_show, res.n)
-        curve = sample(res.paths, 25)[:k]  # (k, 25, 2)
-        ax.plot(
-            curve[:, :, 0].ravel(), curve[:, :, 1].ravel(), "^", ms=3.0, color="0.45", ls="none"
-        )
-        goal = res.tasks.goal[:k]
-        ax.quiver(
-            goal[:, 0],
-            goal[:, 1],
-            np.cos(goal[:, 2]),
-            np.sin(goal[:, 2]),
-            color="k",
-            scale=18.0,
-            width=0.006,
-        )
-        x = res.x[::every, :k]
-        y = res.y[::every, :k]
-        th = res.theta[::every, :k]
-        v = res.v[::every, :k]
-        w = res.omega[::every, :k]
-        ok = np.isfinite(x) & np.isfinite(y) & np.isfinite(th) & np.isfinite(v) & np.isfinite(w)
-        half = 0.5 * velocity_scale * np.abs(v[ok])
-        nx, ny = -np.sin(th[ok]), np.cos(th[ok])  # unit normal to the heading
-        segs = np.stack(
-            [
-                np.stack([x[ok] - half * nx, y[ok] - half * ny], axis=-1),
-                np.stack([x[ok] + half * nx, y[ok] + half * ny], axis=-1),
-            ],
-            axis=1,
-        )  # (m, 2, 2)
-        lines = LineCollection(list(segs), cmap=cmap, norm=norm, linewidths=1.2)
-        lines.set_array(np.degrees(w[ok]))
-        ax.add_collection(lines)
+        k = min(n_show, res.n_recorded)
+        if res.curves is not None:
+            pts = res.curves[:k]
+            step = max(1, pts.shape[1] // 25)
+            ax.plot(
+                pts[:, ::step, 0].ravel(),
+                pts[:, ::step, 1].ravel(),
+                "^",
+                ms=3.0,
+                color="0.45",
+                ls="none",
+            )
+        for gx, gy, gth in goals[:k]:
+            if gth is None:
+                ax.plot([gx], [gy], "kx", ms=6.0)
+            else:
+                ax.quiver(
+                    [gx], [gy], [math.cos(gth)], [math.sin(gth)], color="k", scale=18.0, width=0.006
+                )
+        x = res.trace[xy[0]][:, :k]
+        y = res.trace[xy[1]][:, :k]
+        if norm is not None and heading is not None and velocity is not None:
+            sl = slice(None, None, every)
+            th, v, w = (res.trace[n][sl, :k] for n in (heading, *velocity))
+            xs, ys = x[sl], y[sl]
+            ok = np.isfinite(xs) & np.isfinite(ys) & np.isfinite(th) & np.isfinite(v)
+            ok &= np.isfinite(w)
+            half = 0.5 * velocity_scale * np.abs(v[ok])
+            nx, ny = -np.sin(th[ok]), np.cos(th[ok])  # unit normal to the heading
+            segs = np.stack(
+                [
+                    np.stack([xs[ok] - half * nx, ys[ok] - half * ny], axis=-1),
+                    np.stack([xs[ok] + half * nx, ys[ok] + half * ny], axis=-1),
+                ],
+                axis=1,
+            )  # (m, 2, 2)
+            lines = LineCollection(list(segs), cmap=cmap, norm=norm, linewidths=1.2)
+            lines.set_array(np.degrees(w[ok]))
+            ax.add_collection(lines)
         for lane in range(k):
-            ax.plot(res.x[:, lane], res.y[:, lane], lw=0.5, color="0.2")
+            ax.plot(x[:, lane], y[:, lane], lw=0.5, color="0.2")
         ax.set_title(name)
-        ax.set_xlabel("x [m]")
-        ax.set_ylabel("y [m]")
+        ax.set_xlabel(f"{xy[0]} [m]")
+        ax.set_ylabel(f"{xy[1]} [m]")
         ax.set_aspect("equal", adjustable="datalim")
         ax.autoscale_view()
-    sm = plt.cm.ScalarMappable(norm=norm, cmap=cmap)
-    fig.colorbar(sm, ax=axes[0].tolist(), label="rotational velocity [deg/s]", shrink=0.85)
+    if norm is not None:
+        sm = plt.cm.ScalarMappable(norm=norm, cmap=cmap)
+        fig.colorbar(sm, ax=axes[0].tolist(), label="rotational velocity [deg/s]", shrink=0.85)
+    return _save(fig, path)
+
+
+def plot_courses(
+    results: Mapping[str, Episodes],
+    path: Path,
+    *,
+    variables: Sequence[tuple[str, str, float]],
+    goals: Mapping[str, NDArray[np.float64]],
+    n_show: int = 6,
+) -> Path:
+    """The courses of the first ``n_show`` tasks over time: one row per variable ``(name,
+    unit, si_factor)``, one column per routine; a goal bound to a variable is drawn dashed
+    (``goals`` maps variable names to per-task goal values, SI)."""
+    plt = _pyplot()
+    names = list(results)
+    if not names or not variables:
+        raise ValueError("nothing to plot")
+    fig, axes = plt.subplots(
+        len(variables),
+        len(names),
+        figsize=(4.6 * len(names), 2.6 * len(variables)),
+        squeeze=False,
+        constrained_layout=True,
+        sharex=True,
+    )
+    colors = plt.get_cmap("tab10")
+    for col, name in enumerate(names):
+        res = results[name]
+        k = min(n_show, res.n_recorded)
+        for row, (var, unit, factor) in enumerate(variables):
+            ax = axes[row][col]
+            trace = res.trace[var][:, :k] / factor
+            t = np.arange(trace.shape[0]) * res.dt
+            for lane in range(k):
+                ax.plot(t, trace[:, lane], lw=0.9, color=colors(lane % 10))
+                if var in goals:
+                    ax.axhline(goals[var][lane] / factor, lw=0.7, ls="--", color=colors(lane % 10))
+            if row == 0:
+                ax.set_title(name)
+            if col == 0:
+                ax.set_ylabel(f"{var} [{unit or '1'}]")
+            if row == len(variables) - 1:
+                ax.set_xlabel("t [s]")
+            ax.grid(True, lw=0.3)
     return _save(fig, path)
 
 
@@ -137,32 +197,41 @@ def plot_distribution(
     return _save(fig, path)
 
 
-def plot_accuracy_time(
-    summaries: Mapping[str, Mapping[str, Any]],
-    deviations: Mapping[str, float],
+def plot_metrics(
+    values: Mapping[str, Mapping[str, NDArray[np.float64]]],
+    metrics: Sequence[tuple[str, str]],
     path: Path,
 ) -> Path:
-    """Fig. 8: (a) goal-angle deviation per routine, (b) time deviation from the average.
-
-    ``summaries`` maps routine names to :func:`~rpllearn.nav.stats.summarize` dicts (bars
-    ``angle_error_mean_deg`` with ``angle_error_std_deg`` error bars); ``deviations`` maps
-    them to :func:`~rpllearn.nav.stats.time_deviation` values (s, higher = less time).
-    """
+    """Fig. 8, for any metrics: per metric, the mean over all tasks of every routine with
+    its 95% interval (bars) and the median (a dot). ``values`` maps routine -> metric ->
+    per-task values in the metric's unit."""
     plt = _pyplot()
-    names = list(summaries)
+    names = list(values)
+    if not names or not metrics:
+        raise ValueError("nothing to plot")
     pos = np.arange(len(names))
-    mean = [float(summaries[k]["angle_error_mean_deg"]) for k in names]
-    std = [float(summaries[k]["angle_error_std_deg"]) for k in names]
-    dev = [float(deviations.get(k, math.nan)) for k in names]
-    fig, (ax_a, ax_b) = plt.subplots(1, 2, figsize=(9.0, 4.0), constrained_layout=True)
-    ax_a.bar(pos, np.nan_to_num(mean), yerr=np.nan_to_num(std), capsize=4.0, color="tab:blue")
-    ax_a.set_xticks(pos, names)
-    ax_a.set_ylabel("goal angle deviation [deg]")
-    ax_a.set_title("(a) accuracy")
-    colors = ["tab:green" if d >= 0 else "tab:red" for d in np.nan_to_num(dev)]
-    ax_b.bar(pos, np.nan_to_num(dev), color=colors)
-    ax_b.axhline(0.0, color="k", lw=0.8)
-    ax_b.set_xticks(pos, names)
-    ax_b.set_ylabel("deviation from average time [s]")
-    ax_b.set_title("(b) speed (higher = less time)")
+    fig, axes = plt.subplots(
+        1,
+        len(metrics),
+        figsize=(3.6 * len(metrics) + 1.0, 3.8),
+        squeeze=False,
+        constrained_layout=True,
+    )
+    for ax, (metric, unit) in zip(axes[0], metrics, strict=True):
+        means: list[float] = []
+        medians: list[float] = []
+        err: list[list[float]] = [[], []]
+        for name in names:
+            iv = mean_interval(values[name][metric])
+            means.append(iv.mean)
+            err[0].append(iv.mean - iv.lo if math.isfinite(iv.lo) else 0.0)
+            err[1].append(iv.hi - iv.mean if math.isfinite(iv.hi) else 0.0)
+            v = values[name][metric]
+            finite = v[np.isfinite(v)]
+            medians.append(float(np.median(finite)) if finite.size else math.nan)
+        ax.bar(pos, np.nan_to_num(means), yerr=err, capsize=4.0, color="tab:blue", alpha=0.8)
+        ax.plot(pos, medians, "o", color="k", ms=4.0, label="median")
+        ax.set_xticks(pos, names, rotation=20)
+        ax.set_ylabel(f"{metric} [{unit or '1'}]")
+        ax.set_title(f"{metric}: mean (95% CI), median")
     return _save(fig, path)

@@ -1,25 +1,56 @@
-"""Accuracy and speed of navigation routines (paper sec. 4, fig. 8).
+"""Statistics of an evaluation that hide nothing: every task counts, failures included.
 
-:func:`summarize` condenses one :class:`~rpllearn.nav.drive.NavResult` (success rate with a
-Wilson 95% interval, final position error, goal-angle deviation, time to goal);
-:func:`time_deviation` compares routines run on the same tasks the way fig. 8b does: the
-deviation of each routine's time from the average time of all routines, positive when the
-routine is faster ("higher values denote less time").
+- :func:`wilson_interval`: a success rate's 95% interval, sensible at 0 and n successes.
+- :func:`summary`: a metric's mean and median over all tasks (failed tasks score what they
+  scored), and, labelled, over the successful ones.
+- :func:`paired_difference`: routine a minus routine b on the same tasks, the mean
+  difference with a 95% Student-t interval.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
-from rpllearn.nav.drive import NavResult
+__all__ = ["Interval", "paired_difference", "summary", "t_quantile", "wilson_interval"]
 
-__all__ = ["summarize", "time_deviation", "wilson_interval"]
+# Two-sided 95% quantiles t_{0.975} of Student's t for 1..30 degrees of freedom.
+_T975 = (
+    12.706204736174707, 4.302652729749464, 3.182446305284263, 2.7764451051977934,
+    2.5705818356363146, 2.4469118511449692, 2.3646242515927844, 2.306004135204166,
+    2.262157162798205, 2.2281388519862744, 2.200985160082949, 2.1788128296634177,
+    2.1603686564610127, 2.1447866879169273, 2.131449545559323, 2.1199052992210112,
+    2.1098155778331806, 2.10092204024096, 2.093024054408263, 2.085963447265837,
+    2.079613844727662, 2.0738730679040147, 2.0686576104190406, 2.0638985616280205,
+    2.0595385527532946, 2.055529438642871, 2.0518305164802833, 2.048407141795244,
+    2.045229642132703, 2.0422724563012373,
+)  # fmt: skip
+_Z975 = 1.959963984540054
 
 
-def wilson_interval(successes: int, n: int, z: float = 1.96) -> tuple[float, float]:
+def t_quantile(df: int) -> float:
+    """The 97.5% quantile of Student's t with `df` degrees of freedom (for 95% intervals).
+
+    Exact (tabulated) up to 30 degrees of freedom; beyond, the Cornish-Fisher expansion
+    around the normal quantile, accurate to about 1e-5 there.
+    """
+    if df < 1:
+        raise ValueError(f"need df >= 1, got {df}")
+    if df <= len(_T975):
+        return _T975[df - 1]
+    z = _Z975
+    return (
+        z
+        + (z**3 + z) / (4 * df)
+        + (5 * z**5 + 16 * z**3 + 3 * z) / (96 * df**2)
+        + (3 * z**7 + 19 * z**5 + 17 * z**3 - 15 * z) / (384 * df**3)
+    )
+
+
+def wilson_interval(successes: int, n: int, z: float = _Z975) -> tuple[float, float]:
     """Wilson score interval ``(lo, hi)`` for a success probability from ``successes`` of ``n``.
 
     Unlike the normal approximation it stays inside [0, 1] and is sensible at 0 or ``n``
@@ -38,62 +69,69 @@ def wilson_interval(successes: int, n: int, z: float = 1.96) -> tuple[float, flo
     return max(0.0, center - half), min(1.0, center + half)
 
 
-def _stat(values: NDArray[np.float64], fn: str) -> float:
-    v = values[np.isfinite(values)]
-    if v.size == 0:
-        return math.nan
-    return float(getattr(np, fn)(v))
+@dataclass(frozen=True)
+class Interval:
+    """A mean with its 95% interval over `n` values (NaN bounds below two values)."""
+
+    mean: float
+    lo: float
+    hi: float
+    n: int
+
+    @property
+    def excludes_zero(self) -> bool:
+        """Whether the interval lies wholly on one side of 0."""
+        return bool(self.lo > 0.0 or self.hi < 0.0)
 
 
-def summarize(name: str, result: NavResult) -> dict[str, float | int | str]:
-    """Summary of one routine's run, as a flat dict (one row of a results table).
+def _finite(values: ArrayLike) -> NDArray[np.float64]:
+    v = np.asarray(values, np.float64).ravel()
+    out: NDArray[np.float64] = v[np.isfinite(v)]
+    return out
 
-    Keys: ``name``, ``n``, ``successes``, ``success_rate``, ``success_ci_lo``,
-    ``success_ci_hi`` (Wilson 95%), ``xy_error_mean``, ``xy_error_median``, ``xy_error_std``
-    (m, final position error over all tasks), ``angle_error_mean_deg``,
-    ``angle_error_std_deg`` (final goal-angle deviation over successful tasks, fig. 8a),
-    ``time_mean``, ``time_median`` (s, over successful tasks). Statistics over no tasks are
-    NaN.
+
+def mean_interval(values: ArrayLike) -> Interval:
+    """The mean of the finite values with a 95% Student-t interval."""
+    v = _finite(values)
+    n = int(v.size)
+    if n == 0:
+        return Interval(math.nan, math.nan, math.nan, 0)
+    mean = float(v.mean())
+    if n < 2:
+        return Interval(mean, math.nan, math.nan, n)
+    half = t_quantile(n - 1) * float(v.std(ddof=1)) / math.sqrt(n)
+    return Interval(mean, mean - half, mean + half, n)
+
+
+def paired_difference(a: ArrayLike, b: ArrayLike) -> Interval:
+    """Routine a minus routine b, task by task (both arrays over the same tasks), over the
+    tasks where both values are finite: the mean difference with its 95% interval."""
+    x = np.asarray(a, np.float64).ravel()
+    y = np.asarray(b, np.float64).ravel()
+    if x.shape != y.shape:
+        raise ValueError(f"paired values need the same tasks: {x.size} != {y.size}")
+    return mean_interval(x - y)
+
+
+def summary(values: ArrayLike, succeeded: ArrayLike) -> dict[str, float]:
+    """Mean and median over all tasks, and (labelled `_succeeded`) over the successful ones.
+
+    Non-finite values (a simulator failure) are left out and counted in `n_missing`.
     """
-    n = result.n
-    k = int(result.success.sum())
-    lo, hi = wilson_interval(k, n)
-    angle_deg = np.degrees(np.where(result.success, result.final_angle_error, np.nan))
+    v = np.asarray(values, np.float64).ravel()
+    ok = np.asarray(succeeded, np.bool_).ravel()
+    if v.shape != ok.shape:
+        raise ValueError(f"{v.size} values for {ok.size} tasks")
+    every = _finite(v)
+    won = _finite(v[ok])
+
+    def stat(x: NDArray[np.float64], fn: str) -> float:
+        return float(getattr(np, fn)(x)) if x.size else math.nan
+
     return {
-        "name": name,
-        "n": n,
-        "successes": k,
-        "success_rate": k / n if n else math.nan,
-        "success_ci_lo": lo,
-        "success_ci_hi": hi,
-        "xy_error_mean": _stat(result.final_xy_error, "mean"),
-        "xy_error_median": _stat(result.final_xy_error, "median"),
-        "xy_error_std": _stat(result.final_xy_error, "std"),
-        "angle_error_mean_deg": _stat(angle_deg, "mean"),
-        "angle_error_std_deg": _stat(angle_deg, "std"),
-        "time_mean": _stat(result.time, "mean"),
-        "time_median": _stat(result.time, "median"),
+        "mean": stat(every, "mean"),
+        "median": stat(every, "median"),
+        "mean_succeeded": stat(won, "mean"),
+        "median_succeeded": stat(won, "median"),
+        "n_missing": float(v.size - every.size),
     }
-
-
-def time_deviation(results: dict[str, NavResult]) -> dict[str, float]:
-    """Per routine, the mean deviation of its time from the routines' average (fig. 8b).
-
-    Only tasks that every routine completed count: for each such task the average time of
-    all routines minus the routine's own time, averaged over those tasks. Positive means
-    faster than average; the values sum to zero. NaN for every routine if no task was
-    completed by all of them. All results must be over the same tasks.
-    """
-    if not results:
-        return {}
-    names = list(results)
-    ns = {results[k].n for k in names}
-    if len(ns) != 1:
-        raise ValueError(f"results cover different numbers of tasks: {sorted(ns)}")
-    times = np.stack([results[k].time for k in names])  # (routines, n) s
-    common = np.all(np.isfinite(times), axis=0)  # (n,)
-    if not common.any():
-        return {k: math.nan for k in names}
-    t = times[:, common]
-    dev = t.mean(axis=0, keepdims=True) - t  # (routines, tasks)
-    return {k: float(d) for k, d in zip(names, dev.mean(axis=1), strict=True)}

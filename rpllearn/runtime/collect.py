@@ -22,6 +22,7 @@ from rpllearn.compiler.pipeline import Compiled
 from rpllearn.errors import SimError
 from rpllearn.runtime.binding import Binding, pioneer_params
 from rpllearn.runtime.generator import Shard, parameterizations
+from rpllearn.runtime.steering import drive_to_pose
 from rpllearn.sim.pioneer import FAILURE_REASONS, Percept, PioneerSim
 
 __all__ = [
@@ -255,10 +256,11 @@ def collect_shard(
                 idx = np.flatnonzero(again)
                 if len(idx):
                     lanes.attempt[idx] += 1
-                    for pname, sd in exp.PERTURB.items():
-                        lane_params[pname][idx] = all_params[pname][lanes.param[idx]] + rng.normal(
-                            0.0, sd, len(idx)
-                        )
+                    offsets = _perturbations(
+                        shard.seed, lanes.param[idx], lanes.attempt[idx], exp.PERTURB
+                    )
+                    for pname, offset in offsets.items():
+                        lane_params[pname][idx] = all_params[pname][lanes.param[idx]] + offset
                     _restart(idx)
             else:
                 finish(hit, STATUS_ABORTED, name, None)
@@ -321,7 +323,22 @@ def collect_shard(
     return batch
 
 
-_HEADING_TOLERANCE = np.radians(1.0)
+def _perturbations(
+    seed: int,
+    params: NDArray[np.int64],
+    attempts: NDArray[np.int64],
+    sds: dict[str, float],
+) -> dict[str, FloatArray]:
+    """The perturbed start of a restarted attempt: drawn from the run seed, the
+    parameterization and the attempt alone, so that it does not depend on which lanes
+    restart together (nor on the shard size)."""
+    out = {name: np.empty(len(params)) for name in sds}
+    for i, (p, a) in enumerate(zip(params.tolist(), attempts.tolist(), strict=True)):
+        gen = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(2**31, p, a)))
+        draws = gen.standard_normal(len(sds))
+        for (name, sd), z in zip(sds.items(), draws, strict=True):
+            out[name][i] = sd * z
+    return out
 
 
 def _drive_to_pose(
@@ -332,26 +349,24 @@ def _drive_to_pose(
     at: BoolArray,
     commands: dict[str, FloatArray],
 ) -> BoolArray:
-    """One cycle of the programmed go_to routine: pure pursuit to the position, then turn
-    on the spot to the heading. Returns the lanes at the pose and at rest."""
-    from rpllearn.nav.pursuit import pure_pursuit
-
+    """One cycle of the go_to routine on the lanes `at`; returns the lanes at the pose, at
+    rest."""
     pose = {binding.observed[var]: fn(params) for var, fn in leaf.bindings}
-    tx = pose.get("x", percept.x)
-    ty = pose.get("y", percept.y)
-    far = np.hypot(percept.x - tx, percept.y - ty) > leaf.tolerance
-    c_v, c_w = pure_pursuit(percept.x, percept.y, percept.theta, tx, ty)
-    err = np.remainder(pose.get("theta", percept.theta) - percept.theta + np.pi, 2 * np.pi) - np.pi
-    turning = ~far & (np.abs(err) > _HEADING_TOLERANCE)
-    # The experience starts from rest: a lane is done once it has stopped at the pose.
-    moving = (np.abs(percept.v) > 0.02) | (np.abs(percept.omega) > 0.02)
-    still: BoolArray = at & ~far & ~turning & ~moving
-    v_var, w_var = binding.command_var["cmd_v"], binding.command_var["cmd_omega"]
-    commands[v_var][at] = np.where(far, c_v, 0.0)[at]
-    commands[w_var][at] = np.where(far, c_w, np.where(turning, np.clip(2.5 * err, -2.0, 2.0), 0.0))[
-        at
-    ]
-    return still
+    c_v, c_w, still = drive_to_pose(
+        percept.x,
+        percept.y,
+        percept.theta,
+        percept.v,
+        percept.omega,
+        pose.get("x", percept.x),
+        pose.get("y", percept.y),
+        pose.get("theta", percept.theta),
+        tolerance=leaf.tolerance,
+    )
+    commands[binding.command_var["cmd_v"]][at] = c_v[at]
+    commands[binding.command_var["cmd_omega"]][at] = c_w[at]
+    done: BoolArray = at & still
+    return done
 
 
 class _Collector:

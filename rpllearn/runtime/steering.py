@@ -1,6 +1,8 @@
-"""A programmed routine for ``navigate_without_orientation``: pure pursuit towards a point.
+"""Steering laws of the programmed routines: pure pursuit towards a point, a turn on the spot.
 
-This is the hand-written baseline the learned routines are compared with: the classical
+Pure pursuit is the hand-written baseline the learned approach routines are compared with
+(:mod:`rpllearn.control`), and the way a collect plan's ``go_to ... via: routine`` drives to
+its start pose. The classical
 pure-pursuit law drives the circular arc through the target that is tangent to the robot's
 heading, whose curvature is ``2 sin(alpha) / L`` for a target at distance ``L`` and bearing
 ``alpha``. A few practical additions make it drive a real (simulated) Pioneer well:
@@ -12,20 +14,26 @@ heading, whose curvature is ``2 sin(alpha) / L`` for a target at distance ``L`` 
 - the speed is limited to ``sqrt(2 decel L)``, so that the robot can stop at a final goal;
   with the default ``decel`` this leaves full speed for targets at the usual lookahead.
 
-Everything is vectorized over lanes and SI (m, rad, s).
+Everything is vectorized over lanes and SI (m, rad, s). The parameters' defaults are the
+catalog's (:data:`rpllearn.catalog.PROGRAMMED_ROUTINES`), in one place.
 """
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from rpllearn.nav.drive import Approach
-from rpllearn.sim.pioneer import Percept, wrap_angle
+from rpllearn import catalog
+from rpllearn.sim.pioneer import wrap_angle
 
-__all__ = ["pure_pursuit", "pure_pursuit_approach"]
+__all__ = ["drive_to_pose", "pure_pursuit", "turn_rate"]
+
+_PURSUIT = catalog.PROGRAMMED_ROUTINES["pure_pursuit"].defaults()
+_TURN = catalog.PROGRAMMED_ROUTINES["turn"].defaults()
+#: go_to: a heading within this of the pose's counts as reached.
+HEADING_TOLERANCE = float(np.radians(1.0))
+#: go_to: a robot this slow (m/s and rad/s) counts as at rest.
+AT_REST = 0.02
 
 
 def pure_pursuit(
@@ -35,12 +43,12 @@ def pure_pursuit(
     target_x: ArrayLike,
     target_y: ArrayLike,
     *,
-    v_max: float = 1.0,
-    omega_max: float = math.radians(120.0),
-    decel: float = 1.0,
-    turn_in_place: float = math.radians(75.0),
-    heading_gain: float = 2.5,
-    min_distance: float = 0.05,
+    v_max: float,
+    omega_max: float,
+    decel: float,
+    turn_in_place: float,
+    heading_gain: float,
+    min_distance: float,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Commands ``(c_trans, c_rot)`` (m/s, rad/s) that drive each robot towards its target.
 
@@ -82,17 +90,41 @@ def pure_pursuit(
     return c_trans, c_rot
 
 
-def pure_pursuit_approach(**params: float) -> Approach:
-    """The pure-pursuit routine as an ``Approach`` for :func:`rpllearn.nav.drive.run_navigation`.
+def turn_rate(
+    theta: ArrayLike, target: ArrayLike, *, gain: float, max_rate: float
+) -> NDArray[np.float64]:
+    """The turn rate (rad/s) that turns a robot on the spot from ``theta`` to ``target``:
+    ``gain`` (1/s) times the wrapped heading error, limited to ``max_rate``."""
+    err = np.atleast_1d(np.asarray(target, np.float64) - np.asarray(theta, np.float64))
+    err = err.astype(np.float64)
+    wrap_angle(err)
+    out: NDArray[np.float64] = np.clip(gain * err, -max_rate, max_rate)
+    return out
 
-    ``params`` are the keyword parameters of :func:`pure_pursuit` (``v_max``, ...).
-    """
-    # Fail on a misspelt parameter now rather than in the first control cycle.
-    pure_pursuit(0.0, 0.0, 0.0, 1.0, 0.0, **params)
 
-    def approach(
-        percept: Percept, target_x: NDArray[np.float64], target_y: NDArray[np.float64]
-    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        return pure_pursuit(percept.x, percept.y, percept.theta, target_x, target_y, **params)
-
-    return approach
+def drive_to_pose(
+    x: NDArray[np.float64],
+    y: NDArray[np.float64],
+    theta: NDArray[np.float64],
+    v: NDArray[np.float64],
+    omega: NDArray[np.float64],
+    target_x: NDArray[np.float64],
+    target_y: NDArray[np.float64],
+    target_theta: NDArray[np.float64],
+    *,
+    tolerance: float,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_]]:
+    """The go_to routine of collect plans: pure pursuit to the position (within
+    `tolerance`), then a turn on the spot to the heading. Returns the commands and the lanes
+    at the pose and at rest (an experience starts from rest)."""
+    far = np.hypot(x - target_x, y - target_y) > tolerance
+    c_v, c_w = pure_pursuit(x, y, theta, target_x, target_y, **_PURSUIT)
+    err = np.array(target_theta - theta, np.float64)
+    wrap_angle(err)
+    turning = ~far & (np.abs(err) > HEADING_TOLERANCE)
+    turn = turn_rate(theta, theta + err, gain=_TURN["gain"], max_rate=_TURN["max_rate"])
+    moving = (np.abs(v) > AT_REST) | (np.abs(omega) > AT_REST)
+    still: NDArray[np.bool_] = ~far & ~turning & ~moving
+    out_v: NDArray[np.float64] = np.where(far, c_v, 0.0)
+    out_w: NDArray[np.float64] = np.where(far, c_w, np.where(turning, turn, 0.0))
+    return out_v, out_w, still

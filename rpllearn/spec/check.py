@@ -9,28 +9,27 @@ every expression and quantity. All errors are collected and raised together as o
 from __future__ import annotations
 
 import contextlib
-import dataclasses
-import difflib
 import hashlib
 import math
 import re
 from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, ClassVar, Generic, TypeVar
+from typing import Any
 
 import pint
 from pydantic import BaseModel, ValidationError
 
 from rpllearn.diagnostics import Diagnostic, SourcePos
-from rpllearn.errors import ExprError, SpecError
+from rpllearn.errors import SpecError
 from rpllearn.spec import models as m
-from rpllearn.spec.expr import Expr, Name, check_expr, names_used, parse_expr
+from rpllearn.spec.check_task import ROBOT_FIELDS, check_control_task
+from rpllearn.spec.context import CheckContext, article, did_you_mean
+from rpllearn.spec.expr import names_used
 from rpllearn.spec.loader import RawDocument, discover, display_path, load_files
-from rpllearn.spec.units import dimension_name, format_unit, is_compatible, parse_unit, ureg
+from rpllearn.spec.project import Checked, PathT, Quantity, SpecProject, parse_quantity
+from rpllearn.spec.units import dimension_name, format_unit, ureg
 
 __all__ = [
-    "PROGRAMMED_ROUTINES",
     "Checked",
     "Quantity",
     "SpecProject",
@@ -38,20 +37,6 @@ __all__ = [
     "parse_quantity",
 ]
 
-#: Programmed routines rpllearn ships; a ControlTask names them with `programmed:`.
-PROGRAMMED_ROUTINES = ("pure_pursuit", "bezier")
-#: The parameters each programmed routine takes, with their dimensions.
-ROUTINE_PARAMETERS: dict[str, dict[str, str]] = {
-    "bezier": {"lookahead": "length", "handle": "dimensionless"},
-    "pure_pursuit": {
-        "v_max": "length/time",
-        "omega_max": "angle/time",
-        "decel": "length/time**2",
-        "turn_in_place": "angle",
-        "heading_gain": "1/time",
-        "min_distance": "length",
-    },
-}
 LEARNING_SYSTEMS = ("torch", "SNNS")
 ACTIVATIONS = ("logistic", "tanh", "relu")
 LEARNING_FUNCTIONS = ("rprop", "adam", "sgd")
@@ -82,107 +67,6 @@ _MEANING_RE = re.compile(r"^\s*([a-z_]+)\s*\(\s*([A-Za-z_][A-Za-z0-9_]*)\s*\)\s*
 _IDENT_PATTERN = r"^[A-Za-z][A-Za-z0-9_]*$"
 #: Above this many values a distribution is a typo (a step far too small), not a plan.
 MAX_VALUES = 10_000_000
-_QUANTITY_RE = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(.*?)\s*$")
-
-T = TypeVar("T", bound=BaseModel)
-M = TypeVar("M", bound=BaseModel)
-PathT = tuple[str | int, ...]
-
-
-@dataclass(frozen=True)
-class Quantity:
-    """A number with its unit, as written in a spec."""
-
-    value: float
-    unit: pint.Unit
-
-    @property
-    def si(self) -> float:
-        return float((self.value * self.unit).to_root_units().magnitude)
-
-
-def parse_quantity(text: str | float) -> Quantity:
-    """Parse `0.1 s` or `6 rad/s**2`; a bare number is dimensionless. Raises ExprError."""
-    if isinstance(text, int | float):
-        return Quantity(float(text), parse_unit(""))
-    match = _QUANTITY_RE.match(text)
-    if match is None:
-        raise ExprError("E012", f"'{text}' is not a quantity such as '0.1 s'", 0, len(text))
-    value = float(match.group(1))
-    unit_text = match.group(2)
-    try:
-        unit = parse_unit(unit_text)
-    except ExprError as exc:
-        raise ExprError(exc.code, exc.message, match.start(2) + exc.offset, exc.length) from None
-    return Quantity(value, unit)
-
-
-@dataclass(frozen=True)
-class Checked(Generic[M]):
-    """A validated document with its source positions."""
-
-    raw: RawDocument
-    model: M
-
-    @property
-    def name(self) -> str:
-        return self.raw.name
-
-
-@dataclass
-class SpecProject:
-    """A loaded, consistent spec project: every document, its parsed expressions and units."""
-
-    root: str
-    files: tuple[str, ...]
-    sha256: str
-    documents: list[Checked[Any]]
-    exprs: dict[tuple[str, PathT], Expr] = field(default_factory=dict)
-
-    def of_kind(self, model: type[T]) -> dict[str, Checked[T]]:
-        """The documents of one kind by name, in spec order."""
-        return {d.name: d for d in self.documents if isinstance(d.model, model)}
-
-    def get(self, model: type[T], name: str) -> Checked[T]:
-        return self.of_kind(model)[name]
-
-    def one(self, model: type[T]) -> Checked[T] | None:
-        docs = list(self.of_kind(model).values())
-        return docs[0] if docs else None
-
-    def expr(self, doc: Checked[Any], path: Sequence[str | int]) -> Expr:
-        """The parsed expression at `path` of a document."""
-        return self.exprs[(doc.name, tuple(path))]
-
-    @property
-    def n_documents(self) -> int:
-        return len(self.documents)
-
-
-def _did_you_mean(name: str, options: Iterable[str]) -> str:
-    close = difflib.get_close_matches(name, list(options), n=1, cutoff=0.6)
-    return f"; did you mean '{close[0]}'?" if close else ""
-
-
-def _a(noun: str) -> str:
-    """`noun` with its indefinite article: 'a length', 'an angle'."""
-    return f"{'an' if noun[:1] in 'aeiou' else 'a'} {noun}"
-
-
-def _name_nodes(expr: Any) -> Iterable[Name]:
-    """Every name in an expression tree, with its offset into the source."""
-    if isinstance(expr, Name):
-        yield expr
-        return
-    if isinstance(expr, tuple | list):
-        for item in expr:
-            yield from _name_nodes(item)
-        return
-    if dataclasses.is_dataclass(expr) and not isinstance(expr, type):
-        for f in dataclasses.fields(expr):
-            value = getattr(expr, f.name)
-            if isinstance(value, tuple | list) or dataclasses.is_dataclass(value):
-                yield from _name_nodes(value)
 
 
 def load_project(paths: Sequence[Path]) -> SpecProject:
@@ -217,7 +101,7 @@ def _validate(raw: RawDocument) -> tuple[Checked[Any] | None, list[Diagnostic]]:
     kind = raw.data.get("kind")
     model = m.DOCUMENT_KINDS.get(str(kind))
     if model is None:
-        hint = _did_you_mean(str(kind), m.DOCUMENT_KINDS)
+        hint = did_you_mean(str(kind), m.DOCUMENT_KINDS)
         kinds = ", ".join(m.DOCUMENT_KINDS)
         msg = f"unknown kind '{kind}'{hint} (kinds: {kinds})"
         return None, [raw.diag("E008", msg, ("kind",), length=len(str(kind)))]
@@ -284,7 +168,7 @@ def _pydantic_diag(raw: RawDocument, err: Any, loc: PathT) -> Diagnostic:
         key = str(loc[-1]) if loc else ""
         parent = loc[:-1]
         allowed = _allowed_keys(raw, parent)
-        hint = _did_you_mean(key, allowed)
+        hint = did_you_mean(key, allowed)
         return raw.diag("E010", f"unknown key '{key}'{hint}", loc, key=True, length=len(key))
     if err["type"] == "missing":
         return raw.diag("E011", f"missing required key '{loc[-1]}'", loc[:-1], key=True)
@@ -321,139 +205,8 @@ def _model_of(annotation: Any) -> Any:
     return None
 
 
-class _Checker:
-    """Cross-document checks; appends diagnostics instead of raising."""
-
-    def __init__(self, project: SpecProject) -> None:
-        self.p = project
-        self.diags: list[Diagnostic] = []
-        self.units: dict[str, pint.Unit] = {}  # state variable -> unit
-        self.state: dict[str, m.StateVariable] = {}
-        self.features: dict[str, dict[str, pint.Unit]] = {}  # language -> feature -> unit
-
-    # --- helpers ------------------------------------------------------------------------
-
-    def err(self, doc: Checked[Any], code: str, msg: str, path: PathT, **kw: Any) -> None:
-        self.diags.append(doc.raw.diag(code, msg, path, **kw))
-
-    def ref(self, doc: Checked[Any], path: PathT, name: str, kind: type[T]) -> Checked[T] | None:
-        """Resolve a reference to a document of `kind`, with did-you-mean on failure."""
-        wanted = self.p.of_kind(kind)
-        if name in wanted:
-            return wanted[name]
-        other = next((d for d in self.p.documents if d.name == name), None)
-        if other is not None:
-            self.err(
-                doc,
-                "E022",
-                f"'{name}' is a {type(other.model).__name__}, not a {kind.__name__}",
-                path,
-                length=len(name),
-            )
-        else:
-            hint = _did_you_mean(name, wanted)
-            self.err(
-                doc, "E021", f"no {kind.__name__} named '{name}'{hint}", path, length=len(name)
-            )
-        return None
-
-    def unit(self, doc: Checked[Any], text: str, path: PathT) -> pint.Unit | None:
-        try:
-            return parse_unit(text)
-        except ExprError as exc:
-            self.err(doc, "E036", exc.message, path, offset=exc.offset, length=exc.length)
-            return None
-
-    def quantity(
-        self, doc: Checked[Any], text: str | float, path: PathT, expected: str | pint.Unit
-    ) -> Quantity | None:
-        """Parse a quantity and check its dimension against a unit or a dimension name."""
-        try:
-            q = parse_quantity(text)
-        except ExprError as exc:
-            code = "E036" if exc.code == "E109" else exc.code
-            self.err(doc, code, exc.message, path, offset=exc.offset, length=exc.length)
-            return None
-        if not self._fits(q.unit, expected):
-            want = expected if isinstance(expected, str) else dimension_name(expected)
-            self.err(
-                doc,
-                "E045",
-                f"'{text}' is {_a(dimension_name(q.unit))}, expected {_a(want)}",
-                path,
-                length=len(str(text)),
-            )
-            return None
-        return q
-
-    @staticmethod
-    def _fits(unit: pint.Unit, expected: str | pint.Unit) -> bool:
-        if isinstance(expected, str):
-            return dimension_name(unit) == expected
-        if dimension_name(expected) in ("angle", "angle/time", "angle/time**2"):
-            return dimension_name(unit) == dimension_name(expected)
-        return is_compatible(unit, expected)
-
-    def expression(
-        self,
-        doc: Checked[Any],
-        path: PathT,
-        source: str,
-        env: Mapping[str, pint.Unit],
-        *,
-        condition: bool = False,
-        unit: pint.Unit | None = None,
-        allowed: Iterable[str] | None = None,
-        unknown_code: str = "E107",
-        unknown_msg: str = "'{name}' is not available here",
-    ) -> pint.Unit | None:
-        """Parse and dimension-check one expression; record it for the compiler.
-
-        With `allowed`, names outside it are `unknown_code` errors, `unknown_msg` saying why.
-        """
-        try:
-            expr = parse_expr(source)
-            if allowed is not None:
-                allowed = set(allowed)
-                for node in _name_nodes(expr):
-                    if node.id not in allowed:
-                        hint = _did_you_mean(node.id, allowed)
-                        msg = unknown_msg.format(name=node.id) + hint
-                        raise ExprError(unknown_code, msg, node.offset, node.length)
-            typ = check_expr(expr, env)
-        except ExprError as exc:
-            self.err(doc, exc.code, exc.message, path, offset=exc.offset, length=exc.length)
-            return None
-        if condition and not typ.is_bool:
-            shown = format_unit(typ.unit) if typ.unit is not None else "1"
-            self.err(
-                doc,
-                "E110",
-                f"expected a condition, got a quantity (in {shown}) in '{source}'",
-                path,
-            )
-            return None
-        if not condition and typ.is_bool:
-            self.err(doc, "E110", f"expected a quantity, got a condition in '{source}'", path)
-            return None
-        if unit is not None and typ.unit is not None and not self._fits(typ.unit, unit):
-            self.err(
-                doc,
-                "E108",
-                f"'{source}' is in {format_unit(typ.unit)} ({dimension_name(typ.unit)}), "
-                f"expected {format_unit(unit)} ({dimension_name(unit)})",
-                path,
-                length=len(source),
-            )
-            return None
-        self.p.exprs[(doc.name, path)] = expr
-        return typ.unit
-
-    def base_env(self) -> dict[str, pint.Unit]:
-        env = dict(self.units)
-        env["t"] = ureg.parse_units("s")
-        env["t_start"] = ureg.parse_units("s")
-        return env
+class _Checker(CheckContext):
+    """Cross-document checks of every kind; appends diagnostics instead of raising."""
 
     # --- the checks ---------------------------------------------------------------------
 
@@ -472,7 +225,7 @@ class _Checker:
         for cls in self.p.of_kind(m.ExperienceClass).values():
             self.check_experience_class(cls, params)
         for task in self.p.of_kind(m.ControlTask).values():
-            self.check_control_task(task)
+            check_control_task(self, task)
         for le in self.p.of_kind(m.LearningElement).values():
             self.check_learning_element(le)
         for lp in self.p.of_kind(m.LearningProblem).values():
@@ -578,13 +331,6 @@ class _Checker:
                     length=len(name),
                 )
 
-    def var_ref(self, doc: Checked[Any], path: PathT, name: str) -> m.StateVariable | None:
-        var = self.state.get(name)
-        if var is None:
-            hint = _did_you_mean(name, self.state)
-            self.err(doc, "E021", f"no state variable named '{name}'{hint}", path, length=len(name))
-        return var
-
     def check_meaning(
         self, doc: Checked[Any], path: PathT, var: m.StateVariable, unit: pint.Unit
     ) -> None:
@@ -592,7 +338,7 @@ class _Checker:
         quantity = match.group(1) if match else var.meaning
         table = MEANINGS.get(quantity)
         if match is None or table is None:
-            hint = _did_you_mean(quantity, MEANINGS)
+            hint = did_you_mean(quantity, MEANINGS)
             self.err(
                 doc,
                 "E030",
@@ -617,8 +363,8 @@ class _Checker:
             self.err(
                 doc,
                 "E031",
-                f"unit '{var.unit}' is {_a(dimension_name(unit))}, but {_a(quantity)}{dim} "
-                f"is {_a(expected)}",
+                f"unit '{var.unit}' is {article(dimension_name(unit))}, but "
+                f"{article(quantity)}{dim} is {article(expected)}",
                 (*path, "unit"),
             )
 
@@ -684,7 +430,7 @@ class _Checker:
             path: PathT = ("values", name)
             spec = params.get(name)
             if spec is None:
-                hint = _did_you_mean(name, params)
+                hint = did_you_mean(name, params)
                 self.err(
                     doc, "E021", f"'{doc.model.of}' has no parameter '{name}'{hint}", path, key=True
                 )
@@ -846,7 +592,7 @@ class _Checker:
                 for j, el in enumerate(getattr(ab, part)):
                     members.append(el)
                     if lang is not None and el not in elements:
-                        hint = _did_you_mean(el, elements)
+                        hint = did_you_mean(el, elements)
                         self.err(
                             doc,
                             "E040",
@@ -886,7 +632,7 @@ class _Checker:
         det = cls.detect
         for j, name in enumerate(det.parameters):
             if name not in punits:
-                hint = _did_you_mean(name, punits)
+                hint = did_you_mean(name, punits)
                 self.err(
                     doc,
                     "E042",
@@ -990,81 +736,6 @@ class _Checker:
                 unknown_msg=plan_msg,
             )
 
-    def check_control_task(self, doc: Checked[m.ControlTask]) -> None:
-        task = doc.model
-        env = self.base_env()
-        for name, goal in task.goal.items():
-            path: PathT = ("goal", name)
-            if name in env:
-                self.err(
-                    doc, "E020", f"goal parameter '{name}' shadows a state variable", path, key=True
-                )
-            var = self.state.get(goal.binds)
-            unit = self.unit(doc, goal.unit, (*path, "unit"))
-            if var is None:
-                hint = _did_you_mean(goal.binds, self.state)
-                self.err(
-                    doc,
-                    "E064",
-                    f"goal binds '{goal.binds}', which is not a state variable{hint}",
-                    (*path, "binds"),
-                )
-            elif unit is not None and not self._fits(unit, self.units[goal.binds]):
-                self.err(
-                    doc,
-                    "E045",
-                    f"goal unit '{goal.unit}' does not fit '{goal.binds}' ({var.unit})",
-                    (*path, "unit"),
-                )
-            if unit is not None:
-                env[name] = unit
-        for j, name in enumerate(task.percepts):
-            var = self.var_ref(doc, ("percepts", j), name)
-            if var is not None and not var.observable:
-                self.err(doc, "E032", f"'{name}' is not observable", ("percepts", j))
-        for j, name in enumerate(task.controls):
-            var = self.var_ref(doc, ("controls", j), name)
-            if var is not None and not var.controllable:
-                self.err(doc, "E033", f"'{name}' is not controllable", ("controls", j))
-        for part in ("success", "failure"):
-            for j, cond in enumerate(getattr(task, part)):
-                self.expression(doc, (part, j, "when"), cond.when, env, condition=True)
-        for j, routine in enumerate(task.routines):
-            path = ("routines", j)
-            if routine.programmed is not None and routine.programmed not in PROGRAMMED_ROUTINES:
-                hint = _did_you_mean(routine.programmed, PROGRAMMED_ROUTINES)
-                self.err(
-                    doc,
-                    "E063",
-                    f"no programmed routine '{routine.programmed}'{hint} "
-                    f"(available: {', '.join(PROGRAMMED_ROUTINES)})",
-                    (*path, "programmed"),
-                )
-            known = ROUTINE_PARAMETERS.get(routine.programmed or "", {})
-            unknown_routine = (
-                routine.programmed is not None and routine.programmed not in ROUTINE_PARAMETERS
-            )
-            # An unknown routine was reported above; its parameters are not checked against it.
-            for pname, text in {} if unknown_routine else routine.parameters.items():
-                ppath: PathT = (*path, "parameters", pname)
-                if pname not in known:
-                    hint = _did_you_mean(pname, known)
-                    takes = ", ".join(known) if known else "none"
-                    self.err(
-                        doc,
-                        "E065",
-                        f"routine '{routine.name}' takes no parameter '{pname}'{hint} "
-                        f"(it takes: {takes})",
-                        ppath,
-                        key=True,
-                    )
-                else:
-                    self.quantity(doc, text, ppath, known[pname])
-            for k, lp in enumerate(routine.learned_from or []):
-                self.ref(doc, (*path, "learned_from", k), lp, m.LearningProblem)
-            if routine.subtask is not None:
-                self.ref(doc, (*path, "subtask"), routine.subtask, m.ControlTask)
-
     def check_learning_element(self, doc: Checked[m.LearningElement]) -> None:
         le = doc.model
         for what, value, options, path in (
@@ -1078,7 +749,7 @@ class _Checker:
             ),
         ):
             if value not in options:
-                hint = _did_you_mean(value, options)
+                hint = did_you_mean(value, options)
                 self.err(
                     doc,
                     "E061",
@@ -1102,7 +773,7 @@ class _Checker:
         abstractions = {a.name: a for a in cls.model.abstractions}
         ab = abstractions.get(exp.abstraction)
         if ab is None:
-            hint = _did_you_mean(exp.abstraction, abstractions)
+            hint = did_you_mean(exp.abstraction, abstractions)
             self.err(
                 doc,
                 "E021",
@@ -1219,21 +890,8 @@ class _Checker:
                 needs.add(used)
         return needs
 
-    ROBOT_DIMENSIONS: ClassVar[dict[str, str]] = {
-        "control_cycle": "time",
-        "wheel_base": "length",
-        "max_wheel_speed": "length/time",
-        "max_trans_accel": "length/time**2",
-        "max_rot_accel": "angle/time**2",
-        "command_latency": "time",
-        "perception_noise_xy": "length",
-        "perception_noise_theta": "angle",
-        "perception_noise_v": "length/time",
-        "perception_noise_omega": "angle/time",
-    }
-
     def check_robot(self, doc: Checked[m.Robot]) -> None:
-        for fieldname, dim in self.ROBOT_DIMENSIONS.items():
+        for fieldname, dim in ROBOT_FIELDS.items():
             q = self.quantity(doc, getattr(doc.model, fieldname), (fieldname,), dim)
             if q is not None and q.value < 0:
                 self.err(doc, "E045", f"{fieldname} must not be negative", (fieldname,))

@@ -12,9 +12,12 @@ from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from rpllearn import catalog
+
 __all__ = [
     "DOCUMENT_KINDS",
     "Abstraction",
+    "Choice",
     "CollectMethod",
     "CompositeVariable",
     "ControlTask",
@@ -22,6 +25,8 @@ __all__ = [
     "Distribution",
     "DistributionParameters",
     "Document",
+    "DrawSpec",
+    "Evaluation",
     "ExperienceClass",
     "ExperienceSet",
     "Failure",
@@ -32,7 +37,9 @@ __all__ = [
     "LearningElement",
     "LearningFunction",
     "LearningProblem",
+    "Metric",
     "MostEfficient",
+    "Normal",
     "ParameterSpec",
     "PlanNode",
     "RandomValues",
@@ -40,11 +47,13 @@ __all__ = [
     "RestartPolicy",
     "Robot",
     "Routine",
+    "RoutineStep",
     "Selection",
     "StateVariable",
     "StateVariables",
     "Systematic",
     "TaskCondition",
+    "Uniform",
     "ValueSpec",
     "World",
 ]
@@ -296,35 +305,142 @@ class TaskCondition(_Model):
     when: Expr
 
 
-class Routine(_Model):
-    """A routine realising a control task: programmed, or learned by learning problems."""
+class _RoutineBody(_Model):
+    """What a routine is: exactly one of programmed, learned_from, outputs, sequence."""
 
-    name: Ident
-    programmed: Ident | None = None
-    learned_from: list[Ident] | None = None
-    subtask: Ident | None = None
+    programmed: Ident | None = Field(
+        None,
+        description="a programmed routine rpllearn ships: "
+        + ", ".join(catalog.PROGRAMMED_ROUTINES),
+    )
+    learned_from: list[Ident] | None = Field(
+        None, description="learning problems whose learned routines realise the task"
+    )
+    outputs: dict[Ident, Expr] | None = Field(
+        None,
+        description="a routine written as expressions: command -> expression over the percepts, "
+        "the goal, t and the routine's parameters (e.g. a proportional controller)",
+    )
+    sequence: list[RoutineStep] | None = Field(
+        None, description="routines run one after the other, each until its `until` holds"
+    )
+    subtask: Ident | None = Field(
+        None, description="the control task whose routines a programmed routine calls"
+    )
     parameters: dict[Ident, QuantityText | float] = Field(
-        default={}, description="parameters of a programmed routine, e.g. lookahead: 0.5 m"
+        default={},
+        description="parameters of a programmed or expression routine, e.g. lookahead: 0.5 m",
     )
 
     @model_validator(mode="after")
-    def _programmed_or_learned(self) -> Routine:
-        _exactly_one(self, ("programmed", "learned_from"))
+    def _one_kind(self) -> _RoutineBody:
+        _exactly_one(self, ("programmed", "learned_from", "outputs", "sequence"))
         return self
 
 
+class RoutineStep(_RoutineBody):
+    """A step of a sequence: a routine and the condition that ends it."""
+
+    until: Expr | None = Field(
+        None,
+        description="condition over the percepts, the goal and t that ends this step; the "
+        "step also ends when its routine is done (a turn at its heading, a curve at its end)",
+    )
+
+
+class Routine(_RoutineBody):
+    """A routine realising a control task: programmed, learned, expressions or a sequence."""
+
+    name: Ident
+
+
+class Uniform(_Model):
+    """Values drawn uniformly from [low, high]."""
+
+    uniform: tuple[QuantityText | float, QuantityText | float]
+
+
+class Normal(_Model):
+    """Values drawn from a normal distribution: [mean, standard deviation]."""
+
+    normal: tuple[QuantityText | float, QuantityText | float]
+
+
+class Choice(_Model):
+    """Values drawn with equal probability from a list."""
+
+    choice: list[QuantityText | float] = Field(min_length=1)
+
+
+#: How a test-task value is drawn: at random, or computed by an expression over the values
+#: drawn before it (a quantity such as `0 m/s` is an expression too).
+DrawSpec = Uniform | Normal | Choice | Expr
+
+
+class Metric(_Model):
+    """A number reported per test task: an expression over its final state and its goal."""
+
+    name: Ident
+    expr: Expr = Field(
+        description="over the final state (state variables), initial(x), the goal, t, t_start, "
+        "time_limit and the robot limits"
+    )
+    unit: Unit
+    on_failure: Expr | None = Field(
+        None,
+        description="the value a failed task scores instead (e.g. time_limit for a time); by "
+        "default a failed task scores `expr` at the state where it failed",
+    )
+    lower_bound: Expr | None = Field(
+        None,
+        description="a physical lower bound of the metric per task, over initial(x), the goal "
+        "and the robot limits; the report shows each routine's ratio to it",
+    )
+
+
+class Evaluation(_Model):
+    """How a control task is tested: the test tasks and what is measured of each."""
+
+    tasks: int = Field(100, ge=1, le=100_000, description="number of test tasks")
+    seed: int = Field(0, ge=0, description="seed of the test tasks and the simulator noise")
+    time_limit: QuantityText = Field(description="a task not done by then counts as failed")
+    draw: dict[Ident, DrawSpec] = Field(
+        default={}, description="auxiliary values, drawn first (e.g. a distance and a bearing)"
+    )
+    initial: dict[Ident, DrawSpec] = Field(
+        default={},
+        description="initial state: settable state variable -> its values (pose, velocities); "
+        "the others start at 0",
+    )
+    goal: dict[Ident, DrawSpec] = Field(
+        default={}, description="goal parameter -> its values; every goal parameter needs one"
+    )
+    require: list[Expr] = Field(
+        default=[],
+        description="conditions every task must meet; a task that does not is drawn anew",
+    )
+    metrics: list[Metric] = Field(min_length=1)
+
+
 class ControlTask(_Model):
-    """`control task`: goal, control process, success and failure, routines."""
+    """`control task`: goal, control process, success and failure, routines, evaluation."""
 
     kind: Literal["ControlTask"]
     name: Ident
     description: str | None = None
     goal: dict[Ident, GoalVariable] = Field(min_length=1)
-    percepts: list[Ident] = Field(default=[], description="control process: what it observes")
-    controls: list[Ident] = Field(default=[], description="control process: what it commands")
+    percepts: list[Ident] = Field(
+        default=[], description="control process: what its routines observe [default: all]"
+    )
+    controls: list[Ident] = Field(
+        default=[], description="control process: what its routines command [default: all]"
+    )
     success: list[TaskCondition] = Field(min_length=1)
     failure: list[TaskCondition] = []
     routines: list[Routine] = Field(min_length=1)
+    evaluation: Evaluation | None = Field(
+        None, description="how the task is tested by `rpllearn evaluate`"
+    )
 
 
 class LearningFunction(_Model):

@@ -15,41 +15,42 @@ def _pairs(a: np.ndarray, b: np.ndarray, scale: float = 1e6) -> set[tuple[int, i
 
 
 def _check_curves(cols: dict[str, np.ndarray], translations: np.ndarray) -> None:
-    rotations = np.arange(20, 61)  # deg/s
+    rotations = np.arange(20, 181, 4)  # deg/s
     n = len(rotations) * len(translations)
     assert all(len(v) == n for v in cols.values())
-    # rotation in SI (rad/s): radians of 20..60 step 1
+    # rotation in SI (rad/s): radians of 20..180 step 4
     np.testing.assert_allclose(np.unique(cols["rotation"]), np.radians(rotations), rtol=1e-12)
     np.testing.assert_allclose(np.unique(cols["translation"]), translations, rtol=1e-12)
     pairs = _pairs(np.degrees(cols["rotation"]), cols["translation"])
     assert len(pairs) == n  # each pair exactly once
     expected = {(r * 10**6, round(v * 10**6)) for r in rotations for v in translations}
     assert pairs == expected
-    # inside the parameters' ranges: rotation [1, 180] deg/s, translation [0, 1] m/s
+    # inside the parameters' ranges: rotation [1, 180] deg/s, translation [0, 1.2] m/s
     assert cols["rotation"].min() >= np.radians(1.0)
     assert cols["rotation"].max() <= np.radians(180.0)
-    assert cols["translation"].min() >= 0.0 and cols["translation"].max() <= 1.0
+    # (enumerated as 0.6 + k * 0.05 in the declared unit: 1.2 may come out a rounding above)
+    assert cols["translation"].min() >= 0.0 and cols["translation"].max() <= 1.2 + 1e-12
     # constants broadcast
     for name, value in {"x_s": -5.0, "y_s": -2.5, "theta_s": 0.0}.items():
         np.testing.assert_array_equal(cols[name], np.full(n, value))
-    np.testing.assert_allclose(cols["theta_end"], np.full(n, np.pi / 2), rtol=1e-15)
+    np.testing.assert_allclose(cols["theta_end"], np.full(n, np.radians(170.0)), rtol=1e-15)
 
 
 def test_medium_curves(agilo: dict[str, ModuleType]) -> None:
     dists = agilo["distributions"]
-    assert dists.SIZES["medium_curves"] == 697 == 41 * 17
+    assert dists.SIZES["medium_curves"] == 861 == 41 * 21
     cols = dists.DISTRIBUTIONS["medium_curves"]()
     assert list(cols) == ["x_s", "y_s", "theta_s", "theta_end", "rotation", "translation"]
-    _check_curves(cols, np.round(np.arange(0.2, 1.0001, 0.05), 10))
-    assert cols["rotation"][-1] == np.radians(60.0)
-    assert cols["translation"][-1] == 1.0
+    _check_curves(cols, np.round(np.arange(0.2, 1.2001, 0.05), 10))
+    assert cols["rotation"][-1] == np.radians(180.0)
+    assert cols["translation"][-1] == 1.2
 
 
 def test_medium_curves_fast(agilo: dict[str, ModuleType]) -> None:
     dists = agilo["distributions"]
-    assert dists.SIZES["medium_curves_fast"] == 369 == 41 * 9
+    assert dists.SIZES["medium_curves_fast"] == 533 == 41 * 13
     cols = dists.medium_curves_fast()
-    _check_curves(cols, np.round(np.arange(0.6, 1.0001, 0.05), 10))
+    _check_curves(cols, np.round(np.arange(0.6, 1.2001, 0.05), 10))
 
 
 def test_spins(spin: dict[str, ModuleType]) -> None:

@@ -175,8 +175,8 @@ def test_collect_plan(agilo: dict[str, ModuleType]) -> None:
     assert go_to.via == "teleport" and go_to.tolerance == pytest.approx(0.05)
     values = {var: fn(p) for var, fn in go_to.bindings}
     assert list(values) == ["x", "y", "theta"]
-    np.testing.assert_array_equal(values["x"], np.full(697, -5.0))
-    np.testing.assert_array_equal(values["theta"], np.zeros(697))
+    np.testing.assert_array_equal(values["x"], np.full(861, -5.0))
+    np.testing.assert_array_equal(values["theta"], np.zeros(861))
     commands = {var: fn(p) for var, fn in drive.bindings}
     np.testing.assert_array_equal(commands["c_trans"], p.translation)
     np.testing.assert_array_equal(commands["c_rot"], p.rotation)
@@ -264,9 +264,14 @@ def test_tasks_match_reference(
     np.testing.assert_array_equal(failure["out_of_bounds"](s, g, tt, ts), bounds)
     oriented = tasks.TASKS["navigate_with_orientation"]
     assert oriented.goal_units == (("x_goal", "m"), ("y_goal", "m"), ("theta_goal", "deg"))
-    g2 = oriented.goal_type(x_goal=gx, y_goal=gy, theta_goal=np.zeros(n))
+    # a goal pose: the position within 0.2 m and the heading within 5 deg
+    heading = np.radians(now["theta"]) + goal_xy[:n] * 0.01
+    g2 = oriented.goal_type(x_goal=gx, y_goal=gy, theta_goal=heading)
     hit = dict(oriented.success)["reached"](s, g2, tt, ts)
-    np.testing.assert_array_equal(hit, np.hypot(now["x"] - gx, now["y"] - gy) < 0.2)
+    off = np.abs(wrap(np.radians(now["theta"]) - heading))
+    np.testing.assert_array_equal(
+        hit, (np.hypot(now["x"] - gx, now["y"] - gy) < 0.2) & (off < np.radians(5.0))
+    )
 
 
 def test_package_metadata(agilo: dict[str, ModuleType], packages: Any) -> None:

@@ -143,3 +143,62 @@ def test_abstraction_without_outputs(sink: dict[str, ModuleType]) -> None:
     assert inputs.shape == (3, 6) and not mask.any()
     np.testing.assert_allclose(inputs[:, 0], [1.0, 2.0, 3.0])
     assert exp.routine_outputs_tuple_only(np.zeros((3, 0)), mask) == {}
+
+
+@SETTINGS
+@given(si_values(VARS), si_values(VARS), si_values(("x_goal", "y_goal")), st.floats(0, 9))
+def test_routine_expressions_and_metrics_match_the_interpreter(
+    sink: dict[str, ModuleType],
+    packages: dict[str, Compiled],
+    now: dict[str, Arr],
+    start: dict[str, Arr],
+    goal: dict[str, Arr],
+    t: float,
+) -> None:
+    tasks, state = sink["tasks"], sink["state"]
+    ir = packages["kitchen_sink"].ir
+    task = ir.task("reach")
+    spec = tasks.TASKS["reach"]
+    n = len(now["x"])
+    start = {k: np.resize(v, n) for k, v in start.items()}
+    goal = {k: np.resize(v, n) for k, v in goal.items()}
+    s, s0 = state.state_from_mapping(now), state.state_from_mapping(start)
+    g = spec.goal_type(**goal)
+    tt, ts = np.full(n, t), np.zeros(n)
+    limits = dict(ir.robot.limits)
+    values: dict[str, Any] = {**now, **goal, **limits, "t": tt, "t_start": ts}
+    time_limit = 20.0
+    with np.errstate(all="ignore"):
+        # the expression routine, with its parameter
+        proportional = task.routine("proportional")
+        rspec = spec.routines[[r.name for r in task.routines].index("proportional")]
+        params = dict(proportional.parameters_si)
+        assert params == {"gain": 0.8}
+        for (var, expr), (name, fn) in zip(proportional.outputs, rspec.outputs, strict=True):
+            assert var == name
+            expected = evaluate(parse_expr(expr.source), {**values, **params})
+            np.testing.assert_allclose(fn(s, g, tt, ts), np.broadcast_to(expected, n), **TOL)
+        # the sequence's first step ends by its own condition
+        staged = spec.routines[[r.name for r in task.routines].index("staged")]
+        until = task.routine("staged").steps[0].until
+        assert until is not None and staged.steps[0].until is not None
+        expected = np.broadcast_to(evaluate(parse_expr(until.source), values), n)
+        np.testing.assert_array_equal(staged.steps[0].until(s, g, tt, ts), expected)
+        assert staged.steps[1].until is None
+        # metrics over the final state, the initial state and the robot's limits
+        ev = task.evaluation
+        assert ev is not None
+        for metric, mspec in zip(ev.metrics, spec.metrics, strict=True):
+            env = {**values, "time_limit": time_limit}
+            expected = evaluate(parse_expr(metric.expr.source), env, start)
+            got = mspec.value(s, s0, g, tt, ts, time_limit)
+            np.testing.assert_allclose(got, np.broadcast_to(expected, n), **TOL)
+            for part, fn in (
+                (metric.on_failure, mspec.on_failure),
+                (metric.lower_bound, mspec.lower_bound),
+            ):
+                assert (part is None) == (fn is None)
+                if part is not None and fn is not None:
+                    expected = evaluate(parse_expr(part.source), env, start)
+                    got = fn(s, s0, g, tt, ts, time_limit)
+                    np.testing.assert_allclose(got, np.broadcast_to(expected, n), **TOL)

@@ -7,6 +7,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import rpllearn
 from rpllearn.compiler.codegen import write_package
 from rpllearn.compiler.pipeline import Compiled
 
@@ -23,7 +24,11 @@ def _copy_all(packages: dict[str, Compiled], root: Path) -> list[str]:
 def test_mypy_strict(packages: dict[str, Compiled], tmp_path: Path) -> None:
     names = _copy_all(packages, tmp_path)
     config = tmp_path / "mypy.ini"
-    config.write_text("[mypy]\n", encoding="utf-8")
+    # Generated packages import rpllearn's runtime library; an editable install is invisible
+    # to mypy, so it is found by its source directory.
+    config.write_text(
+        f"[mypy]\nmypy_path = {Path(rpllearn.__file__).parents[1]}\n", encoding="utf-8"
+    )
     proc = subprocess.run(
         [
             sys.executable,

@@ -93,9 +93,10 @@ def test_list_shows_the_run_with_its_counts(work: Path, mixed: tuple[Path, Path]
     out = experiences(work, "list", spec, db)
     aborted = scalar(db, "SELECT count(*) FROM episodes WHERE status = 'aborted'")
     succeeded = scalar(db, "SELECT count(*) FROM episodes WHERE status = 'succeeded'")
+    failed = scalar(db, "SELECT count(*) FROM episodes WHERE status = 'failed'")
     line = next(line for line in out.splitlines() if RUN in line)
     cells = [c.strip() for c in line.strip("│ ").split("│")]
-    counted = [str(n) for n in (369, succeeded, aborted, 0, succeeded)]
+    counted = [str(n) for n in (533, succeeded, aborted, failed, succeeded)]
     assert cells == [RUN, "nav_experience", "active", *counted]
 
 
@@ -205,7 +206,7 @@ def test_collect_after_deleting_part_of_a_run_explains_what_to_do(
         kept = con.execute("SELECT * FROM raw_steps ORDER BY ALL").fetchall()
     experiences(work, "delete", spec, db, "--run", RUN)
     ok(cli(work, *again_cmd, "--db", str(db)))
-    assert counts(db)["episodes"] == 369
+    assert counts(db)["episodes"] == 533
     with contextlib.closing(duckdb.connect(str(db), read_only=True)) as con:
         again = con.execute(
             "SELECT r.* FROM raw_steps r JOIN episodes e USING (episode_id) "

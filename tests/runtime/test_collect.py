@@ -113,13 +113,18 @@ def test_agilo_medium_curves_stores_every_parameterization_with_raw_and_abstract
 ) -> None:
     db = work / "agilo.duckdb"
     _, report = run(AGILO, db, "nav_experience", "medium_curves")
-    assert (report.total, report.stored, report.skipped) == (697, 697, 0)
-    assert report.status == {"succeeded": 697}
+    assert (report.total, report.stored, report.skipped) == (861, 861, 0)
+    # the widest, fastest curve (20 deg/s at 1.2 m/s, radius 3.4 m) leaves the field
+    assert report.status == {"succeeded": 860, "failed": 1}
     with reading(db) as con:
         rows = con.execute(
-            "SELECT status, failure, attempts, informative, count(*) FROM episodes GROUP BY ALL"
+            "SELECT status, failure, attempts, informative, count(*) FROM episodes GROUP BY ALL "
+            "ORDER BY ALL"
         ).fetchall()
-        assert rows == [("succeeded", None, 1, True, 697)]
+        assert rows == [
+            ("failed", "out_of_bounds", 3, False, 1),
+            ("succeeded", None, 1, True, 860),
+        ]
         # raw steps: exactly n_steps per episode, numbered 0..n_steps-1
         bad = con.execute(
             """
@@ -130,23 +135,28 @@ def test_agilo_medium_curves_stores_every_parameterization_with_raw_and_abstract
             """
         ).fetchall()
         assert bad == []
-        # one abstract row per raw step, in both abstractions
+        # one abstract row per raw step of an informative episode, in both abstractions
         for table in (PLAIN, REFLECTED):
             missing = con.execute(
                 f"""
-                SELECT count(*) FROM raw_steps r
+                SELECT count(*) FROM (
+                    SELECT r.* FROM raw_steps r JOIN episodes e USING (episode_id)
+                    WHERE e.informative
+                ) r
                 FULL JOIN "{table}" a USING (episode_id, step)
                 WHERE r.episode_id IS NULL OR a.episode_id IS NULL
                 """
             ).fetchone()
             assert missing == (0,), table
-        # the 41 x 17 grid of rotation [deg/s] and translation [m/s], each point once
+        # the 41 x 21 grid of rotation [deg/s] and translation [m/s], each point once
         grid = con.execute(
             "SELECT round(param_rotation, 9), round(param_translation, 9) FROM episodes"
         ).fetchall()
-        expected = [(float(r), round(0.2 + 0.05 * k, 9)) for r in range(20, 61) for k in range(17)]
+        expected = [
+            (float(r), round(0.2 + 0.05 * k, 9)) for r in range(20, 181, 4) for k in range(21)
+        ]
         assert sorted(grid) == sorted(expected)
-        assert con.execute("SELECT count(DISTINCT param_index) FROM episodes").fetchone() == (697,)
+        assert con.execute("SELECT count(DISTINCT param_index) FROM episodes").fetchone() == (861,)
 
 
 def test_reflected_abstraction_mirrors_right_turns_of_the_plain_one(work: Path) -> None:
@@ -208,7 +218,7 @@ def test_same_seed_gives_the_same_database_and_another_seed_other_raw_steps(work
 def test_without_noise_episodes_do_not_depend_on_how_many_lanes_run_at_once(
     work: Path,
 ) -> None:
-    # 50 lanes are refilled from the queue; 369 lanes run every parameterization at once
+    # 50 lanes are refilled from the queue; 533 lanes run every parameterization at once
     # and drop finished lanes from the simulator (PioneerSim.select) as they idle. With a
     # noise-free robot the lane layout must not change a single stored value.
     spec = spec_copy(AGILO, work / "quiet")
@@ -222,8 +232,8 @@ def test_without_noise_episodes_do_not_depend_on_how_many_lanes_run_at_once(
     ):
         edit(robot, old, new)
     few, many = work / "few.duckdb", work / "many.duckdb"
-    run(spec, few, "nav_experience", "medium_curves_fast", lanes=50, shard_size=369)
-    run(spec, many, "nav_experience", "medium_curves_fast", lanes=369, shard_size=369)
+    run(spec, few, "nav_experience", "medium_curves_fast", lanes=50, shard_size=533)
+    run(spec, many, "nav_experience", "medium_curves_fast", lanes=533, shard_size=533)
     a, b = dump(few), dump(many)
     for table in ("episodes", "raw_steps", PLAIN, REFLECTED):
         assert len(a[table]) > 0

@@ -38,20 +38,25 @@ def cli(work: Path, *args: str) -> subprocess.CompletedProcess[str]:
     return proc
 
 
+# An episode's rank by parameterization: the order of the log (a passive run numbers its
+# episodes 0, 1, ... in the order it reads them), whatever gaps the active run has.
+RANK = "dense_rank() OVER (ORDER BY e.param_index) - 1"
+
+
 def raw_by_index(db: Path) -> list[tuple[object, ...]]:
-    """Raw steps keyed by (param_index, step): comparable across runs and databases."""
+    """Raw steps keyed by (episode rank, step): comparable across runs and databases."""
     with contextlib.closing(duckdb.connect(str(db), read_only=True)) as con:
         return con.execute(
-            f"SELECT e.param_index, r.step, {RAW_COLS} FROM raw_steps r "
-            "JOIN episodes e USING (episode_id) ORDER BY e.param_index, r.step"
+            f"SELECT {RANK} AS k, r.step, {RAW_COLS} FROM raw_steps r "
+            "JOIN episodes e USING (episode_id) ORDER BY k, r.step"
         ).fetchall()
 
 
 def abstract_by_index(db: Path, table: str) -> list[tuple[object, ...]]:
     with contextlib.closing(duckdb.connect(str(db), read_only=True)) as con:
         return con.execute(
-            f'SELECT e.param_index, a.* EXCLUDE (episode_id) FROM "{table}" a '
-            "JOIN episodes e USING (episode_id) ORDER BY e.param_index, a.step"
+            f'SELECT {RANK} AS k, a.* EXCLUDE (episode_id) FROM "{table}" a '
+            "JOIN episodes e USING (episode_id) ORDER BY k, a.step"
         ).fetchall()
 
 
@@ -66,8 +71,10 @@ def test_passive_mode_recovers_the_episodes_of_an_exported_log(work: Path) -> No
     active = work / "active.duckdb"
     compiled = ensure_compiled([AGILO])
     collect(compiled, active, "nav_experience", "medium_curves_fast")
+    # the curve that leaves the field failed: its course is no episode of the critic's
+    cli(work, "experiences", "delete", str(AGILO), "--db", str(active), "--status", "failed")
     n = count(active, "SELECT count(*) FROM episodes")
-    assert n == 369
+    assert n == 532
     spec, db_opt = str(AGILO), ["--db", str(active)]
     cli(work, "experiences", "export", spec, *db_opt, "--out", "logs", "--format", "paper")
     cli(work, "experiences", "export", spec, *db_opt, "--out", "logs", "--format", "jsonl")
@@ -77,7 +84,7 @@ def test_passive_mode_recovers_the_episodes_of_an_exported_log(work: Path) -> No
     passive = work / "passive.duckdb"
     args = ["collect", spec, "-e", "nav_experience", "--passive", str(paper), "--db", str(passive)]
     first = cli(work, *args)
-    assert "stored 369 episodes" in first.stdout
+    assert "stored 532 episodes" in first.stdout
     assert count(passive, "SELECT count(*) FROM episodes") == n
     assert count(passive, "SELECT count(*) FROM episodes WHERE status <> 'succeeded'") == 0
     assert count(passive, "SELECT count(*) FROM runs WHERE mode = 'passive'") == 1
@@ -112,7 +119,7 @@ def test_critic_segments_a_stream_without_markers_into_episodes(work: Path) -> N
     cli(work, "experiences", "export", str(AGILO), "--db", str(active), "-o", "logs", "-f", "paper")
     text = (work / "logs" / "experiences.log").read_text(encoding="utf-8")
     episodes = re.findall(r"\(start-raw-exp[^\n]*\n(.*?)\(end-raw-exp", text, re.S)
-    assert len(episodes) == 369
+    assert len(episodes) == 533
     first, second = (e.splitlines() for e in episodes[:2])
 
     def t_of(line: str) -> float:

@@ -67,7 +67,7 @@ def test_ray_equals_local_and_survives_a_dead_worker(
         executor="ray",
         spec_paths=[AGILO],
     )
-    assert local.stored == remote.stored == 697
+    assert local.stored == remote.stored == 861
     # The worker of shard 1 was killed once, and Ray ran the task again.
     assert local_ray.exists()
     assert dump(tmp_path / "local.duckdb") == dump(tmp_path / "ray.duckdb")
@@ -124,7 +124,7 @@ def test_killed_ray_driver_resumes_to_the_local_result(
     compiled = ensure_compiled([AGILO])
     with contextlib.closing(duckdb.connect(str(killed), read_only=True)) as con:
         row = con.execute("SELECT count(*) FROM episodes").fetchone()
-    assert row is not None and 50 <= row[0] < 369 and row[0] % 10 == 0
+    assert row is not None and 50 <= row[0] < 533 and row[0] % 10 == 0
     resumed = collect(
         compiled,
         killed,
@@ -134,7 +134,7 @@ def test_killed_ray_driver_resumes_to_the_local_result(
         executor="ray",
         spec_paths=[AGILO],
     )
-    assert resumed.skipped == row[0] and resumed.stored == 369 - row[0]
+    assert resumed.skipped == row[0] and resumed.stored == 533 - row[0]
     collect(
         compiled, tmp_path / "whole.duckdb", "nav_experience", "medium_curves_fast", shard_size=10
     )

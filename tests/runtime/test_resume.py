@@ -22,7 +22,7 @@ REPO = Path(__file__).resolve().parents[2]
 AGILO = REPO / "specs" / "agilo"
 SHARD = 10
 LANES = 10  # one lane per parameterization of a shard: about 30 ms a shard
-TOTAL = 369  # medium_curves_fast
+TOTAL = 533  # medium_curves_fast
 
 SCRIPT = textwrap.dedent(
     """

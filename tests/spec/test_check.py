@@ -175,7 +175,7 @@ def test_unresolved_feature_language_does_not_cascade(tmp_path: Path) -> None:
 
 
 def test_infinite_step_count_is_an_error_not_a_crash(tmp_path: Path) -> None:
-    project = _agilo_with(tmp_path, "distributions.yaml", "step: 1.0}", "step: 1.0e-320}")
+    project = _agilo_with(tmp_path, "distributions.yaml", "step: 4.0}", "step: 1.0e-320}")
     assert "E051" in {d.code for d in _errors([project])}
 
 

@@ -65,6 +65,32 @@ failure:
   - {name: too_slow, when: "t - t_start > 10 s"}
 routines:
   - {name: learned_turn, learned_from: [spin_problem]}
+  # the programmed turn on the spot, as a baseline
+  - {name: programmed_turn, programmed: turn, parameters: {tolerance: 0.02 rad}}
+evaluation:
+  tasks: 50
+  seed: 3
+  time_limit: 10 s
+  initial:
+    px: {uniform: [-100 cm, 100 cm]}
+    py: {uniform: [-100 cm, 100 cm]}
+    heading: {uniform: [-3.14 rad, 3.14 rad]}
+    # every test task starts while the robot turns, one way or the other
+    turn_rate: {uniform: [-1.5 rad/s, 1.5 rad/s]}
+  goal:
+    heading_goal: {uniform: [-3.14 rad, 3.14 rad]}
+  metrics:
+    - {name: heading_error, expr: "abs(angle_diff(heading, heading_goal))", unit: deg}
+    - name: time
+      expr: t - t_start
+      unit: s
+      on_failure: time_limit
+      # the turn at top rate, helped by the initial turn where it goes the right way
+      lower_bound: >-
+        min_travel_time(abs(angle_diff(heading_goal, initial(heading))),
+        sign(angle_diff(heading_goal, initial(heading))) * initial(turn_rate),
+        max_turn_rate, max_turn_accel)
+    - {name: drift, expr: "hypot(px - initial(px), py - initial(py))", unit: cm}
 ---
 kind: LearningElement
 name: spin_net

@@ -76,6 +76,39 @@ failure:
   - {name: timeout, when: "t - t_start > 20 s"}
 routines:
   - {name: learned, learned_from: [sink_problem]}
+  - {name: pursuit, programmed: pure_pursuit, parameters: {v_max: 0.5 m/s, heading_gain: 2 1/s}}
+  - name: proportional
+    outputs:
+      cv: "clip(gain * hypot(x - x_goal, y - y_goal), 0 m/s, 1 m/s)"
+      cw: "3 * angle_diff(atan2(y_goal - y, x_goal - x), yaw) / 1 s"
+    parameters: {gain: 0.8 1/s}
+  - name: staged
+    sequence:
+      - {learned_from: [sink_problem], until: "t - t_start > 2 s or abs(angle_diff(yaw, 0 deg)) > 80 deg"}
+      - programmed: pure_pursuit
+evaluation:
+  tasks: 8
+  seed: 2
+  time_limit: 20 s
+  draw:
+    reach: {normal: [2 m, 0.3 m]}
+    side: {choice: [-1, 1]}
+  initial:
+    x: {uniform: [-1000 mm, 1000 mm]}
+    yaw: {uniform: [-90 deg, 90 deg]}
+    v: {uniform: [0 km/h, 1 km/h]}
+  goal:
+    x_goal: "initial(x) + reach * cos(initial(yaw))"
+    y_goal: "side * reach * sin(initial(yaw))"
+  require:
+    - "abs(x_goal) < 4 m"
+  metrics:
+    - {name: miss, expr: "hypot(x - x_goal, y - y_goal)", unit: cm}
+    - name: time
+      expr: t - t_start
+      unit: ms
+      on_failure: time_limit
+      lower_bound: "min_travel_time(hypot(x_goal - initial(x), y_goal - initial(y)), initial(v), max_speed, max_accel)"
 ---
 kind: LearningElement
 name: sink_net

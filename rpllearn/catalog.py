@@ -1,0 +1,258 @@
+"""What rpllearn ships: the quantities the simulator provides and the programmed routines.
+
+This is a table, read by every stage: the checker validates specs against it, the compiler
+binds state variables through it, the simulator runtime and the evaluation implement it,
+and the docs list it. It sits below all of them and imports nothing of rpllearn, so that
+"the checker accepts it" and "the runtime can do it" are one fact.
+
+- :data:`QUANTITIES`: every simulated quantity a state variable may denote, by its physical
+  meaning (``position(robot)`` with dim ``x``, ...), as a *role* such as ``x`` or ``cmd_v``;
+  whether a test task may set it at the start of an episode.
+- :data:`ROBOT_LIMITS`: names for the limits of the ``Robot`` document that evaluation
+  expressions may read (a physical lower bound on time needs them).
+- :data:`PROGRAMMED_ROUTINES`: the hand-written routines a ``ControlTask`` may name with
+  ``programmed:``, with each parameter's dimension and default, the goal roles they need, and
+  whether they call a routine of a subtask (and which of its goal roles they set).
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from types import MappingProxyType
+from typing import Final
+
+__all__ = [
+    "BY_ROLE",
+    "PROGRAMMED_ROUTINES",
+    "QUANTITIES",
+    "ROBOT_LIMITS",
+    "Quantity",
+    "RobotLimit",
+    "RoutineDecl",
+    "RoutineParameter",
+    "parse_meaning",
+    "role_of",
+]
+
+
+@dataclass(frozen=True)
+class Quantity:
+    """A quantity the simulator provides: its role, meaning and dimension."""
+
+    role: str  # the simulator's name, e.g. "x", "cmd_v"
+    quantity: str  # position, orientation, velocity, command
+    entity: str  # robot
+    dims: tuple[str | None, ...]  # the `dim:` values that denote it (None: no dim given)
+    dimension: str  # e.g. "length", "angle/time"
+    command: bool  # a command the robot is given (controllable), else perceived (observable)
+    settable: bool  # a test task may set it at the start of an episode
+    doc: str
+
+
+QUANTITIES: Final[tuple[Quantity, ...]] = (
+    Quantity("x", "position", "robot", ("x",), "length", False, True, "position along x"),
+    Quantity("y", "position", "robot", ("y",), "length", False, True, "position along y"),
+    Quantity("theta", "orientation", "robot", (None, "yaw"), "angle", False, True, "heading"),
+    Quantity(
+        "v",
+        "velocity",
+        "robot",
+        ("translational",),
+        "length/time",
+        False,
+        True,
+        "translational velocity",
+    ),
+    Quantity(
+        "omega",
+        "velocity",
+        "robot",
+        ("rotational",),
+        "angle/time",
+        False,
+        True,
+        "rotational velocity",
+    ),
+    Quantity(
+        "cmd_v",
+        "command",
+        "robot",
+        ("translational",),
+        "length/time",
+        True,
+        False,
+        "commanded translational velocity",
+    ),
+    Quantity(
+        "cmd_omega",
+        "command",
+        "robot",
+        ("rotational",),
+        "angle/time",
+        True,
+        False,
+        "commanded rotational velocity",
+    ),
+)
+
+_BY_MEANING: Final[Mapping[tuple[str, str, str | None], Quantity]] = MappingProxyType(
+    {(q.quantity, q.entity, d): q for q in QUANTITIES for d in q.dims}
+)
+BY_ROLE: Final[Mapping[str, Quantity]] = MappingProxyType({q.role: q for q in QUANTITIES})
+
+
+def role_of(quantity: str, entity: str, dim: str | None) -> Quantity | None:
+    """The simulated quantity a state variable of this meaning denotes, if any."""
+    return _BY_MEANING.get((quantity, entity, dim))
+
+
+_MEANING_RE: Final = re.compile(r"^\s*([a-z_]+)\s*\(\s*([A-Za-z_][A-Za-z0-9_]*)\s*\)\s*$")
+
+
+def parse_meaning(meaning: str) -> tuple[str, str] | None:
+    """``"position(robot)"`` -> ``("position", "robot")``; None if it is not of that form."""
+    match = _MEANING_RE.match(meaning)
+    return (match.group(1), match.group(2)) if match else None
+
+
+@dataclass(frozen=True)
+class RobotLimit:
+    """A limit of the ``Robot`` document under the name evaluation expressions use.
+
+    ``derive`` computes it (SI) from the ``Robot`` document's fields (SI, by field name).
+    """
+
+    name: str
+    dimension: str
+    unit: str  # the SI unit it is given in
+    doc: str
+    derive: Callable[[Mapping[str, float]], float]
+
+
+ROBOT_LIMITS: Final[tuple[RobotLimit, ...]] = (
+    RobotLimit(
+        "max_speed",
+        "length/time",
+        "m/s",
+        "top speed: both wheels at max_wheel_speed",
+        lambda r: r["max_wheel_speed"],
+    ),
+    RobotLimit(
+        "max_accel", "length/time**2", "m/s**2", "max_trans_accel", lambda r: r["max_trans_accel"]
+    ),
+    RobotLimit(
+        "max_turn_rate",
+        "angle/time",
+        "rad/s",
+        "2 max_wheel_speed / wheel_base: turning on the spot",
+        lambda r: 2.0 * r["max_wheel_speed"] / r["wheel_base"],
+    ),
+    RobotLimit(
+        "max_turn_accel", "angle/time**2", "rad/s**2", "max_rot_accel", lambda r: r["max_rot_accel"]
+    ),
+)
+
+
+@dataclass(frozen=True)
+class RoutineParameter:
+    """A parameter of a programmed routine: dimension, default (SI) and meaning."""
+
+    name: str
+    dimension: str  # "dimensionless" for plain numbers
+    default: float
+    doc: str
+
+
+@dataclass(frozen=True)
+class RoutineDecl:
+    """A programmed routine rpllearn ships (implemented in :mod:`rpllearn.control`)."""
+
+    name: str
+    doc: str
+    parameters: tuple[RoutineParameter, ...]
+    goal_roles: tuple[str, ...]  # roles the control task's goal must bind
+    finishes: bool  # it says when it is done (so a sequence step may end without `until`)
+    subtask_goal_roles: tuple[str, ...] | None = None  # it calls a subtask routine with these
+
+    @property
+    def calls_subtask(self) -> bool:
+        """Whether the routine delegates to a routine of a subtask each cycle."""
+        return self.subtask_goal_roles is not None
+
+    def defaults(self) -> dict[str, float]:
+        """Every parameter's default value, SI."""
+        return {p.name: p.default for p in self.parameters}
+
+
+_P = RoutineParameter
+PROGRAMMED_ROUTINES: Final[Mapping[str, RoutineDecl]] = MappingProxyType(
+    {
+        r.name: r
+        for r in (
+            RoutineDecl(
+                "pure_pursuit",
+                "drive the arc through the target point that is tangent to the heading",
+                (
+                    _P("v_max", "length/time", 1.0, "top commanded speed"),
+                    _P("omega_max", "angle/time", 2.0943951023931953, "top turn rate"),
+                    _P("decel", "length/time**2", 1.0, "braking profile sqrt(2 decel L)"),
+                    _P("turn_in_place", "angle", 1.3089969389957472, "bearing to turn on the spot"),
+                    _P("heading_gain", "1/time", 2.5, "least turn rate per radian of bearing"),
+                    _P("min_distance", "length", 0.05, "guards the curvature at the target"),
+                ),
+                goal_roles=("x", "y"),
+                finishes=False,
+            ),
+            RoutineDecl(
+                "bezier",
+                "follow a cubic Bezier curve from the start pose to the goal pose, handing the "
+                "subtask's routine a visible, moderately close point of it every cycle",
+                (
+                    _P("lookahead", "length", 0.8, "target distance along the curve"),
+                    _P(
+                        "handle",
+                        "dimensionless",
+                        0.5,
+                        "control points at this fraction of the start-goal distance",
+                    ),
+                    _P(
+                        "beyond",
+                        "length",
+                        1.0,
+                        "the curve goes on this far past the goal, along "
+                        "its heading, so that the last targets keep the goal heading",
+                    ),
+                    _P("min_lookahead", "length", 0.3, "the lookahead shrinks to this at the goal"),
+                    _P(
+                        "arrive_decel",
+                        "length/time**2",
+                        0.8,
+                        "speed is limited to "
+                        "sqrt(2 arrive_decel d) at distance d from the goal (0: no limit)",
+                    ),
+                ),
+                goal_roles=("x", "y", "theta"),
+                finishes=True,
+                subtask_goal_roles=("x", "y"),
+            ),
+            RoutineDecl(
+                "turn",
+                "turn on the spot to the goal heading",
+                (
+                    _P("gain", "1/time", 2.5, "turn rate per radian of heading error"),
+                    _P("max_rate", "angle/time", 2.0, "top turn rate"),
+                    _P(
+                        "tolerance",
+                        "angle",
+                        0.0174532925199433,
+                        "done within this heading error, at rest",
+                    ),
+                ),
+                goal_roles=("theta",),
+                finishes=True,
+            ),
+        )
+    }
+)

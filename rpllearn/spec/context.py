@@ -1,0 +1,196 @@
+"""What the checks of every document kind share: references, units, quantities, expressions.
+
+A :class:`CheckContext` collects diagnostics instead of raising, so that a user sees every
+error at once; each kind's checks (:mod:`rpllearn.spec.check`, :mod:`rpllearn.spec.check_task`)
+use its helpers to resolve a name with did-you-mean, parse a quantity of a dimension, and parse
+and dimension-check an expression, recording its tree for the compiler.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+from collections.abc import Iterable, Mapping
+from typing import Any, TypeVar
+
+import pint
+from pydantic import BaseModel
+
+from rpllearn.diagnostics import Diagnostic
+from rpllearn.errors import ExprError
+from rpllearn.spec import models as m
+from rpllearn.spec.expr import Name, check_expr, parse_expr
+from rpllearn.spec.project import Checked, PathT, Quantity, SpecProject, parse_quantity
+from rpllearn.spec.units import dimension_name, format_unit, is_compatible, parse_unit, ureg
+
+__all__ = ["CheckContext", "article", "did_you_mean", "name_nodes"]
+
+T = TypeVar("T", bound=BaseModel)
+
+
+def did_you_mean(name: str, options: Iterable[str]) -> str:
+    close = difflib.get_close_matches(name, list(options), n=1, cutoff=0.6)
+    return f"; did you mean '{close[0]}'?" if close else ""
+
+
+def article(noun: str) -> str:
+    """`noun` with its indefinite article: 'a length', 'an angle'."""
+    return f"{'an' if noun[:1] in 'aeiou' else 'a'} {noun}"
+
+
+def name_nodes(expr: Any) -> Iterable[Name]:
+    """Every name in an expression tree, with its offset into the source."""
+    if isinstance(expr, Name):
+        yield expr
+        return
+    if isinstance(expr, tuple | list):
+        for item in expr:
+            yield from name_nodes(item)
+        return
+    if dataclasses.is_dataclass(expr) and not isinstance(expr, type):
+        for f in dataclasses.fields(expr):
+            value = getattr(expr, f.name)
+            if isinstance(value, tuple | list) or dataclasses.is_dataclass(value):
+                yield from name_nodes(value)
+
+
+class CheckContext:
+    """What every check shares: the project, the diagnostics so far, the state's units and
+    the helpers that resolve references and check quantities and expressions."""
+
+    def __init__(self, project: SpecProject) -> None:
+        self.p = project
+        self.diags: list[Diagnostic] = []
+        self.units: dict[str, pint.Unit] = {}  # state variable -> unit
+        self.state: dict[str, m.StateVariable] = {}
+        self.features: dict[str, dict[str, pint.Unit]] = {}  # language -> feature -> unit
+
+    def err(self, doc: Checked[Any], code: str, msg: str, path: PathT, **kw: Any) -> None:
+        self.diags.append(doc.raw.diag(code, msg, path, **kw))
+
+    def ref(self, doc: Checked[Any], path: PathT, name: str, kind: type[T]) -> Checked[T] | None:
+        """Resolve a reference to a document of `kind`, with did-you-mean on failure."""
+        wanted = self.p.of_kind(kind)
+        if name in wanted:
+            return wanted[name]
+        other = next((d for d in self.p.documents if d.name == name), None)
+        if other is not None:
+            self.err(
+                doc,
+                "E022",
+                f"'{name}' is a {type(other.model).__name__}, not a {kind.__name__}",
+                path,
+                length=len(name),
+            )
+        else:
+            hint = did_you_mean(name, wanted)
+            self.err(
+                doc, "E021", f"no {kind.__name__} named '{name}'{hint}", path, length=len(name)
+            )
+        return None
+
+    def unit(self, doc: Checked[Any], text: str, path: PathT) -> pint.Unit | None:
+        try:
+            return parse_unit(text)
+        except ExprError as exc:
+            self.err(doc, "E036", exc.message, path, offset=exc.offset, length=exc.length)
+            return None
+
+    def quantity(
+        self, doc: Checked[Any], text: str | float, path: PathT, expected: str | pint.Unit | None
+    ) -> Quantity | None:
+        """Parse a quantity and check its dimension against a unit or a dimension name (any
+        dimension if `expected` is None)."""
+        try:
+            q = parse_quantity(text)
+        except ExprError as exc:
+            code = "E036" if exc.code == "E109" else exc.code
+            self.err(doc, code, exc.message, path, offset=exc.offset, length=exc.length)
+            return None
+        if expected is not None and not self._fits(q.unit, expected):
+            want = expected if isinstance(expected, str) else dimension_name(expected)
+            self.err(
+                doc,
+                "E045",
+                f"'{text}' is {article(dimension_name(q.unit))}, expected {article(want)}",
+                path,
+                length=len(str(text)),
+            )
+            return None
+        return q
+
+    @staticmethod
+    def _fits(unit: pint.Unit, expected: str | pint.Unit) -> bool:
+        if isinstance(expected, str):
+            return dimension_name(unit) == expected
+        if dimension_name(expected) in ("angle", "angle/time", "angle/time**2"):
+            return dimension_name(unit) == dimension_name(expected)
+        return is_compatible(unit, expected)
+
+    def expression(
+        self,
+        doc: Checked[Any],
+        path: PathT,
+        source: str,
+        env: Mapping[str, pint.Unit],
+        *,
+        condition: bool = False,
+        unit: pint.Unit | None = None,
+        allowed: Iterable[str] | None = None,
+        unknown_code: str = "E107",
+        unknown_msg: str = "'{name}' is not available here",
+    ) -> pint.Unit | None:
+        """Parse and dimension-check one expression; record it for the compiler.
+
+        With `allowed`, names outside it are `unknown_code` errors, `unknown_msg` saying why.
+        """
+        try:
+            expr = parse_expr(source)
+            if allowed is not None:
+                allowed = set(allowed)
+                for node in name_nodes(expr):
+                    if node.id not in allowed:
+                        hint = did_you_mean(node.id, allowed)
+                        msg = unknown_msg.format(name=node.id) + hint
+                        raise ExprError(unknown_code, msg, node.offset, node.length)
+            typ = check_expr(expr, env)
+        except ExprError as exc:
+            self.err(doc, exc.code, exc.message, path, offset=exc.offset, length=exc.length)
+            return None
+        if condition and not typ.is_bool:
+            shown = format_unit(typ.unit) if typ.unit is not None else "1"
+            self.err(
+                doc,
+                "E110",
+                f"expected a condition, got a quantity (in {shown}) in '{source}'",
+                path,
+            )
+            return None
+        if not condition and typ.is_bool:
+            self.err(doc, "E110", f"expected a quantity, got a condition in '{source}'", path)
+            return None
+        if unit is not None and typ.unit is not None and not self._fits(typ.unit, unit):
+            self.err(
+                doc,
+                "E108",
+                f"'{source}' is in {format_unit(typ.unit)} ({dimension_name(typ.unit)}), "
+                f"expected {format_unit(unit)} ({dimension_name(unit)})",
+                path,
+                length=len(source),
+            )
+            return None
+        self.p.exprs[(doc.name, path)] = expr
+        return typ.unit
+
+    def base_env(self) -> dict[str, pint.Unit]:
+        env = dict(self.units)
+        env["t"] = ureg.parse_units("s")
+        env["t_start"] = ureg.parse_units("s")
+        return env
+
+    def var_ref(self, doc: Checked[Any], path: PathT, name: str) -> m.StateVariable | None:
+        var = self.state.get(name)
+        if var is None:
+            hint = did_you_mean(name, self.state)
+            self.err(doc, "E021", f"no state variable named '{name}'{hint}", path, length=len(name))
+        return var
