@@ -22,8 +22,8 @@ from numpy.typing import NDArray
 from rpllearn import __version__
 from rpllearn.compiler.ddl import SCHEMA_VERSION, tables
 from rpllearn.compiler.ir import ProjectIR
+from rpllearn.db.batch import EpisodeBatch
 from rpllearn.errors import StorageError
-from rpllearn.runtime.collect import EpisodeBatch
 
 __all__ = ["DEFAULT_DB", "EpisodeStore", "run_key"]
 

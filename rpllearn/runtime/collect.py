@@ -11,7 +11,7 @@ number of attempts, or `abort`). Finished lanes are refilled from the shard's qu
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -19,6 +19,7 @@ from numpy.typing import NDArray
 
 from rpllearn.compiler.ir import ProjectIR
 from rpllearn.compiler.pipeline import Compiled
+from rpllearn.db.batch import EpisodeBatch
 from rpllearn.errors import SimError
 from rpllearn.runtime.binding import Binding, pioneer_params
 from rpllearn.runtime.generator import Shard, parameterizations
@@ -47,26 +48,6 @@ class CollectOptions:
     lanes: int = 4096  # robots simulated at once
     max_episode_steps: int = 2000  # cycles an episode may record before it is aborted
     max_setup_steps: int = 2000  # cycles a lane may wait for the start condition
-
-
-@dataclass
-class EpisodeBatch:
-    """Episodes of one shard (or one passive log), column-wise, in declared units.
-
-    `episodes` has one row per raw experience; `raw` one row per recorded cycle with the
-    episode's row number in `episode`; `abstract[name]` likewise per abstraction (only for
-    informative episodes that succeeded).
-    """
-
-    experience_class: str
-    episodes: dict[str, Any] = field(default_factory=dict)
-    raw: dict[str, Any] = field(default_factory=dict)
-    abstract: dict[str, dict[str, Any]] = field(default_factory=dict)
-    robot_steps: int = 0
-
-    @property
-    def n_episodes(self) -> int:
-        return len(self.episodes.get("param_index", ()))
 
 
 class _Lanes:

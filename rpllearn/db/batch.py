@@ -1,0 +1,32 @@
+"""The unit the episode database stores: a batch of episodes, column-wise.
+
+Active collection (one shard) and passive collection (one log) produce it; the store writes
+it. It lives here, below both, so that the database never imports the runtime.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+__all__ = ["EpisodeBatch"]
+
+
+@dataclass
+class EpisodeBatch:
+    """Episodes of one shard (or one passive log), column-wise, in declared units.
+
+    `episodes` has one row per raw experience; `raw` one row per recorded cycle with the
+    episode's row number in `episode`; `abstract[name]` likewise per abstraction (only for
+    informative episodes that succeeded).
+    """
+
+    experience_class: str
+    episodes: dict[str, Any] = field(default_factory=dict)
+    raw: dict[str, Any] = field(default_factory=dict)
+    abstract: dict[str, dict[str, Any]] = field(default_factory=dict)
+    robot_steps: int = 0
+
+    @property
+    def n_episodes(self) -> int:
+        return len(self.episodes.get("param_index", ()))
