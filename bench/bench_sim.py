@@ -3,6 +3,7 @@
 Measures robot-steps per second (one robot advanced by one control cycle) of
 
 * :class:`PioneerSim` at 1e2, 1e4 and 1e5 lanes (``step`` only, and ``step`` + ``observe``),
+  and at 1e4 lanes with a ball per lane (kicks commanded, balls pushed and bouncing),
 * the plain per-robot Python loop (:class:`PioneerReference` over 200 robots),
 * ``gymnasium.vector.SyncVectorEnv`` over 16 :class:`PioneerEnv`, and
 * :class:`PioneerVectorEnv` at 1e4 lanes,
@@ -24,7 +25,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-from rpllearn.sim import PioneerParams, PioneerReference, PioneerSim
+from rpllearn.sim import BallParams, PioneerParams, PioneerReference, PioneerSim
 
 
 def _measure(step: Callable[[], None], robots: int, budget: float) -> tuple[int, float]:
@@ -52,6 +53,33 @@ def _sim_case(n: int, observe: bool) -> tuple[Callable[[], None], int]:
 
     def step() -> None:
         sim.step(ct, cr)
+        if observe:
+            sim.observe()
+
+    return step, n
+
+
+def _ball_case(n: int, observe: bool) -> tuple[Callable[[], None], int]:
+    # Each ball starts 0.5 m in front of its robot; random kicks (0 to 3 m/s) every cycle, so
+    # that kicks, pushes and bounces all happen somewhere among the lanes.
+    rng = np.random.default_rng(0)
+    sim = PioneerSim(n, PioneerParams(ball=BallParams()), rng)
+    cmd_rng = np.random.default_rng(1)
+    x, y, theta = cmd_rng.uniform(-3, 3, (3, n))
+    sim.reset(
+        np.ones(n, bool),
+        x,
+        y,
+        theta,
+        ball_x=x + 0.5 * np.cos(theta),
+        ball_y=y + 0.5 * np.sin(theta),
+    )
+    ct = cmd_rng.uniform(-1.2, 1.2, n)
+    cr = cmd_rng.uniform(-7.0, 7.0, n)
+    kick = cmd_rng.uniform(0.0, 3.0, n)
+
+    def step() -> None:
+        sim.step(ct, cr, kick)
         if observe:
             sim.observe()
 
@@ -115,6 +143,8 @@ def main() -> None:
         ("PioneerSim.step", lambda: _sim_case(100_000, False)),
         ("PioneerSim.step + observe", lambda: _sim_case(10_000, True)),
         ("PioneerSim.step + observe", lambda: _sim_case(100_000, True)),
+        ("PioneerSim.step with a ball", lambda: _ball_case(10_000, False)),
+        ("PioneerSim.step + observe with a ball", lambda: _ball_case(10_000, True)),
         ("SyncVectorEnv(PioneerEnv)", lambda: _sync_vector_case(16)),
         ("PioneerVectorEnv", lambda: _vector_env_case(10_000)),
     ]

@@ -25,6 +25,9 @@ from typing import Final
 
 __all__ = [
     "BY_ROLE",
+    "COMMAND_MODES",
+    "ENTITIES",
+    "MEANING_HINTS",
     "PROGRAMMED_ROUTINES",
     "QUANTITIES",
     "ROBOT_LIMITS",
@@ -39,63 +42,88 @@ __all__ = [
 
 @dataclass(frozen=True)
 class Quantity:
-    """A quantity the simulator provides: its role, meaning and dimension."""
+    """A quantity the simulator provides: its role, meaning and dimension.
 
-    role: str  # the simulator's name, e.g. "x", "cmd_v"
-    quantity: str  # position, orientation, velocity, command
-    entity: str  # robot
+    A command's dimension is that of its `velocity` mode; in `acceleration` mode (declared
+    per command in the `Robot` document) it is `accel_dimension`. A command the control
+    signal vector leaves out takes `default`.
+    """
+
+    role: str  # the simulator's name, e.g. "x", "cmd_v"; a field of its percept or command
+    quantity: str  # position, orientation, velocity, distance, bearing, command
+    entity: str  # robot, ball
     dims: tuple[str | None, ...]  # the `dim:` values that denote it (None: no dim given)
     dimension: str  # e.g. "length", "angle/time"
     command: bool  # a command the robot is given (controllable), else perceived (observable)
-    settable: bool  # a test task may set it at the start of an episode
+    settable: bool  # a test task (or a collect plan's go_to) may set it
     doc: str
+    accel_dimension: str | None = None  # the dimension in acceleration mode
+    default: float = 0.0  # the value of a command no state variable gives
+
+    @property
+    def meaning(self) -> str:
+        """How a spec writes it: `position(robot)`, with `dim: x`."""
+        dim = f", dim {self.dims[0]}" if self.dims[0] else ""
+        return f"{self.quantity}({self.entity}){dim}"
+
+
+def _q(role: str, quantity: str, entity: str, dims: tuple[str | None, ...], dimension: str,
+       doc: str, *, command: bool = False, settable: bool = False,
+       accel: str | None = None) -> Quantity:  # fmt: skip
+    return Quantity(role, quantity, entity, dims, dimension, command, settable, doc, accel)
 
 
 QUANTITIES: Final[tuple[Quantity, ...]] = (
-    Quantity("x", "position", "robot", ("x",), "length", False, True, "position along x"),
-    Quantity("y", "position", "robot", ("y",), "length", False, True, "position along y"),
-    Quantity("theta", "orientation", "robot", (None, "yaw"), "angle", False, True, "heading"),
-    Quantity(
-        "v",
-        "velocity",
-        "robot",
-        ("translational",),
-        "length/time",
-        False,
-        True,
-        "translational velocity",
-    ),
-    Quantity(
-        "omega",
-        "velocity",
-        "robot",
-        ("rotational",),
-        "angle/time",
-        False,
-        True,
-        "rotational velocity",
-    ),
-    Quantity(
-        "cmd_v",
-        "command",
-        "robot",
-        ("translational",),
-        "length/time",
-        True,
-        False,
-        "commanded translational velocity",
-    ),
-    Quantity(
-        "cmd_omega",
-        "command",
-        "robot",
-        ("rotational",),
-        "angle/time",
-        True,
-        False,
-        "commanded rotational velocity",
-    ),
+    _q("x", "position", "robot", ("x",), "length", "position along x", settable=True),
+    _q("y", "position", "robot", ("y",), "length", "position along y", settable=True),
+    _q("theta", "orientation", "robot", (None, "yaw"), "angle", "heading", settable=True),
+    _q("v", "velocity", "robot", ("translational",), "length/time", "translational velocity",
+       settable=True),
+    _q("omega", "velocity", "robot", ("rotational",), "angle/time", "rotational velocity",
+       settable=True),
+    _q("cmd_v", "command", "robot", ("translational",), "length/time",
+       "translational command: a velocity, or an acceleration", command=True,
+       accel="length/time**2"),
+    _q("cmd_omega", "command", "robot", ("rotational",), "angle/time",
+       "rotational command: a velocity, or an acceleration", command=True,
+       accel="angle/time**2"),
+    _q("kick", "command", "robot", ("kick",), "length/time",
+       "kick: the speed given to the ball when it lies in front, within reach; 0 is none",
+       command=True),
+    _q("ball_x", "position", "ball", ("x",), "length", "the ball's position along x",
+       settable=True),
+    _q("ball_y", "position", "ball", ("y",), "length", "the ball's position along y",
+       settable=True),
+    _q("ball_vx", "velocity", "ball", ("x",), "length/time", "the ball's velocity along x",
+       settable=True),
+    _q("ball_vy", "velocity", "ball", ("y",), "length/time", "the ball's velocity along y",
+       settable=True),
+    _q("ball_distance", "distance", "ball", (None,), "length",
+       "distance from the robot to the ball"),
+    _q("ball_bearing", "bearing", "ball", (None,), "angle",
+       "bearing of the ball from the robot's heading"),
+)  # fmt: skip
+
+#: Words a spec may mean by a quantity the simulator calls otherwise (for did-you-mean).
+MEANING_HINTS: Final[Mapping[str, str]] = MappingProxyType(
+    {
+        "heading": "orientation",
+        "yaw": "orientation",
+        "angle": "orientation or bearing",
+        "speed": "velocity",
+        "location": "position",
+        "range": "distance",
+        "direction": "bearing",
+    }
 )
+
+#: The `Robot` document's field that sets each command's mode (velocity or acceleration).
+COMMAND_MODES: Final[Mapping[str, str]] = MappingProxyType(
+    {"cmd_v": "trans_command", "cmd_omega": "rot_command"}
+)
+
+#: Entities of the simulated world; the ball exists only when the `World` declares one.
+ENTITIES: Final[tuple[str, ...]] = ("robot", "ball")
 
 _BY_MEANING: Final[Mapping[tuple[str, str, str | None], Quantity]] = MappingProxyType(
     {(q.quantity, q.entity, d): q for q in QUANTITIES for d in q.dims}

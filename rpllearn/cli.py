@@ -149,6 +149,24 @@ def schema(
         raise typer.Exit(ExitCode.DIFF)
 
 
+@app.command()
+def docs(
+    out: Annotated[Path, typer.Option("--out", help="Directory to write to.")] = Path("docs"),
+    check: Annotated[
+        bool, typer.Option("--check", help="Exit 1 if the pages on disk are stale.")
+    ] = False,
+) -> None:
+    """Write the reference pages generated from the code: the expression language's
+    functions (docs/expressions.md) and what the simulator simulates (docs/simulator.md)."""
+    from rpllearn.docs import write_docs
+
+    stale = _run(lambda: write_docs(out, check=check))
+    for name in stale:
+        typer.echo(f"{'stale' if check else 'wrote'}: {out / name}")
+    if check and stale:
+        raise typer.Exit(ExitCode.DIFF)
+
+
 @app.command("compile")
 def compile_(
     paths: SpecsArg,

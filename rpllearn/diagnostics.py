@@ -68,6 +68,7 @@ CODES: dict[str, str] = {
     "E071": "goal parameter without test values, or test values of no goal parameter",
     "E072": "the test tasks cannot be drawn",
     "E073": "test tasks do not fit the field",
+    "E074": "the log a distribution is taken from cannot be read",
     # expressions (from rpllearn.spec.expr)
     "E101": "expression too long",
     "E102": "expression too large or too deeply nested",
@@ -80,6 +81,7 @@ CODES: dict[str, str] = {
     "E109": "unknown unit in a quantity literal",
     "E110": "boolean and quantity mixed up",
     "E111": "number out of range or exponent not allowed",
+    "E112": "final() where the end of the episode is not known",
 }
 
 

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["MetricSpec", "RobotLimits", "RoutineSpec", "TaskSpec", "mask", "values"]
+__all__ = ["MetricSpec", "RobotLimits", "RoutineSpec", "Step", "TaskSpec", "mask", "values"]
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
@@ -28,6 +28,24 @@ def mask(value: BoolArray | bool, t: FloatArray) -> BoolArray:
 def values(value: FloatArray | float, t: FloatArray) -> FloatArray:
     """A quantity's value as a float array over the lanes of `t`."""
     return np.broadcast_to(np.asarray(value, dtype=np.float64), t.shape)
+
+
+@dataclass(frozen=True, slots=True)
+class Step:
+    """A collect plan node: `seq`, `go_to`, `drive` or `wait`.
+
+    `bindings` are (variable, function of the parameters) for `go_to` and `drive`;
+    `duration` is a wait's; `until`, a function of the state, the parameters and the time,
+    ends a `drive` or a `wait` (a wait may have only `until`).
+    """
+
+    op: str
+    children: tuple[Step, ...] = ()
+    bindings: tuple[tuple[str, Callable[..., FloatArray]], ...] = ()
+    duration: Callable[..., FloatArray] | None = None
+    via: str = "teleport"
+    tolerance: float = 0.0
+    until: Callable[..., BoolArray] | None = None
 
 
 @dataclass(frozen=True, slots=True)

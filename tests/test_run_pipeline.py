@@ -144,3 +144,35 @@ def test_run_cruise_skill_a_speed_goal_from_moving_starts(work: Path) -> None:
     md = (report / "report.md").read_text(encoding="utf-8")
     assert "speed_error [km/h] mean / median" in md
     _assert_png(report / "courses.png")
+
+
+def test_run_kick_skill_a_ball_kicked_to_rest_at_a_point(work: Path) -> None:
+    output = _invoke("run", str(REPO / "tests" / "data" / "kick_skill"))
+    assert "collected active:kick_experience/kicks/seed=0: 51 new" in output
+    data = json.loads(
+        (work / "runs" / "kick_skill" / "report" / "report.json").read_text(encoding="utf-8")
+    )
+    assert (data["task"], data["n_tasks"], data["seed"]) == ("kick_to", 60, 7)
+    s = data["summaries"]
+    assert list(s) == ["kick_problem", "physics"]
+    # Observed (seed 7): both kick every ball to rest within 0.3 m of its point; the
+    # learned routine misses by 9 cm on average, the one that knows the friction by 1 cm.
+    assert s["kick_problem"]["success_rate"] >= 0.9
+    assert s["physics"]["success_rate"] == 1.0
+    assert s["physics"]["miss_mean"] < s["kick_problem"]["miss_mean"] < 30.0  # cm
+
+
+def test_run_brake_skill_acceleration_commands_stop_at_a_point(work: Path) -> None:
+    output = _invoke("run", str(REPO / "tests" / "data" / "brake_skill"))
+    assert "collected active:brake_experience/brakes/seed=0: 297 new" in output
+    data = json.loads(
+        (work / "runs" / "brake_skill" / "report" / "report.json").read_text(encoding="utf-8")
+    )
+    s = data["summaries"]
+    assert list(s) == ["brake_problem", "physics", "full_brake"]
+    # Observed (seed 5): the learned brake stops within 10 cm of the point on 0.97 of the
+    # tasks, braking as hard as it can always stops short.
+    assert s["brake_problem"]["success_rate"] >= 0.8
+    assert s["full_brake"]["success_rate"] == 0.0
+    assert s["full_brake"]["outcomes"] == {"stopped_short": 60}
+    assert abs(s["brake_problem"]["stop_error_median"]) < 15.0  # cm

@@ -19,16 +19,13 @@ from rpllearn import __version__
 from rpllearn.compiler.ddl import render_ddl
 from rpllearn.compiler.ir import ExperienceClassIR, PlanIR, ProjectIR, RoutineIR
 from rpllearn.errors import CompileError
+from rpllearn.logio import lisp_key
 
 __all__ = ["Binding", "header", "python_all", "render", "write_package"]
 
 
 def _camel(name: str) -> str:
     return "".join(part[:1].upper() + part[1:] for part in name.split("_"))
-
-
-def _lispkey(name: str) -> str:
-    return name.upper().replace("_", "-")
 
 
 def _pyfloat(value: float) -> str:
@@ -75,7 +72,7 @@ def _env() -> jinja2.Environment:
         autoescape=False,
     )
     env.filters["camel"] = _camel
-    env.filters["lispkey"] = _lispkey
+    env.filters["lispkey"] = lisp_key
     env.filters["pyfloat"] = _pyfloat
     env.filters["pytuple"] = _pytuple
     env.filters["bare"] = _bare
@@ -116,11 +113,13 @@ def header(ir: ProjectIR) -> str:
 
 @dataclass(frozen=True)
 class Binding:
-    """A plan binding rendered as a small function of the parameters."""
+    """A plan binding rendered as a small function of the parameters; an `until` condition
+    as one of the state, the parameters and the time."""
 
     fn: str
     source: str
     python: str
+    until: bool = False
 
 
 def _plan_source(node: PlanIR, bindings: list[Binding], indent: int = 0) -> str:
@@ -132,11 +131,18 @@ def _plan_source(node: PlanIR, bindings: list[Binding], indent: int = 0) -> str:
             f"{pad}    {_plan_source(c, bindings, indent + 2)},\n" for c in node.children
         )
         return f'Step(\n{pad}"seq",\n{pad}children=(\n{kids}{pad}),\n{"    " * indent})'
+    until = ""
+    if node.until is not None:
+        fn = f"_plan_{len(bindings)}_until"
+        bindings.append(Binding(fn, node.until.source, node.until.python, until=True))
+        until = f", until={fn}"
     if node.op == "wait":
-        assert node.duration is not None
-        fn = f"_plan_{len(bindings)}_wait"
-        bindings.append(Binding(fn, node.duration.source, node.duration.python))
-        return f'Step("wait", duration={fn})'
+        duration = ""
+        if node.duration is not None:
+            fn = f"_plan_{len(bindings)}_wait"
+            bindings.append(Binding(fn, node.duration.source, node.duration.python))
+            duration = f", duration={fn}"
+        return f'Step("wait"{duration}{until})'
     items = []
     for var, expr in node.bindings:
         fn = f"_plan_{len(bindings)}_{node.op}_{var}"
@@ -145,7 +151,7 @@ def _plan_source(node: PlanIR, bindings: list[Binding], indent: int = 0) -> str:
     extra = (
         f', via="{node.via}", tolerance={_pyfloat(node.tolerance_si)}' if node.op == "go_to" else ""
     )
-    return f'Step("{node.op}", bindings={_tuple_src(items)}{extra})'
+    return f'Step("{node.op}", bindings={_tuple_src(items)}{extra}{until})'
 
 
 def _matching(source: str, open_at: int) -> int:

@@ -18,6 +18,8 @@ from rpllearn.spec.sampling import Draw
 
 __all__ = [
     "AbstractionIR",
+    "BallIR",
+    "CommandMode",
     "ControlTaskIR",
     "DetectIR",
     "DistributionIR",
@@ -57,6 +59,7 @@ class ExprIR:
     file: str
     line: int
     tree: Expr | None = field(default=None, compare=False, repr=False)  # the checked tree
+    final_names: tuple[str, ...] = ()  # the names it reads as final()
 
 
 @dataclass(frozen=True)
@@ -192,7 +195,7 @@ class DetectIR:
 
 @dataclass(frozen=True)
 class PlanIR:
-    """A collect plan node: seq, go_to, drive or wait."""
+    """A collect plan node: seq, go_to, drive or wait (a wait may have only `until`)."""
 
     op: str
     children: tuple[PlanIR, ...] = ()
@@ -200,6 +203,7 @@ class PlanIR:
     duration: ExprIR | None = None  # wait
     via: str = "teleport"
     tolerance_si: float = 0.0
+    until: ExprIR | None = None  # drive, wait: a condition over the state, parameters and t
 
 
 @dataclass(frozen=True)
@@ -335,8 +339,21 @@ class LearningProblemIR:
 
 
 @dataclass(frozen=True)
+class BallIR:
+    """The ball of the world, SI."""
+
+    radius: float
+    rolling_friction: float
+    wall_restitution: float
+    perception_noise: float
+
+
+CommandMode = Literal["velocity", "acceleration"]
+
+
+@dataclass(frozen=True)
 class RobotIR:
-    """Simulator parameters, SI."""
+    """Simulator parameters, SI; `ball` is the world's ball, if it has one."""
 
     name: str
     control_cycle: float
@@ -353,6 +370,13 @@ class RobotIR:
     field_x: tuple[float, float]
     field_y: tuple[float, float]
     limits: tuple[tuple[str, float], ...] = ()  # the catalog's robot limits, SI
+    trans_command: CommandMode = "velocity"
+    rot_command: CommandMode = "velocity"
+    robot_radius: float = 0.25
+    kick_reach: float = 0.12
+    kick_angle: float = 0.5235987755982988
+    max_kick_speed: float = 3.0
+    ball: BallIR | None = None
 
 
 @dataclass(frozen=True)
@@ -374,6 +398,7 @@ class ProjectIR:
     problems: tuple[LearningProblemIR, ...]
     robot: RobotIR
     initial_names: frozenset[str] = frozenset()  # names any expression reads as initial()
+    final_names: frozenset[str] = frozenset()  # names features read as final()
 
     def variable(self, name: str) -> VariableIR:
         return next(v for v in self.variables if v.name == name)

@@ -11,6 +11,7 @@ import pint
 from rpllearn import catalog
 from rpllearn.compiler.ir import (
     AbstractionIR,
+    BallIR,
     ControlTaskIR,
     DetectIR,
     DistributionIR,
@@ -37,7 +38,13 @@ from rpllearn.compiler.ir import (
 from rpllearn.diagnostics import SourcePos
 from rpllearn.spec import models as m
 from rpllearn.spec.check_task import robot_si, variable_role
-from rpllearn.spec.expr import check_expr, emit_numpy, initial_names_used, names_used
+from rpllearn.spec.expr import (
+    check_expr,
+    emit_numpy,
+    final_names_used,
+    initial_names_used,
+    names_used,
+)
 from rpllearn.spec.project import Checked, PathT, SpecProject, parse_quantity
 from rpllearn.spec.sampling import Draw, DrawKind, Target
 from rpllearn.spec.units import format_unit, parse_unit, si_factor, ureg
@@ -59,6 +66,7 @@ def name_map(
     for n in state:
         names[n] = f"s.{n}"
         names[f"initial({n})"] = f"s0.{n}"
+        names[f"final({n})"] = f"sf.{n}"
     names["initial(t)"] = "t_start"
     names.update({n: f"p.{n}" for n in params})
     names.update({n: f"{feature_prefix}{n}" for n in features})
@@ -82,6 +90,7 @@ class _Lowerer:
         # Read as initial(name) by an expression evaluated on experiences (features,
         # reflections, the critic): abstraction gathers the episode-start values of these.
         self.initial_names: set[str] = set()
+        self.final_names: set[str] = set()  # read as final(name): gathered from the last step
         self.on_experiences = True
 
     def expr(
@@ -98,6 +107,7 @@ class _Lowerer:
         initial = tuple(initial_names_used(parsed))
         if self.on_experiences:
             self.initial_names.update(initial)
+            self.final_names.update(final_names_used(parsed))
         return ExprIR(
             source=source,
             python=emit_numpy(parsed, env, names),
@@ -108,6 +118,7 @@ class _Lowerer:
             file=pos.file,
             line=pos.line,
             tree=parsed,
+            final_names=tuple(final_names_used(parsed)),
         )
 
     def variables(self) -> tuple[VariableIR, ...]:
@@ -178,6 +189,22 @@ class _Lowerer:
             params = self.parameters(doc.model.of)
             by_name = {p.name: p for p in params}
             declared = self.p.get(m.DistributionParameters, doc.model.of).model.parameters
+            if doc.model.from_log is not None:
+                # one parameterization per logged episode: lists that vary together
+                logged = self.p.log_values[doc.name]
+                values = [
+                    ValuesIR(
+                        name,
+                        "list",
+                        values=tuple(v * by_name[name].si_factor for v in vs),
+                        declared=vs,
+                        factor=by_name[name].si_factor,
+                    )
+                    for name, vs in logged.items()
+                ]
+                group = tuple(logged)
+                out.append(DistributionIR(doc.name, doc.model.of, params, tuple(values), (group,)))
+                continue
             values = []
             for name, spec in doc.model.values.items():
                 f = by_name[name].si_factor
@@ -338,12 +365,20 @@ class _Lowerer:
                 via=node.go_to.via,
                 tolerance_si=parse_quantity(node.go_to.tolerance).si,
             )
+        until = None
+        if node.until is not None:
+            uenv = {**self.units, **punits}
+            unames = name_map(self.state_names, params=list(punits))
+            until = self.expr(doc, (*path, "until"), uenv, unames)
         if node.drive is not None:
             bindings = tuple(
                 (var, self.expr(doc, (*path, "drive", var), env, names)) for var in node.drive
             )
-            return PlanIR("drive", bindings=bindings)
-        return PlanIR("wait", duration=self.expr(doc, (*path, "wait"), env, names))
+            return PlanIR("drive", bindings=bindings, until=until)
+        duration = None
+        if node.wait is not None:
+            duration = self.expr(doc, (*path, "wait"), env, names)
+        return PlanIR("wait", duration=duration, until=until)
 
     def tasks(self) -> tuple[ControlTaskIR, ...]:
         self.on_experiences = False  # a control task's expressions run in its evaluation
@@ -474,6 +509,7 @@ class _Lowerer:
         metric_env = {**base, "time_limit": _SECOND}
         names = name_map(self.state_names, goal=list(goal_units))
         names.update({k: f"LIMITS.{k}" for k in limits})
+        names.update({f"final({v})": f"s.{v}" for v in self.state_names})  # s is the end
         names["time_limit"] = "time_limit"
         metrics = []
         for j, metric in enumerate(ev.metrics):
@@ -603,6 +639,20 @@ class _Lowerer:
             field_x=(si(w.x_range[0]), si(w.x_range[1])),
             field_y=(si(w.y_range[0]), si(w.y_range[1])),
             limits=tuple((lim.name, lim.derive(fields)) for lim in catalog.ROBOT_LIMITS),
+            trans_command=r.trans_command,
+            rot_command=r.rot_command,
+            robot_radius=fields["robot_radius"],
+            kick_reach=fields["kick_reach"],
+            kick_angle=fields["kick_angle"],
+            max_kick_speed=fields["max_kick_speed"],
+            ball=None
+            if w.ball is None
+            else BallIR(
+                radius=si(w.ball.radius),
+                rolling_friction=si(w.ball.rolling_friction),
+                wall_restitution=w.ball.wall_restitution,
+                perception_noise=si(w.ball.perception_noise),
+            ),
         )
 
     def project(self, name: str) -> ProjectIR:
@@ -629,6 +679,7 @@ class _Lowerer:
             problems=problems,
             robot=self.robot(),
             initial_names=frozenset(self.initial_names),  # every expression is lowered now
+            final_names=frozenset(self.final_names),
         )
 
 

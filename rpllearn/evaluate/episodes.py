@@ -66,7 +66,7 @@ class Episodes:
 
 
 def _true_percept(sim: PioneerSim) -> Percept:
-    return Percept(sim.x.copy(), sim.y.copy(), sim.theta.copy(), sim.v.copy(), sim.omega.copy())
+    return sim.truth()
 
 
 def run_episodes(
@@ -93,6 +93,7 @@ def run_episodes(
         if value.shape != (n,):
             raise SimError(f"initial values of shape {value.shape} for {n} lanes")
     zeros = np.zeros(n)
+    ball = {r: pose[r] for r in ("ball_x", "ball_y", "ball_vx", "ball_vy") if r in pose}
     sim.reset(
         np.ones(n, np.bool_),
         pose.get("x", zeros),
@@ -100,12 +101,18 @@ def run_episodes(
         pose.get("theta", zeros),
         v=pose.get("v", zeros),
         omega=pose.get("omega", zeros),
+        **ball,
     )
-    # The commands in force at the start are the ones that made the initial velocities.
+    # The commands in force at the start are the ones that keep the initial velocities: the
+    # velocities themselves, or no acceleration.
     commands = {var: zeros.copy() for var in binding.commanded}
-    for role, state in (("cmd_v", "v"), ("cmd_omega", "omega")):
+    robot = binding.ir.robot
+    for role, state, mode in (
+        ("cmd_v", "v", robot.trans_command),
+        ("cmd_omega", "omega", robot.rot_command),
+    ):
         var = binding.command_var.get(role)
-        if var is not None:
+        if var is not None and mode == "velocity":
             commands[var] = pose.get(state, zeros).copy()
     start = binding.state(_true_percept(sim), commands)
     variables = [v.name for v in binding.ir.variables if hasattr(start, v.name)]
@@ -161,8 +168,7 @@ def run_episodes(
             live = active[:k]
             for v in trace:
                 np.copyto(trace[v][step], getattr(row, v)[:k], where=live)
-        c_v, c_w = binding.commands_si(commands)
-        sim.step(c_v, c_w)
+        binding.step(sim, commands)
         steps = step + 1
     curves = routine.curves()
     return Episodes(

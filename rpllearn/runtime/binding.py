@@ -1,4 +1,10 @@
-"""Bind a project's state variables to the simulator's quantities by physical meaning."""
+"""Bind a project's state variables to the simulator's quantities by physical meaning.
+
+Every state variable denotes one quantity of :data:`rpllearn.catalog.QUANTITIES` (the
+checker makes sure of it); percepts are read from the simulator's `Percept` by their role,
+commands handed to its `step` by theirs, and a command no state variable gives takes the
+catalog's default.
+"""
 
 from __future__ import annotations
 
@@ -9,20 +15,31 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from rpllearn import catalog
 from rpllearn.compiler.ir import ProjectIR
 from rpllearn.errors import SimError
-from rpllearn.sim.pioneer import Percept, PioneerParams
+from rpllearn.sim.pioneer import BallParams, Percept, PioneerParams, PioneerSim
 
 __all__ = ["Binding", "pioneer_params"]
 
 FloatArray = NDArray[np.float64]
-PERCEPT_ROLES = ("x", "y", "theta", "v", "omega")
-COMMAND_ROLES = ("cmd_v", "cmd_omega")
+COMMAND_ROLES = tuple(q.role for q in catalog.QUANTITIES if q.command)
 
 
 def pioneer_params(ir: ProjectIR) -> PioneerParams:
     """Simulator parameters from the project's Robot and World documents (SI)."""
     r = ir.robot
+    ball = None
+    if r.ball is not None:
+        ball = BallParams(
+            radius=r.ball.radius,
+            rolling_friction=r.ball.rolling_friction,
+            wall_restitution=r.ball.wall_restitution,
+            perception_noise=r.ball.perception_noise,
+            kick_reach=r.kick_reach,
+            kick_angle=r.kick_angle,
+            max_kick_speed=r.max_kick_speed,
+        )
     params = PioneerParams(
         control_cycle=r.control_cycle,
         wheel_base=r.wheel_base,
@@ -37,6 +54,10 @@ def pioneer_params(ir: ProjectIR) -> PioneerParams:
         perception_noise_omega=r.perception_noise_omega,
         field_x=r.field_x,
         field_y=r.field_y,
+        trans_command=r.trans_command,
+        rot_command=r.rot_command,
+        robot_radius=r.robot_radius,
+        ball=ball,
     )
     params.validate()
     return params
@@ -51,33 +72,53 @@ class Binding:
         self.observed: dict[str, str] = {}  # variable -> percept role
         self.commanded: dict[str, str] = {}  # variable -> command role
         for v in ir.variables:
-            if v.role in PERCEPT_ROLES and v.observable:
-                self.observed[v.name] = v.role
-            elif v.role in COMMAND_ROLES and v.controllable:
-                self.commanded[v.name] = v.role
+            q = catalog.BY_ROLE.get(v.role) if v.role else None
+            if q is not None and q.command and v.controllable:
+                self.commanded[v.name] = q.role
+            elif q is not None and not q.command and v.observable:
+                self.observed[v.name] = q.role
             else:
                 dim = f" {v.dim}" if v.dim else ""
                 raise SimError(
                     f"state variable '{v.name}' ({v.quantity}({v.entity}){dim}) has no "
-                    f"counterpart in the differential-drive simulator; it simulates "
-                    f"position(robot) x/y, orientation(robot), velocity(robot) "
-                    f"translational/rotational and command(robot) translational/rotational"
+                    f"counterpart in the simulator; it simulates "
+                    + "; ".join(q.meaning for q in catalog.QUANTITIES)
                 )
-        roles = set(self.commanded.values())
-        if roles != set(COMMAND_ROLES):
-            missing = ", ".join(sorted(set(COMMAND_ROLES) - roles))
-            raise SimError(f"the simulator needs commands for: {missing}")
         self.command_var = {role: var for var, role in self.commanded.items()}
         self.pose_var = {role: var for var, role in self.observed.items()}
 
     def state(self, percept: Percept, commands: Mapping[str, FloatArray]) -> Any:
         """The generated `State` of every lane: perceived values and the commands in force."""
-        values: dict[str, FloatArray] = {}
+        values: dict[str, FloatArray | None] = {}
         for var, role in self.observed.items():
             values[var] = getattr(percept, role)
+            if values[var] is None:
+                raise SimError(f"the simulator perceives no {role} for '{var}' (is there a ball?)")
         values.update({var: commands[var] for var in self.commanded})
         return self.state_module.state_from_mapping(values)
 
-    def commands_si(self, commands: Mapping[str, FloatArray]) -> tuple[FloatArray, FloatArray]:
-        """(translational, rotational) commands for the simulator."""
-        return commands[self.command_var["cmd_v"]], commands[self.command_var["cmd_omega"]]
+    def commands_si(self, commands: Mapping[str, FloatArray]) -> dict[str, FloatArray | float]:
+        """Every command of the simulator by role; those no state variable gives take their
+        default."""
+        out: dict[str, FloatArray | float] = {}
+        for role in COMMAND_ROLES:
+            var = self.command_var.get(role)
+            out[role] = commands[var] if var is not None else catalog.BY_ROLE[role].default
+        return out
+
+    def step(
+        self,
+        sim: PioneerSim,
+        commands: Mapping[str, FloatArray],
+        active: NDArray[np.bool_] | None = None,
+    ) -> None:
+        """Advance `sim` one cycle under the commands (0 on lanes outside `active`)."""
+        c = self.commands_si(commands)
+        if active is not None:
+            c = {role: np.where(active, value, 0.0) for role, value in c.items()}
+        sim.step(c["cmd_v"], c["cmd_omega"], kick=c["kick"] if self.has_kick else None)
+
+    @property
+    def has_kick(self) -> bool:
+        """Whether some state variable commands the kick."""
+        return "kick" in self.command_var

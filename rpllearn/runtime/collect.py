@@ -37,6 +37,7 @@ FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
 
 SETUP, RECORDING, IDLE = 0, 1, 2
+BALL_ROLES = ("ball_x", "ball_y", "ball_vx", "ball_vy")  # a go_to may place the ball too
 _COMPACT_MIN_LANES = 64  # below this many lanes, idle lanes are cheaper than compacting
 STATUS_SUCCEEDED, STATUS_ABORTED, STATUS_FAILED = "succeeded", "aborted", "failed"
 
@@ -107,7 +108,11 @@ def collect_shard(
         if leaf.op == "go_to" and leaf.via not in ("teleport", "routine"):
             raise SimError(f"go_to via '{leaf.via}' is not supported by the simulator runtime")
     # A go_to by routine drives from the last percept; before the first cycle, the truth.
-    percept = Percept(sim.x, sim.y, sim.theta, sim.v, sim.omega)
+    percept = sim.truth()
+    waits_for_state = any(leaf.until is not None for leaf in leaves)
+    # A plan whose last step ends (a wait, or a drive until) ends the episode with it; a
+    # plain drive holds its commands until the critic ends the episode.
+    plan_ends = leaves[-1].op == "wait" or leaves[-1].until is not None
     raw_cols = list(ir.raw_columns)
     lanes = _Lanes(n_lanes)
     attempts_started = 0
@@ -176,6 +181,8 @@ def collect_shard(
         # may be non-finite for some parameterizations (sqrt of a negative, 1/0): the
         # simulator fails those lanes with 'non-finite command', so numpy need not warn.
         with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+            # `until` conditions read the state as last perceived
+            plan_state = binding.state(percept, commands) if waits_for_state else None
             for k, leaf in enumerate(leaves):
                 at = active & (lanes.step == k)
                 if not at.any():
@@ -190,27 +197,35 @@ def collect_shard(
                     lanes.step[done] += 1
                 elif leaf.op == "go_to":
                     pose = {binding.observed[var]: fn(params) for var, fn in leaf.bindings}
+                    ball = {r: pose[r] for r in BALL_ROLES if r in pose}
                     sim.teleport(
                         at,
                         pose.get("x", sim.x),
                         pose.get("y", sim.y),
                         pose.get("theta", sim.theta),
+                        **ball,
                     )
                     lanes.step[at] += 1
                 elif leaf.op == "drive":
                     for var, fn in leaf.bindings:
                         commands[var][at] = fn(params)[at]
-                    lanes.step[at] += 1
+                    if leaf.until is None:
+                        lanes.step[at] += 1
+                    else:  # the commands hold until the condition holds
+                        lanes.step[at & leaf.until(plan_state, params, sim.t)] += 1
                 elif leaf.op == "wait":
-                    fresh = at & np.isnan(lanes.wait_until)
-                    lanes.wait_until[fresh] = sim.t[fresh] + leaf.duration(params)[fresh]
-                    done = at & (sim.t >= lanes.wait_until)
+                    done = np.zeros(n_lanes, np.bool_)
+                    if leaf.duration is not None:
+                        fresh = at & np.isnan(lanes.wait_until)
+                        lanes.wait_until[fresh] = sim.t[fresh] + leaf.duration(params)[fresh]
+                        done = at & (sim.t >= lanes.wait_until)
+                    if leaf.until is not None:
+                        done |= at & leaf.until(plan_state, params, sim.t)
                     lanes.wait_until[done] = np.nan
                     lanes.step[done] += 1
                 else:
                     raise SimError(f"unknown plan step '{leaf.op}'")
-        c_trans, c_rot = binding.commands_si(commands)
-        sim.step(np.where(active, c_trans, 0.0), np.where(active, c_rot, 0.0))
+        binding.step(sim, commands, active)
         cycles += 1
         out.robot_steps += int(active.sum())
         percept = sim.observe()
@@ -271,7 +286,7 @@ def collect_shard(
             lanes.elapsed[idx] = elapsed
             lanes.ptr[idx] += 1
         ended = rec & exp.end(s, params, t, t_start)
-        plan_done = rec & ~ended & (lanes.step >= len(leaves)) & (leaves[-1].op == "wait")
+        plan_done = rec & ~ended & (lanes.step >= len(leaves)) & plan_ends
         if ended.any():
             finish(ended, STATUS_SUCCEEDED, None, exp.informative(s, params, t, t_start))
         if plan_done.any():
@@ -294,7 +309,7 @@ def collect_shard(
                 for per_lane in (lane_params, commands):
                     for key in per_lane:
                         per_lane[key] = per_lane[key][alive]
-                percept = Percept(*(a[alive] for a in percept))
+                percept = Percept(*(None if a is None else a[alive] for a in percept))
                 n_lanes = len(alive)
         if progress is not None:
             progress(out.count, out.robot_steps)
@@ -509,14 +524,25 @@ def abstract_episodes(compiled: Compiled, batch: EpisodeBatch) -> None:
     src = first_row[episode]
     used = ir.initial_names
     s0 = state_mod.state_from_mapping({k: v[src] if k in used else v for k, v in values.items()})
+    sf = s
+    if ir.final_names:
+        # The final state of every row: the values at its episode's last step.
+        last_step = np.full(max(batch.n_episodes, 1), -1, np.int64)
+        np.maximum.at(last_step, episode, step)
+        is_last = step == last_step[episode]
+        last_row = np.zeros(max(batch.n_episodes, 1), np.int64)
+        last_row[episode[is_last]] = np.flatnonzero(is_last)
+        end = last_row[episode]
+        final = {k: v[end] if k in ir.final_names else v for k, v in values.items()}
+        sf = state_mod.state_from_mapping(final)
     t = np.asarray(kept(batch.raw["t"]), np.float64)
     zero = np.zeros_like(t)
     # Every abstraction of a class shares its feature language: compute the features once.
     features = getattr(
         compiled.module("features"), compiled.ir.experience_class(batch.experience_class).language
-    )(s, s0, t, zero)
+    )(s, s0, t, zero, sf)
     for name, fn in exp.ABSTRACTIONS.items():
-        cols = fn(s, s0, t, zero, features)
+        cols = fn(s, s0, t, zero, features, sf)
         batch.abstract[name] = {
             "episode": episode,
             "step": step,

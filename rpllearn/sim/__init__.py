@@ -1,6 +1,7 @@
 """Simulator of Pioneer I differential-drive soccer robots, where experiences are collected.
 
-:class:`PioneerSim` is the vectorized model (struct-of-arrays, lane axis first) and
+:class:`PioneerSim` is the vectorized model (struct-of-arrays, lane axis first; commands as
+velocities or accelerations; optionally a ball per lane, given :class:`BallParams`) and
 :class:`PioneerReference` its plain-Python single-robot reference. The Gymnasium adapters
 live in :mod:`rpllearn.sim.gym`, imported explicitly so that ``gymnasium`` is not imported
 with this package.
@@ -9,10 +10,12 @@ with this package.
 from __future__ import annotations
 
 from rpllearn.sim.pioneer import (
+    COMMAND_MODES,
     FAILURE_NONE,
     FAILURE_NONFINITE_COMMAND,
     FAILURE_NONFINITE_STATE,
     FAILURE_REASONS,
+    BallParams,
     Percept,
     PioneerParams,
     PioneerSim,
@@ -21,10 +24,12 @@ from rpllearn.sim.pioneer import (
 from rpllearn.sim.reference import PioneerReference, ScalarPercept, wrap_angle_scalar
 
 __all__ = [
+    "COMMAND_MODES",
     "FAILURE_NONE",
     "FAILURE_NONFINITE_COMMAND",
     "FAILURE_NONFINITE_STATE",
     "FAILURE_REASONS",
+    "BallParams",
     "Percept",
     "PioneerParams",
     "PioneerReference",

@@ -5,11 +5,16 @@
 lanes are the sub-environments, with next-step autoreset (like Gymnasium's
 ``CartPoleVectorEnv``). Nothing is registered with Gymnasium at import.
 
-Observation: the perceived ``(x, y, theta, v, omega)`` as ``float64``. The perceived values
-are clipped into the observation box, which extends the field by
+Observation: the perceived ``(x, y, theta, v, omega)`` as ``float64``, followed, when the
+params have a ball, by the perceived ``(ball_x, ball_y, ball_distance, ball_bearing)``. The
+perceived values are clipped into the observation box, which extends the field by
 :data:`OBSERVATION_MARGIN` metres and allows twice the reachable speeds; the clip only
 matters for a robot stepped long after leaving the field. Action: ``(translational m/s,
-rotational rad/s)`` within ``±max_wheel_speed`` and ``±2 max_wheel_speed / wheel_base``.
+rotational rad/s)`` within ``±max_wheel_speed`` and ``±2 max_wheel_speed / wheel_base``
+(in ``"acceleration"`` mode: m/s^2 within ``±max_trans_accel``, rad/s^2 within
+``±max_rot_accel``), followed, with a ball, by the kick (m/s) within
+``[0, max_kick_speed]``. With a ball, a reset puts it at rest at ``options["ball"] =
+(x, y)`` or at a uniformly random position on the field (drawn after the robot's pose).
 """
 
 from __future__ import annotations
@@ -41,13 +46,38 @@ def _spaces(params: PioneerParams) -> tuple[spaces.Box, spaces.Box]:
     wmax = 2.0 * vmax / params.wheel_base
     (x0, x1), (y0, y1) = params.field_x, params.field_y
     m = OBSERVATION_MARGIN
-    obs_low = np.array([x0 - m, y0 - m, -math.pi, -2.0 * vmax, -2.0 * wmax], dtype=np.float64)
-    obs_high = np.array([x1 + m, y1 + m, math.pi, 2.0 * vmax, 2.0 * wmax], dtype=np.float64)
-    act_high = np.array([vmax, wmax], dtype=np.float64)
+    low = [x0 - m, y0 - m, -math.pi, -2.0 * vmax, -2.0 * wmax]
+    high = [x1 + m, y1 + m, math.pi, 2.0 * vmax, 2.0 * wmax]
+    trans = params.max_trans_accel if params.trans_command == "acceleration" else vmax
+    rot = params.max_rot_accel if params.rot_command == "acceleration" else wmax
+    act_low, act_high = [-trans, -rot], [trans, rot]
+    if params.ball is not None:
+        far = math.hypot(x1 - x0 + 2.0 * m, y1 - y0 + 2.0 * m)
+        low += [x0 - m, y0 - m, 0.0, -math.pi]  # ball x, y, distance, bearing
+        high += [x1 + m, y1 + m, far, math.pi]
+        act_low.append(0.0)  # kick
+        act_high.append(params.ball.max_kick_speed)
     return (
-        spaces.Box(obs_low, obs_high, dtype=np.float64),
-        spaces.Box(-act_high, act_high, dtype=np.float64),
+        spaces.Box(np.array(low), np.array(high), dtype=np.float64),
+        spaces.Box(np.array(act_low), np.array(act_high), dtype=np.float64),
     )
+
+
+def _ball_field(params: PioneerParams) -> tuple[list[float], list[float]]:
+    """Low and high corner of the region where a ball fits on the field."""
+    assert params.ball is not None
+    r = params.ball.radius
+    (x0, x1), (y0, y1) = params.field_x, params.field_y
+    return [x0 + r, y0 + r], [x1 - r, y1 - r]
+
+
+def _check_ball(params: PioneerParams, ball: Any) -> tuple[float, float] | None:
+    if ball is None:
+        return None
+    if params.ball is None:
+        raise SimError("options['ball'] given, but the params have no ball")
+    bx, by = (float(b) for b in ball)
+    return bx, by
 
 
 def _check_goal(goal: tuple[float, float] | None) -> tuple[float, float] | None:
@@ -93,6 +123,7 @@ class PioneerEnv(gymnasium.Env[NDArray[Any], NDArray[Any]]):
         self._sim: PioneerSim | None = None
         self._steps = 0
         self._all = np.ones(1, dtype=np.bool_)
+        self._ball = self.params.ball is not None
 
     @property
     def sim(self) -> PioneerSim:
@@ -103,18 +134,27 @@ class PioneerEnv(gymnasium.Env[NDArray[Any], NDArray[Any]]):
 
     def _observation(self) -> NDArray[np.float64]:
         p = self.sim.observe()
-        obs = np.array([p.x[0], p.y[0], p.theta[0], p.v[0], p.omega[0]], dtype=np.float64)
+        values = [p.x[0], p.y[0], p.theta[0], p.v[0], p.omega[0]]
+        if self._ball:
+            assert p.ball_x is not None and p.ball_y is not None
+            assert p.ball_distance is not None and p.ball_bearing is not None
+            values += [p.ball_x[0], p.ball_y[0], p.ball_distance[0], p.ball_bearing[0]]
+        obs = np.array(values, dtype=np.float64)
         np.clip(obs, self._obs_box.low, self._obs_box.high, out=obs)
         return obs
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[NDArray[np.float64], dict[str, Any]]:
-        """Start an episode at ``options["pose"] = (x, y, theta)`` or a random field pose."""
+        """Start an episode at ``options["pose"] = (x, y, theta)`` or a random field pose.
+
+        With a ball, it lies at rest at ``options["ball"] = (x, y)`` or a random position.
+        """
         super().reset(seed=seed)
         rng = self.np_random
         if self._sim is None or self._sim.rng is not rng:
             self._sim = PioneerSim(1, self.params, rng)
+        ball = _check_ball(self.params, (options or {}).get("ball"))
         pose = (options or {}).get("pose")
         if pose is None:
             (x0, x1), (y0, y1) = self.params.field_x, self.params.field_y
@@ -124,17 +164,29 @@ class PioneerEnv(gymnasium.Env[NDArray[Any], NDArray[Any]]):
                 rng.uniform(-math.pi, math.pi),
             )
         x, y, theta = pose
-        self._sim.reset(self._all, x, y, theta)
+        if not self._ball:
+            self._sim.reset(self._all, x, y, theta)
+        else:
+            if ball is None:
+                low, high = _ball_field(self.params)
+                ball = (rng.uniform(low[0], high[0]), rng.uniform(low[1], high[1]))
+            self._sim.reset(
+                self._all, x, y, theta, ball_x=ball[0], ball_y=ball[1], ball_vx=0.0, ball_vy=0.0
+            )
         self._steps = 0
         return self._observation(), {}
 
     def step(
         self, action: NDArray[np.float64]
     ) -> tuple[NDArray[np.float64], float, bool, bool, dict[str, Any]]:
-        """Apply ``action = (translational, rotational)`` for one control cycle."""
+        """Apply ``action = (translational, rotational[, kick])`` for one control cycle."""
         sim = self.sim
-        a = np.asarray(action, dtype=np.float64).reshape(2)
-        sim.step(a[0:1], a[1:2])
+        if self._ball:
+            a = np.asarray(action, dtype=np.float64).reshape(3)
+            sim.step(a[0:1], a[1:2], a[2:3])
+        else:
+            a = np.asarray(action, dtype=np.float64).reshape(2)
+            sim.step(a[0:1], a[1:2])
         self._steps += 1
         reward = 0.0
         terminated = False
@@ -187,6 +239,8 @@ class PioneerVectorEnv(VectorEnv[NDArray[np.float64], NDArray[np.float64], NDArr
         self._sim: PioneerSim | None = None
         self._steps = np.zeros(self.num_envs, dtype=np.int64)  # (n,)
         self._prev_done = np.zeros(self.num_envs, dtype=np.bool_)  # (n,)
+        self._ball = self.params.ball is not None
+        self._n_act = 3 if self._ball else 2
 
     @property
     def sim(self) -> PioneerSim:
@@ -209,26 +263,62 @@ class PioneerVectorEnv(VectorEnv[NDArray[np.float64], NDArray[np.float64], NDArr
         full[:, mask] = draws
         return full[0], full[1], full[2]
 
+    def _reset_lanes(
+        self,
+        mask: NDArray[np.bool_],
+        pose: Any,
+        ball: Any = None,
+    ) -> None:
+        """Reset the masked lanes to ``pose``; with a ball, it lies at rest at ``ball`` (or
+        at uniform random field positions, drawn after the poses)."""
+        sim = self.sim
+        x, y, theta = pose
+        if not self._ball:
+            sim.reset(mask, x, y, theta)
+            return
+        if ball is None:
+            low, high = _ball_field(self.params)
+            k = int(mask.sum())
+            draws = self.np_random.uniform(
+                low=np.array(low)[:, None], high=np.array(high)[:, None], size=(2, k)
+            )  # (2, k)
+            full = np.zeros((2, self.num_envs), dtype=np.float64)
+            full[:, mask] = draws
+            ball = (full[0], full[1])
+        bx, by = ball
+        sim.reset(mask, x, y, theta, ball_x=bx, ball_y=by, ball_vx=0.0, ball_vy=0.0)
+
     def _observation(self) -> NDArray[np.float64]:
         p = self.sim.observe()
-        obs = np.stack([p.x, p.y, p.theta, p.v, p.omega], axis=1)  # (n, 5)
+        columns = [p.x, p.y, p.theta, p.v, p.omega]
+        if self._ball:
+            assert p.ball_x is not None and p.ball_y is not None
+            assert p.ball_distance is not None and p.ball_bearing is not None
+            columns += [p.ball_x, p.ball_y, p.ball_distance, p.ball_bearing]
+        obs = np.stack(columns, axis=1)  # (n, 5), with a ball (n, 9)
         np.clip(obs, self._obs_box.low, self._obs_box.high, out=obs)
         return obs
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[NDArray[np.float64], dict[str, Any]]:
-        """Reset all lanes, to ``options["pose"] = (x, y, theta)`` (scalars or ``(n,)``)."""
+        """Reset all lanes, to ``options["pose"] = (x, y, theta)`` (scalars or ``(n,)``).
+
+        With a ball, it lies at rest at ``options["ball"] = (x, y)`` (scalars or ``(n,)``)
+        or at random positions.
+        """
         super().reset(seed=seed)
         rng = self.np_random
         if self._sim is None or self._sim.rng is not rng:
             self._sim = PioneerSim(self.num_envs, self.params, rng)
+        ball = (options or {}).get("ball")
+        if ball is not None and not self._ball:
+            raise SimError("options['ball'] given, but the params have no ball")
         all_lanes = np.ones(self.num_envs, dtype=np.bool_)
         pose = (options or {}).get("pose")
         if pose is None:
             pose = self._random_poses(all_lanes)
-        x, y, theta = pose
-        self._sim.reset(all_lanes, x, y, theta)
+        self._reset_lanes(all_lanes, pose, ball)
         self._steps[:] = 0
         self._prev_done[:] = False
         return self._observation(), {}
@@ -242,17 +332,19 @@ class PioneerVectorEnv(VectorEnv[NDArray[np.float64], NDArray[np.float64], NDArr
         NDArray[np.bool_],
         dict[str, Any],
     ]:
-        """Apply ``actions`` of shape ``(n, 2)`` to all lanes for one control cycle."""
+        """Apply ``actions`` of shape ``(n, 2)`` (with a ball ``(n, 3)``) for one cycle."""
         sim = self.sim
-        a = np.asarray(actions, dtype=np.float64).reshape(self.num_envs, 2)
-        sim.step(a[:, 0], a[:, 1])
+        a = np.asarray(actions, dtype=np.float64).reshape(self.num_envs, self._n_act)
+        if self._ball:
+            sim.step(a[:, 0], a[:, 1], a[:, 2])
+        else:
+            sim.step(a[:, 0], a[:, 1])
         self._steps += 1
 
         # Next-step autoreset: the lanes that finished last step start over now.
         done_before = self._prev_done
         if done_before.any():
-            x, y, theta = self._random_poses(done_before)
-            sim.reset(done_before, x, y, theta)
+            self._reset_lanes(done_before, self._random_poses(done_before))
             self._steps[done_before] = 0
 
         if self.goal is not None:

@@ -1,4 +1,4 @@
-"""Vectorized simulator of Pioneer I differential-drive soccer robots.
+"""Vectorized simulator of Pioneer I differential-drive soccer robots, optionally with a ball.
 
 The simulator advances ``n`` independent robots ("lanes") by one control cycle per
 :meth:`PioneerSim.step`. State is stored struct-of-arrays with the lane axis first, one
@@ -8,31 +8,64 @@ distinguished by boolean masks, never by per-lane Python branches (the Gymnasium
 
 The model of one control cycle, shared exactly with :mod:`rpllearn.sim.reference`:
 
-1. The command ``(c_trans, c_rot)`` enters a latency ring buffer; the command applied in
-   this cycle is the one given ``latency_cycles`` cycles ago. A reset fills every slot of
-   the masked lanes' buffer with their start velocities ``(v, omega)`` (keyword arguments of
-   :meth:`PioneerSim.reset`, default ``0.0``: at rest, zero commands), as if those had been
-   the commands in force before the reset; a robot reset at speed therefore cruises at that
-   speed until the first command given after the reset reaches the wheels.
-2. Wheel saturation: the desired wheel speeds ``v -/+ omega * b / 2`` are scaled down by one
-   common factor if either exceeds ``max_wheel_speed``, so a curve keeps its radius but is
-   driven more slowly (translation and rotation compete for wheel speed).
-3. Acceleration limits move ``v`` and ``omega`` toward the saturated targets.
-4. Multiplicative actuation noise ``(1 + sigma * N(0, 1))`` perturbs each wheel speed; the
+1. The command ``(c_trans, c_rot)`` (and the kick, see below) enters a latency ring buffer;
+   the command applied in this cycle is the one given ``latency_cycles`` cycles ago. A reset
+   fills every slot of the masked lanes' buffer with the commands that keep their start
+   velocities ``(v, omega)`` (keyword arguments of :meth:`PioneerSim.reset`, default
+   ``0.0``: at rest, zero commands), as if those had been the commands in force before the
+   reset: the velocity itself for a command in ``"velocity"`` mode, ``0.0`` (no
+   acceleration) in ``"acceleration"`` mode, and no kick. A robot reset at speed therefore
+   cruises at that speed until the first command given after the reset reaches the wheels.
+2. Command modes (:attr:`PioneerParams.trans_command`, :attr:`PioneerParams.rot_command`):
+   in ``"velocity"`` mode (the default) the applied command is the target velocity; in
+   ``"acceleration"`` mode it is an acceleration, clipped to ``±max_trans_accel`` (or
+   ``±max_rot_accel``), and the target velocity is ``v + clip(c) * dt``.
+3. Wheel saturation: the desired wheel speeds ``v -/+ omega * b / 2`` of the targets are
+   scaled down by one common factor if either exceeds ``max_wheel_speed``, so a curve keeps
+   its radius but is driven more slowly (translation and rotation compete for wheel speed).
+4. Acceleration limits move ``v`` and ``omega`` toward the saturated targets.
+5. Multiplicative actuation noise ``(1 + sigma * N(0, 1))`` perturbs each wheel speed; the
    noisy velocities are the robot's true velocities.
-5. The pose is integrated exactly for constant ``(v, omega)`` over the cycle (an arc, or a
+6. The pose is integrated exactly for constant ``(v, omega)`` over the cycle (an arc, or a
    straight line when ``omega == 0``) and ``theta`` is wrapped into ``[-pi, pi)``.
+
+With a ball (:attr:`PioneerParams.ball`, a :class:`BallParams`), every lane has one, and
+after the robot's pose is integrated the ball is advanced in this order:
+
+a. Kick: if the applied kick (m/s, through the latency buffer like the other commands) is
+   ``> 0``, the ball's centre lies within ``kick_angle`` of the robot's heading and at most
+   ``robot_radius + radius + kick_reach`` from the robot's centre, the ball's velocity along
+   the heading ``(cos theta, sin theta)`` becomes at least ``min(kick, max_kick_speed)`` (a
+   kick held for several cycles kicks once). (The bearing test is written
+   ``dot(d, heading) >= |d| cos(kick_angle)``, which needs no ``atan2``.)
+b. Rolling: the speed ``s`` drops by ``rolling_friction * dt`` (not below 0) and the ball
+   moves along its direction by the exact distance of a uniform deceleration:
+   ``(s + s') / 2 * dt``, or ``s**2 / (2 a)`` if it stops within the cycle (computed as the
+   smaller of the two, which is the same thing without a mask).
+c. Walls: a ball whose centre lies beyond a field bound minus its radius is mirrored back
+   inside at that bound (first the upper, then the lower one, per axis), the velocity
+   component across it negated and scaled by ``wall_restitution``; finally the centre is
+   clipped into the bounds (which only matters for absurd speeds).
+d. Push: if the centres are closer than ``robot_radius + radius``, the ball is moved out
+   along the line between the centres (along the heading if they coincide) to touching
+   distance, and its velocity component along that line becomes the larger of its own and
+   the robot's (whose velocity is ``v (cos theta, sin theta)``).
 
 Random draws, in this order, all from the one generator given to the constructor:
 ``step`` draws ``standard_normal((2, n))`` (row 0 left wheel, row 1 right wheel) and
-``observe`` draws ``standard_normal((5, n))`` (rows x, y, theta, v, omega). The draws happen
-whatever the noise parameters and whichever lanes have failed, so the stream of one lane
-never depends on another lane's fate.
+``observe`` draws ``standard_normal((5, n))`` (rows x, y, theta, v, omega), then, with a
+ball only, ``standard_normal((4, n))`` (rows ball x, y, vx, vy). The draws happen whatever
+the noise parameters and whichever lanes have failed, so the stream of one lane never
+depends on another lane's fate. The ball's dynamics draw nothing. Without a ball and with
+both commands in ``"velocity"`` mode, the simulator is bit-identical to the one before
+command modes and the ball existed.
 """
 
 from __future__ import annotations
 
 import math
+import sys
+from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -42,10 +75,12 @@ from numpy.typing import ArrayLike, NDArray
 from rpllearn.errors import SimError
 
 __all__ = [
+    "COMMAND_MODES",
     "FAILURE_NONE",
     "FAILURE_NONFINITE_COMMAND",
     "FAILURE_NONFINITE_STATE",
     "FAILURE_REASONS",
+    "BallParams",
     "Percept",
     "PioneerParams",
     "PioneerSim",
@@ -61,6 +96,46 @@ FAILURE_REASONS: tuple[str, ...] = ("none", "non-finite command", "non-finite st
 _PI = math.pi
 _TWO_PI = 2.0 * math.pi
 _INV_TWO_PI = 1.0 / _TWO_PI
+
+_TINY = sys.float_info.min  # the smallest normal double: a floor for divisors that may be 0
+
+#: The values of :attr:`PioneerParams.trans_command` and :attr:`PioneerParams.rot_command`.
+COMMAND_MODES: tuple[str, ...] = ("velocity", "acceleration")
+
+
+def _check(owner: str, name: str, value: float, low: float, high: float, strict: bool) -> None:
+    # A finite real in [low, high] (or (low, high] when strict).
+    ok = _is_real(value) and math.isfinite(value)
+    if ok:
+        v = float(value)
+        ok = (v > low if strict else v >= low) and v <= high
+    if not ok:
+        lo = "(" if strict else "["
+        raise SimError(f"{owner}.{name} must be finite and in {lo}{low}, {high}], got {value!r}")
+
+
+@dataclass(frozen=True)
+class BallParams:
+    """The ball of the field and the robots' kicker (SI units)."""
+
+    radius: float = 0.11  # m
+    rolling_friction: float = 0.4  # m/s^2, the deceleration of a rolling ball
+    wall_restitution: float = 0.5  # share of the speed across a wall kept by a bounce
+    perception_noise: float = 0.02  # m std-dev of its perceived x, y; m/s of its vx, vy
+    kick_reach: float = 0.12  # m, the gap between the robot's front and the ball it reaches
+    kick_angle: float = math.pi / 6.0  # rad, the widest bearing of a ball that can be kicked
+    max_kick_speed: float = 3.0  # m/s
+
+    def validate(self) -> None:
+        """Raise :class:`SimError` unless every parameter describes a possible ball."""
+        inf = math.inf
+        _check("BallParams", "radius", self.radius, 0.0, inf, True)
+        _check("BallParams", "rolling_friction", self.rolling_friction, 0.0, inf, False)
+        _check("BallParams", "wall_restitution", self.wall_restitution, 0.0, 1.0, False)
+        _check("BallParams", "perception_noise", self.perception_noise, 0.0, inf, False)
+        _check("BallParams", "kick_reach", self.kick_reach, 0.0, inf, False)
+        _check("BallParams", "kick_angle", self.kick_angle, 0.0, math.pi, False)
+        _check("BallParams", "max_kick_speed", self.max_kick_speed, 0.0, inf, True)
 
 
 @dataclass(frozen=True)
@@ -80,6 +155,10 @@ class PioneerParams:
     perception_noise_omega: float = 0.005  # rad/s
     field_x: tuple[float, float] = (-6.0, 6.0)  # m, (min, max)
     field_y: tuple[float, float] = (-4.0, 4.0)  # m, (min, max)
+    trans_command: str = "velocity"  # or "acceleration" (m/s^2), see COMMAND_MODES
+    rot_command: str = "velocity"  # or "acceleration" (rad/s^2)
+    robot_radius: float = 0.25  # m, for the ball: kicking reach and pushing
+    ball: BallParams | None = None  # no ball by default
 
     def validate(self) -> None:
         """Raise :class:`SimError` unless every parameter describes a possible robot."""
@@ -115,6 +194,24 @@ class PioneerParams:
                 raise SimError(
                     f"PioneerParams.{name} must be finite (min, max) with min < max, got {bounds!r}"
                 )
+        for name, mode in (
+            ("trans_command", self.trans_command),
+            ("rot_command", self.rot_command),
+        ):
+            if not isinstance(mode, str) or mode not in COMMAND_MODES:
+                raise SimError(
+                    f"PioneerParams.{name} must be one of {', '.join(COMMAND_MODES)}, got {mode!r}"
+                )
+        _check("PioneerParams", "robot_radius", self.robot_radius, 0.0, math.inf, True)
+        if self.ball is not None:
+            if not isinstance(self.ball, BallParams):
+                raise SimError(
+                    f"PioneerParams.ball must be BallParams or None, got {type(self.ball).__name__}"
+                )
+            self.ball.validate()
+            for name, (lo, hi) in (("field_x", self.field_x), ("field_y", self.field_y)):
+                if not hi - lo > 2.0 * self.ball.radius:
+                    raise SimError(f"PioneerParams.{name} is too narrow for the ball")
 
 
 def _is_real(value: object) -> bool:
@@ -124,7 +221,14 @@ def _is_real(value: object) -> bool:
 class Percept(NamedTuple):
     """What the robots perceive of their state: true state plus perception noise.
 
-    Every field is a fresh ``float64`` array of shape ``(n,)``.
+    Every field is a fresh ``float64`` array of shape ``(n,)``. The ball's fields are
+    ``None`` without a ball. ``ball_distance`` and ``ball_bearing`` (wrapped into
+    ``[-pi, pi)``, relative to the heading) locate the ball's centre from the robot's, both
+    as perceived.
+
+    Iterating a percept yields the fields that are not ``None`` (the five of the robot, then
+    the six of the ball, if any), so ``Percept(*(a[lanes] for a in p))`` and
+    ``zip(p, q)`` work whether or not there is a ball; ``len`` and indexing see all eleven.
     """
 
     x: NDArray[np.float64]
@@ -132,6 +236,18 @@ class Percept(NamedTuple):
     theta: NDArray[np.float64]  # wrapped into [-pi, pi)
     v: NDArray[np.float64]
     omega: NDArray[np.float64]
+    ball_x: NDArray[np.float64] | None = None
+    ball_y: NDArray[np.float64] | None = None
+    ball_vx: NDArray[np.float64] | None = None
+    ball_vy: NDArray[np.float64] | None = None
+    ball_distance: NDArray[np.float64] | None = None
+    ball_bearing: NDArray[np.float64] | None = None  # wrapped into [-pi, pi)
+
+    def __iter__(self) -> Iterator[NDArray[np.float64]]:
+        """The fields that are present, in order (the ball's only with a ball)."""
+        for value in tuple.__iter__(self):
+            if value is not None:
+                yield value
 
 
 def wrap_angle(theta: NDArray[np.float64], scratch: NDArray[np.float64] | None = None) -> None:
@@ -154,15 +270,30 @@ def wrap_angle(theta: NDArray[np.float64], scratch: NDArray[np.float64] | None =
     np.subtract(theta, _TWO_PI, out=theta, where=mask)
 
 
+def _norm(
+    x: NDArray[np.float64],
+    y: NDArray[np.float64],
+    out: NDArray[np.float64],
+    scratch: NDArray[np.float64],
+) -> None:
+    # sqrt(x^2 + y^2) into `out`, the arithmetic of the reference's math.sqrt(x*x + y*y).
+    np.multiply(x, x, out=out)
+    np.multiply(y, y, out=scratch)
+    np.add(out, scratch, out=out)
+    np.sqrt(out, out=out)
+
+
 class PioneerSim:
     """``n_lanes`` independent Pioneer I robots advanced together, one control cycle a step.
 
     Public state arrays (lane axis first, shape ``(n,)``, true state in SI units):
     ``x``, ``y``, ``theta``, ``v``, ``omega``, ``t`` (time since the lane's reset),
-    ``failed`` (bool) and ``failure`` (int8 code into :data:`FAILURE_REASONS`), and the
-    latency buffers ``cmd_trans``, ``cmd_rot`` of shape ``(latency_cycles, n)``.
-    The arrays are updated in place; references to them stay valid across steps (until
-    :meth:`select` drops lanes).
+    ``failed`` (bool) and ``failure`` (int8 code into :data:`FAILURE_REASONS`), the ball's
+    ``ball_x``, ``ball_y``, ``ball_vx``, ``ball_vy`` (all zero and unused without a ball;
+    with one, every lane's ball starts at the origin, at rest, until a reset places it), and
+    the latency buffers ``cmd_trans``, ``cmd_rot``, ``cmd_kick`` of shape
+    ``(latency_cycles, n)``. The arrays are updated in place; references to them stay valid
+    across steps (until :meth:`select` drops lanes).
     """
 
     def __init__(self, n_lanes: int, params: PioneerParams, rng: np.random.Generator) -> None:
@@ -192,6 +323,11 @@ class PioneerSim:
         self.failure: NDArray[np.int8] = np.zeros(n, np.int8)  # (n,) code
         self.cmd_trans: NDArray[np.float64] = np.zeros((lat, n), f64)  # (latency, n) m/s
         self.cmd_rot: NDArray[np.float64] = np.zeros((lat, n), f64)  # (latency, n) rad/s
+        self.cmd_kick: NDArray[np.float64] = np.zeros((lat, n), f64)  # (latency, n) m/s
+        self.ball_x: NDArray[np.float64] = np.zeros(n, f64)  # (n,) m
+        self.ball_y: NDArray[np.float64] = np.zeros(n, f64)  # (n,) m
+        self.ball_vx: NDArray[np.float64] = np.zeros(n, f64)  # (n,) m/s
+        self.ball_vy: NDArray[np.float64] = np.zeros(n, f64)  # (n,) m/s
         self._head = 0  # ring-buffer slot holding the oldest command
 
         # Constants of the step, as Python floats (the reference uses the same values).
@@ -203,13 +339,41 @@ class PioneerSim:
         self._dv = float(params.max_trans_accel) * self._dt
         self._dw = float(params.max_rot_accel) * self._dt
         self._sigma = float(params.actuation_noise)
+        self._acc_t = params.trans_command == "acceleration"
+        self._acc_r = params.rot_command == "acceleration"
+        self._amax_t = float(params.max_trans_accel)
+        self._amax_r = float(params.max_rot_accel)
+        ball = params.ball
+        self._ball = ball
+        if ball is not None:
+            r = float(ball.radius)
+            self._touch = float(params.robot_radius) + r
+            self._reach = self._touch + float(ball.kick_reach)
+            self._cos_kick = math.cos(float(ball.kick_angle))
+            self._kmax = float(ball.max_kick_speed)
+            a = float(ball.rolling_friction)
+            self._ad = a * self._dt
+            self._inv_2a = 1.0 / (2.0 * a) if a > 0.0 else 0.0
+            self._rest = -float(ball.wall_restitution)
+            (x0, x1), (y0, y1) = params.field_x, params.field_y
+            self._walls = (
+                (float(x0) + r, float(x1) - r),
+                (float(y0) + r, float(y1) - r),
+            )
 
         # Preallocated scratch, so that step() allocates (almost) nothing.
+        self._alloc_scratch(n)
+
+    def _alloc_scratch(self, n: int) -> None:
+        f64 = np.float64
         self._s: list[NDArray[np.float64]] = [np.empty(n, f64) for _ in range(10)]
         self._noise: NDArray[np.float64] = np.empty((2, n), f64)  # (2, n) wheel noise
         self._b1: NDArray[np.bool_] = np.empty(n, np.bool_)
         self._b2: NDArray[np.bool_] = np.empty(n, np.bool_)
         self._ok: NDArray[np.bool_] = np.empty(n, np.bool_)
+        self._bs: list[NDArray[np.float64]] = []  # the ball's scratch (12 arrays)
+        if self._ball is not None:
+            self._bs = [np.empty(n, f64) for _ in range(12)]
 
     # -- properties -------------------------------------------------------------------
 
@@ -228,6 +392,11 @@ class PioneerSim:
         """The one generator every random draw comes from."""
         return self._rng
 
+    @property
+    def has_ball(self) -> bool:
+        """Whether the field has a ball (``params.ball`` is not ``None``)."""
+        return self._ball is not None
+
     # -- set-up -----------------------------------------------------------------------
 
     def reset(
@@ -239,6 +408,10 @@ class PioneerSim:
         *,
         v: ArrayLike = 0.0,
         omega: ArrayLike = 0.0,
+        ball_x: ArrayLike | None = None,
+        ball_y: ArrayLike | None = None,
+        ball_vx: ArrayLike | None = None,
+        ball_vy: ArrayLike | None = None,
     ) -> None:
         """Put the masked lanes at pose ``(x, y, theta)`` moving at ``(v, omega)``, ``t = 0``.
 
@@ -246,14 +419,17 @@ class PioneerSim:
         keyword-only ``v`` (m/s) and ``omega`` (rad/s) are scalars or arrays of shape
         ``(n,)`` (only their masked entries are used). The masked lanes get the true
         velocities ``v``, ``omega`` (default ``0.0``: at rest), every slot of their command
-        buffer holds ``(v, omega)`` (the commands that produced that velocity), so they keep
-        cruising at it until the commands given after the reset reach the wheels
-        (``latency_cycles`` steps later), and their failure state is cleared; other lanes
-        are untouched. Velocities beyond the wheel limit are not clamped: the
-        buffered commands are saturated like any other. Non-finite masked entries or
-        wrong shapes raise :class:`SimError` before anything is changed.
+        buffer holds the commands that keep that velocity (``(v, omega)`` in ``"velocity"``
+        mode, ``0.0`` in ``"acceleration"`` mode, and no kick), so they keep cruising at it
+        until the commands given after the reset reach the wheels (``latency_cycles`` steps
+        later), and their failure state is cleared; other lanes are untouched. Velocities
+        beyond the wheel limit are not clamped: the buffered commands are saturated like
+        any other. With a ball, ``ball_x``, ``ball_y`` (m), ``ball_vx``, ``ball_vy`` (m/s),
+        scalars or ``(n,)``, place the masked lanes' balls; each one omitted leaves that
+        quantity as it is (giving one without a ball is an error). Non-finite masked entries
+        or wrong shapes raise :class:`SimError` before anything is changed.
         """
-        m = self._place(mask, x, y, theta, v, omega)
+        m = self._place(mask, x, y, theta, v, omega, (ball_x, ball_y, ball_vx, ball_vy))
         self.t[m] = 0.0
 
     def teleport(
@@ -265,9 +441,13 @@ class PioneerSim:
         *,
         v: ArrayLike = 0.0,
         omega: ArrayLike = 0.0,
+        ball_x: ArrayLike | None = None,
+        ball_y: ArrayLike | None = None,
+        ball_vx: ArrayLike | None = None,
+        ball_vy: ArrayLike | None = None,
     ) -> None:
-        """Like :meth:`reset` (same ``v``, ``omega``) but keep the lanes' time ``t``."""
-        self._place(mask, x, y, theta, v, omega)
+        """Like :meth:`reset` (same ``v``, ``omega`` and ball) but keep the lanes' time ``t``."""
+        self._place(mask, x, y, theta, v, omega, (ball_x, ball_y, ball_vx, ball_vy))
 
     def _lane_values(
         self, name: str, value: ArrayLike, m: NDArray[np.bool_]
@@ -305,6 +485,7 @@ class PioneerSim:
         theta: ArrayLike,
         v: ArrayLike,
         omega: ArrayLike,
+        ball: tuple[ArrayLike | None, ...],
     ) -> NDArray[np.bool_]:
         n = self._n
         m = np.asarray(mask)
@@ -315,14 +496,27 @@ class PioneerSim:
         th = self._lane_values("theta", theta, m)  # a fresh copy, wrapped in place below
         sv = self._speed("v", v, m)
         sw = self._speed("omega", omega, m)
+        names = ("ball_x", "ball_y", "ball_vx", "ball_vy")
+        given = [
+            (name, value) for name, value in zip(names, ball, strict=True) if value is not None
+        ]
+        if given and self._ball is None:
+            raise SimError(
+                f"{', '.join(name for name, _ in given)} given, but PioneerParams.ball is None"
+            )
+        ball_values = [(name, self._lane_values(name, value, m)) for name, value in given]
         wrap_angle(th)
         self.x[m] = px
         self.y[m] = py
         self.theta[m] = th
         self.v[m] = sv
         self.omega[m] = sw
-        self.cmd_trans[:, m] = sv
-        self.cmd_rot[:, m] = sw
+        self.cmd_trans[:, m] = 0.0 if self._acc_t else sv
+        self.cmd_rot[:, m] = 0.0 if self._acc_r else sw
+        if self._ball is not None:
+            self.cmd_kick[:, m] = 0.0
+            for name, sel in ball_values:
+                getattr(self, name)[m] = sel
         self.failed[m] = False
         self.failure[m] = FAILURE_NONE
         return m
@@ -330,7 +524,7 @@ class PioneerSim:
     def select(self, lanes: ArrayLike) -> None:
         """Keep only the lanes ``lanes`` (indices, in the order given); drop the others.
 
-        Each kept lane continues exactly where it was (pose, speeds, time, failure and
+        Each kept lane continues exactly where it was (pose, speeds, time, failure, ball and
         its pending commands). The state arrays are replaced, so references taken before
         no longer follow the simulator. Used to stop simulating lanes that have finished.
         """
@@ -345,10 +539,11 @@ class PioneerSim:
         self.v, self.omega, self.t = self.v[idx], self.omega[idx], self.t[idx]
         self.failed, self.failure = self.failed[idx], self.failure[idx]
         self.cmd_trans, self.cmd_rot = self.cmd_trans[:, idx], self.cmd_rot[:, idx]
-        n = self._n = len(idx)
-        self._s = [np.empty(n, np.float64) for _ in range(10)]
-        self._noise = np.empty((2, n), np.float64)
-        self._b1, self._b2, self._ok = (np.empty(n, np.bool_) for _ in range(3))
+        self.cmd_kick = self.cmd_kick[:, idx]
+        self.ball_x, self.ball_y = self.ball_x[idx], self.ball_y[idx]
+        self.ball_vx, self.ball_vy = self.ball_vx[idx], self.ball_vy[idx]
+        self._n = len(idx)
+        self._alloc_scratch(self._n)
 
     # -- dynamics ---------------------------------------------------------------------
 
@@ -374,29 +569,39 @@ class PioneerSim:
             dst.fill(0.0)
             np.copyto(dst, src, where=ok)
 
-    def step(self, c_trans: ArrayLike, c_rot: ArrayLike) -> None:
+    def step(self, c_trans: ArrayLike, c_rot: ArrayLike, kick: ArrayLike | None = None) -> None:
         """Advance every lane by one control cycle under commands of shape ``(n,)``.
 
-        ``c_trans`` is the commanded translational speed (m/s), ``c_rot`` the rotational
-        speed (rad/s); scalars broadcast. A lane given a non-finite command, or whose new
-        state would be non-finite, is marked ``failed`` with the reason and frozen; failed
-        lanes do not move and never affect other lanes.
+        ``c_trans`` is the translational command, ``c_rot`` the rotational one: a speed
+        (m/s, rad/s) in ``"velocity"`` mode, an acceleration (m/s^2, rad/s^2) in
+        ``"acceleration"`` mode; ``kick`` is the kick speed (m/s; ``None``: no kick). Scalars
+        broadcast. Without a ball a kick has no effect (it is still checked). A lane given a
+        non-finite command, or whose new state would be non-finite, is marked ``failed``
+        with the reason and frozen; failed lanes (and their balls) do not move and never
+        affect other lanes.
         """
         ct = self._commands(c_trans, "c_trans")
         cr = self._commands(c_rot, "c_rot")
+        kc = None if kick is None else self._commands(kick, "kick")
         # A corrupted (non-finite) state is detected and reported below, not warned about.
         with np.errstate(invalid="ignore", over="ignore"):
-            self._step(ct, cr)
+            self._step(ct, cr, kc)
 
-    def _step(self, ct: NDArray[np.float64], cr: NDArray[np.float64]) -> None:
+    def _step(
+        self, ct: NDArray[np.float64], cr: NDArray[np.float64], kc: NDArray[np.float64] | None
+    ) -> None:
         s0, s1, s2, s3, s4, s5, s6, s7, s8, s9 = self._s
         b1, b2, ok = self._b1, self._b2, self._ok
         failed = self.failed
+        ball = self._ball is not None
 
         # 1. Command validity; a bad command fails its lane at once.
         np.isfinite(ct, out=ok)
         np.isfinite(cr, out=b1)
         np.logical_and(ok, b1, out=ok)
+        if kc is not None:
+            np.isfinite(kc, out=b1)
+            np.logical_and(ok, b1, out=ok)
         cmd_ok = bool(ok.all())
         if not cmd_ok:
             np.logical_not(ok, out=b1)  # bad command
@@ -406,15 +611,36 @@ class PioneerSim:
             np.logical_or(failed, b1, out=failed)
 
         # 2. Latency: apply the command from `latency` cycles ago, store the new one.
+        #    The applied kick is copied to the ball's scratch before its slot is reused.
         lat = self._latency
+        kick = self._bs[0] if ball else s0
         if lat == 0:
             self._store(s8, ct, cmd_ok, ok)
             self._store(s9, cr, cmd_ok, ok)
             app_t, app_r = s8, s9
+            if ball:
+                if kc is None:
+                    kick.fill(0.0)
+                else:
+                    self._store(kick, kc, cmd_ok, ok)
         else:
             app_t, app_r = self.cmd_trans[self._head], self.cmd_rot[self._head]
+            if ball:
+                np.copyto(kick, self.cmd_kick[self._head])
 
-        # 3. Wheel saturation: one common scale factor keeps the curve radius.
+        # 3. Acceleration mode: the target is v + clip(c) dt.
+        if self._acc_t:
+            np.clip(app_t, -self._amax_t, self._amax_t, out=s6)
+            np.multiply(s6, self._dt, out=s6)
+            np.add(self.v, s6, out=s6)
+            app_t = s6
+        if self._acc_r:
+            np.clip(app_r, -self._amax_r, self._amax_r, out=s7)
+            np.multiply(s7, self._dt, out=s7)
+            np.add(self.omega, s7, out=s7)
+            app_r = s7
+
+        # 4. Wheel saturation: one common scale factor keeps the curve radius.
         #    max(|v - w b/2|, |v + w b/2|) == |v| + |w| b/2.
         np.abs(app_t, out=s0)
         np.abs(app_r, out=s1)
@@ -429,9 +655,14 @@ class PioneerSim:
             head = self._head
             self._store(self.cmd_trans[head], ct, cmd_ok, ok)
             self._store(self.cmd_rot[head], cr, cmd_ok, ok)
+            if ball:
+                if kc is None:
+                    self.cmd_kick[head].fill(0.0)
+                else:
+                    self._store(self.cmd_kick[head], kc, cmd_ok, ok)
             self._head = (head + 1) % lat
 
-        # 4. Acceleration limits: v1 = min(max(target, v - dv), v + dv).
+        # 5. Acceleration limits: v1 = min(max(target, v - dv), v + dv).
         v1, w1 = s3, s4
         np.subtract(self.v, self._dv, out=s0)
         np.maximum(s1, s0, out=v1)
@@ -442,7 +673,7 @@ class PioneerSim:
         np.add(self.omega, self._dw, out=s0)
         np.minimum(w1, s0, out=w1)
 
-        # 5. Multiplicative wheel-speed noise, expressed as increments so that zero noise
+        # 6. Multiplicative wheel-speed noise, expressed as increments so that zero noise
         #    leaves v1, w1 bit-identical.
         noise = self._noise
         self._rng.standard_normal(out=noise)
@@ -459,7 +690,7 @@ class PioneerSim:
         np.divide(s0, self._b, out=s0)
         np.add(w1, s0, out=w1)  # omega over this cycle
 
-        # 6. Exact arc integration: chord length v dt sin(h)/h along heading theta + h,
+        # 7. Exact arc integration: chord length v dt sin(h)/h along heading theta + h,
         #    h = omega dt / 2. The arithmetic mask z = (h == 0) makes sin(h)/h -> 1 without
         #    a division by zero (for any h != 0, sin(h)/h is accurate in floating point).
         h = s5
@@ -482,12 +713,14 @@ class PioneerSim:
         np.add(self.theta, nth, out=nth)
         wrap_angle(nth, s9)
 
-        # 7. State validity. x and y are finite iff the old pose and the new v, omega are
+        # 8. State validity. x and y are finite iff the old pose and the new v, omega are
         #    (a non-finite v or omega always reaches x and y: sin(h) != 0, cos(a) != 0 for
         #    finite non-zero doubles), and then the new theta is finite too.
         np.isfinite(nx, out=b1)
         np.isfinite(ny, out=b2)
         np.logical_and(b1, b2, out=b1)
+        if ball:
+            self._ball_step(nx, ny, nth, v1, kick, b1)  # clears b1 where the ball is not finite
         if not bool(b1.all()):
             np.logical_not(b1, out=b1)  # non-finite state
             np.logical_not(failed, out=b2)
@@ -495,7 +728,7 @@ class PioneerSim:
             self.failure[b2] = FAILURE_NONFINITE_STATE
             np.logical_or(failed, b1, out=failed)
 
-        # 8. Commit the lanes that are still alive.
+        # 9. Commit the lanes that are still alive.
         if not bool(failed.any()):
             np.copyto(self.x, nx)
             np.copyto(self.y, ny)
@@ -503,6 +736,12 @@ class PioneerSim:
             np.copyto(self.v, v1)
             np.copyto(self.omega, w1)
             np.add(self.t, self._dt, out=self.t)
+            if ball:
+                bs = self._bs
+                np.copyto(self.ball_x, bs[1])
+                np.copyto(self.ball_y, bs[2])
+                np.copyto(self.ball_vx, bs[3])
+                np.copyto(self.ball_vy, bs[4])
         else:
             np.logical_not(failed, out=ok)
             np.copyto(self.x, nx, where=ok)
@@ -511,6 +750,133 @@ class PioneerSim:
             np.copyto(self.v, v1, where=ok)
             np.copyto(self.omega, w1, where=ok)
             np.add(self.t, self._dt, out=self.t, where=ok)
+            if ball:
+                bs = self._bs
+                np.copyto(self.ball_x, bs[1], where=ok)
+                np.copyto(self.ball_y, bs[2], where=ok)
+                np.copyto(self.ball_vx, bs[3], where=ok)
+                np.copyto(self.ball_vy, bs[4], where=ok)
+
+    def _ball_step(
+        self,
+        rx: NDArray[np.float64],
+        ry: NDArray[np.float64],
+        rth: NDArray[np.float64],
+        rv: NDArray[np.float64],
+        kick: NDArray[np.float64],
+        finite: NDArray[np.bool_],
+    ) -> None:
+        # The ball's cycle (kick, rolling, walls, push) against the robot's new pose
+        # (rx, ry, rth) and speed rv, into the scratch bs[1:5] (x, y, vx, vy). Lanes whose
+        # new ball state is not finite are cleared in `finite`. Lengths are
+        # sqrt(x^2 + y^2), which is ten times cheaper than np.hypot; masked updates whose
+        # masks are usually empty are skipped by one test of the whole mask.
+        _, bx, by, vx, vy, ch, sh, dx, dy, d, t0, t1 = self._bs
+        m1, m2 = self._b2, self._ok  # free until the commit
+        np.cos(rth, out=ch)
+        np.sin(rth, out=sh)
+
+        # a. Kick: in front (the cosine of the bearing at least cos(kick_angle)), in reach.
+        np.subtract(self.ball_x, rx, out=dx)
+        np.subtract(self.ball_y, ry, out=dy)
+        _norm(dx, dy, d, t0)
+        np.multiply(dx, ch, out=t0)
+        np.multiply(dy, sh, out=t1)
+        np.add(t0, t1, out=t0)  # d . heading
+        np.multiply(d, self._cos_kick, out=t1)
+        np.greater_equal(t0, t1, out=m1)
+        np.less_equal(d, self._reach, out=m2)
+        np.logical_and(m1, m2, out=m1)
+        np.greater(kick, 0.0, out=m2)
+        np.logical_and(m1, m2, out=m1)
+        np.copyto(vx, self.ball_vx)
+        np.copyto(vy, self.ball_vy)
+        if bool(m1.any()):
+            # The ball's speed along the heading becomes at least the kick's: a kick held
+            # for several cycles is one kick.
+            np.minimum(kick, self._kmax, out=t0)  # kick speed
+            np.multiply(vx, ch, out=t1)
+            np.subtract(t0, t1, out=t0)
+            np.multiply(vy, sh, out=t1)
+            np.subtract(t0, t1, out=t0)  # kick - the ball's speed along the heading
+            np.greater(t0, 0.0, out=m2)
+            np.logical_and(m1, m2, out=m1)
+            np.multiply(t0, ch, out=t1)
+            np.add(vx, t1, out=vx, where=m1)
+            np.multiply(t0, sh, out=t1)
+            np.add(vy, t1, out=vy, where=m1)
+
+        # b. Rolling: uniform deceleration, exact distance, stopping within the cycle. The
+        #    distance min((s + s') / 2 dt, s^2 / (2 a)) is the first while the ball rolls
+        #    through the cycle (s > a dt) and the second when it stops within it.
+        _norm(vx, vy, d, t0)  # s
+        np.subtract(d, self._ad, out=t0)
+        np.maximum(t0, 0.0, out=t0)  # s'
+        np.add(d, t0, out=t1)
+        np.multiply(t1, self._half_dt, out=t1)  # (s + s') / 2 dt
+        if self._inv_2a > 0.0:
+            np.multiply(d, d, out=dx)
+            np.multiply(dx, self._inv_2a, out=dx)  # s^2 / (2 a)
+            np.minimum(t1, dx, out=t1)  # distance
+        np.maximum(d, _TINY, out=d)  # a resting ball: distance 0 / TINY = 0
+        np.divide(t1, d, out=t1)  # distance per unit speed
+        np.divide(t0, d, out=t0)  # s' / s
+        np.multiply(vx, t1, out=bx)
+        np.add(self.ball_x, bx, out=bx)
+        np.multiply(vy, t1, out=by)
+        np.add(self.ball_y, by, out=by)
+        np.multiply(vx, t0, out=vx)
+        np.multiply(vy, t0, out=vy)
+
+        # c. Walls: mirror at the upper, then the lower bound; the crossing velocity
+        #    component reversed and scaled; clipped into the bounds.
+        for pos, vel, (lo, hi) in ((bx, vx, self._walls[0]), (by, vy, self._walls[1])):
+            np.greater(pos, hi, out=m1)
+            np.less(pos, lo, out=m2)
+            if bool(m1.any()) or bool(m2.any()):
+                np.subtract(2.0 * hi, pos, out=pos, where=m1)
+                np.multiply(vel, self._rest, out=vel, where=m1)
+                np.less(pos, lo, out=m2)
+                np.subtract(2.0 * lo, pos, out=pos, where=m2)
+                np.multiply(vel, self._rest, out=vel, where=m2)
+                np.clip(pos, lo, hi, out=pos)
+
+        # d. Push: a ball overlapping the robot is moved out to touching distance; its
+        #    velocity along the line of centres is at least the robot's.
+        np.subtract(bx, rx, out=dx)
+        np.subtract(by, ry, out=dy)
+        _norm(dx, dy, d, t0)
+        np.less(d, self._touch, out=m1)
+        if bool(m1.any()):
+            np.equal(d, 0.0, out=m2)
+            np.maximum(d, _TINY, out=d)
+            np.divide(dx, d, out=t0)  # ux
+            np.divide(dy, d, out=t1)  # uy
+            if bool(m2.any()):  # coincident centres: out along the heading
+                np.copyto(t0, ch, where=m2)
+                np.copyto(t1, sh, where=m2)
+            np.multiply(t0, self._touch, out=d)
+            np.add(rx, d, out=bx, where=m1)
+            np.multiply(t1, self._touch, out=d)
+            np.add(ry, d, out=by, where=m1)
+            np.multiply(vx, t0, out=d)
+            np.multiply(vy, t1, out=dx)
+            np.add(d, dx, out=d)  # the ball's component along u
+            np.multiply(ch, t0, out=dx)
+            np.multiply(sh, t1, out=dy)
+            np.add(dx, dy, out=dx)
+            np.multiply(dx, rv, out=dx)  # the robot's component along u
+            np.subtract(dx, d, out=dx)
+            np.greater(dx, 0.0, out=m2)
+            np.logical_and(m1, m2, out=m2)
+            np.multiply(dx, t0, out=dy)
+            np.add(vx, dy, out=vx, where=m2)
+            np.multiply(dx, t1, out=dy)
+            np.add(vy, dy, out=vy, where=m2)
+
+        for arr in (bx, by, vx, vy):
+            np.isfinite(arr, out=m1)
+            np.logical_and(finite, m1, out=finite)
 
     # -- perception -------------------------------------------------------------------
 
@@ -535,7 +901,56 @@ class PioneerSim:
         noise[3] += self.v
         noise[4] += self.omega
         wrap_angle(noise[2])
-        return Percept(noise[0], noise[1], noise[2], noise[3], noise[4])
+        if self._ball is None:
+            return Percept(noise[0], noise[1], noise[2], noise[3], noise[4])
+        ball = self._rng.standard_normal((4, self._n))  # (4, n): ball x, y, vx, vy
+        ball *= float(self._ball.perception_noise)
+        ball[0] += self.ball_x
+        ball[1] += self.ball_y
+        ball[2] += self.ball_vx
+        ball[3] += self.ball_vy
+        dist, bearing = self._locate(noise[0], noise[1], noise[2], ball[0], ball[1])
+        return Percept(
+            noise[0], noise[1], noise[2], noise[3], noise[4], ball[0], ball[1], ball[2], ball[3],
+            dist, bearing,
+        )  # fmt: skip
+
+    @staticmethod
+    def _locate(
+        x: NDArray[np.float64],
+        y: NDArray[np.float64],
+        theta: NDArray[np.float64],
+        bx: NDArray[np.float64],
+        by: NDArray[np.float64],
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        # Distance and bearing (relative to theta, wrapped) of (bx, by) from (x, y).
+        dx = bx - x
+        dy = by - y
+        dist: NDArray[np.float64] = np.sqrt(dx * dx + dy * dy)
+        bearing: NDArray[np.float64] = np.arctan2(dy, dx)
+        bearing -= theta
+        wrap_angle(bearing)
+        return dist, bearing
+
+    def truth(self) -> Percept:
+        """The true state of every lane as a :class:`Percept` (fresh copies; draws nothing)."""
+        x, y, theta = self.x.copy(), self.y.copy(), self.theta.copy()
+        if self._ball is None:
+            return Percept(x, y, theta, self.v.copy(), self.omega.copy())
+        dist, bearing = self._locate(x, y, theta, self.ball_x, self.ball_y)
+        return Percept(
+            x,
+            y,
+            theta,
+            self.v.copy(),
+            self.omega.copy(),
+            self.ball_x.copy(),
+            self.ball_y.copy(),
+            self.ball_vx.copy(),
+            self.ball_vy.copy(),
+            dist,
+            bearing,
+        )
 
     def outside_field(self) -> NDArray[np.bool_]:
         """Lanes whose true position lies outside the field rectangle, shape ``(n,)``."""

@@ -11,7 +11,6 @@ from __future__ import annotations
 import contextlib
 import hashlib
 import math
-import re
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -19,10 +18,12 @@ from typing import Any
 import pint
 from pydantic import BaseModel, ValidationError
 
+from rpllearn import catalog
 from rpllearn.diagnostics import Diagnostic, SourcePos
 from rpllearn.errors import SpecError
 from rpllearn.spec import models as m
-from rpllearn.spec.check_task import ROBOT_FIELDS, check_control_task
+from rpllearn.spec.check_log import check_log_distribution
+from rpllearn.spec.check_task import BALL_FIELDS, ROBOT_FIELDS, check_control_task
 from rpllearn.spec.context import CheckContext, article, did_you_mean
 from rpllearn.spec.expr import names_used
 from rpllearn.spec.loader import RawDocument, discover, display_path, load_files
@@ -41,29 +42,6 @@ LEARNING_SYSTEMS = ("torch", "SNNS")
 ACTIVATIONS = ("logistic", "tanh", "relu")
 LEARNING_FUNCTIONS = ("rprop", "adam", "sgd")
 
-# meaning -> dim -> expected dimension; `None` is the entry when no dim is given.
-MEANINGS: dict[str, dict[str | None, str]] = {
-    "position": {None: "length", "x": "length", "y": "length", "z": "length"},
-    "distance": {None: "length"},
-    "orientation": {None: "angle", "yaw": "angle", "pitch": "angle", "roll": "angle"},
-    "angle": {None: "angle"},
-    "velocity": {
-        None: "length/time",
-        "translational": "length/time",
-        "x": "length/time",
-        "y": "length/time",
-        "rotational": "angle/time",
-    },
-    "acceleration": {
-        None: "length/time**2",
-        "translational": "length/time**2",
-        "rotational": "angle/time**2",
-    },
-    "command": {"translational": "length/time", "rotational": "angle/time"},
-    "time": {None: "time"},
-    "duration": {None: "time"},
-}
-_MEANING_RE = re.compile(r"^\s*([a-z_]+)\s*\(\s*([A-Za-z_][A-Za-z0-9_]*)\s*\)\s*$")
 _IDENT_PATTERN = r"^[A-Za-z][A-Za-z0-9_]*$"
 #: Above this many values a distribution is a typo (a step far too small), not a plan.
 MAX_VALUES = 10_000_000
@@ -94,6 +72,10 @@ def load_project(paths: Sequence[Path]) -> SpecProject:
         diags.extend(_Checker(project).run())
     if diags:
         raise SpecError(sorted(diags, key=Diagnostic.sort_key))
+    if project.log_files:  # the logs distributions are taken from are part of the specs
+        for name, data in project.log_files:
+            digest.update(name.encode() + b"\0" + data)
+        project.sha256 = digest.hexdigest()
     return project
 
 
@@ -334,30 +316,67 @@ class _Checker(CheckContext):
     def check_meaning(
         self, doc: Checked[Any], path: PathT, var: m.StateVariable, unit: pint.Unit
     ) -> None:
-        match = _MEANING_RE.match(var.meaning)
-        quantity = match.group(1) if match else var.meaning
-        table = MEANINGS.get(quantity)
-        if match is None or table is None:
-            hint = did_you_mean(quantity, MEANINGS)
+        """The meaning must be one the simulator provides (rpllearn.catalog), in its units."""
+        parts = catalog.parse_meaning(var.meaning)
+        kinds = list(dict.fromkeys(q.quantity for q in catalog.QUANTITIES))
+        if parts is None or parts[0] not in kinds:
+            quantity = parts[0] if parts else var.meaning
+            alias = catalog.MEANING_HINTS.get(quantity)
+            hint = f"; did you mean '{alias}'?" if alias else did_you_mean(quantity, kinds)
             self.err(
                 doc,
                 "E030",
-                f"unknown physical meaning '{var.meaning}'{hint}; write quantity(entity) with "
-                f"one of: {', '.join(MEANINGS)}",
+                f"unknown physical meaning '{var.meaning}'; write quantity(entity) with one "
+                f"of: {', '.join(kinds)}{hint}",
                 (*path, "meaning"),
                 length=len(var.meaning),
             )
             return
-        if var.dim not in table:
-            dims = ", ".join(str(k) for k in table if k is not None) or "none"
+        quantity, entity = parts
+        if entity not in catalog.ENTITIES:
+            hint = did_you_mean(entity, catalog.ENTITIES)
             self.err(
                 doc,
                 "E030",
-                f"'{quantity}' has no dim '{var.dim}' (dims: {dims})",
+                f"the simulator knows no entity '{entity}'{hint} (entities: "
+                f"{', '.join(catalog.ENTITIES)})",
+                (*path, "meaning"),
+                length=len(var.meaning),
+            )
+            return
+        q = catalog.role_of(quantity, entity, var.dim)
+        if q is None:
+            same = [c.meaning for c in catalog.QUANTITIES if c.entity == entity]
+            dim = f" with dim '{var.dim}'" if var.dim else " without a dim"
+            self.err(
+                doc,
+                "E030",
+                f"the simulator provides no {quantity}({entity}){dim}; of the {entity} it "
+                f"provides: {'; '.join(same)}",
                 (*path, "dim" if var.dim is not None else "meaning"),
             )
             return
-        expected = table[var.dim]
+        world = self.p.one(m.World)
+        if q.entity == "ball" and (world is None or world.model.ball is None):
+            where = f"World '{world.name}'" if world else "the default World"
+            self.err(
+                doc,
+                "E030",
+                f"'{var.name}' is a quantity of the ball, but {where} has no ball: declare one "
+                "under 'ball:'",
+                (*path, "meaning"),
+                length=len(var.meaning),
+            )
+        expected = q.dimension
+        robot = self.p.one(m.Robot)
+        mode_field = catalog.COMMAND_MODES.get(q.role)
+        accelerating = (
+            mode_field is not None
+            and robot is not None
+            and getattr(robot.model, mode_field) == "acceleration"
+        )
+        if accelerating and q.accel_dimension:
+            expected = q.accel_dimension
         if dimension_name(unit) != expected:
             dim = f" ({var.dim})" if var.dim else ""
             self.err(
@@ -366,6 +385,29 @@ class _Checker(CheckContext):
                 f"unit '{var.unit}' is {article(dimension_name(unit))}, but "
                 f"{article(quantity)}{dim} is {article(expected)}",
                 (*path, "unit"),
+            )
+        if q.command and var.observable and not var.controllable:
+            self.err(
+                doc,
+                "E033",
+                f"'{var.name}' is a command ({q.meaning}): declare it controllable",
+                (*path, "name"),
+            )
+        if not q.command and var.controllable:
+            self.err(
+                doc,
+                "E033",
+                f"'{var.name}' ({q.meaning}) is perceived, not commanded: it cannot be "
+                "controllable",
+                (*path, "name"),
+            )
+        first = self.roles.setdefault(q.role, var.name)
+        if first != var.name:
+            self.err(
+                doc,
+                "E020",
+                f"'{var.name}' denotes {q.meaning} like '{first}': one state variable a quantity",
+                (*path, "meaning"),
             )
 
     def check_features(self, doc: Checked[m.FeatureLanguage]) -> None:
@@ -384,7 +426,7 @@ class _Checker(CheckContext):
             unit = self.unit(doc, feat.unit, (*path, "unit"))
             if unit is None:
                 continue
-            got = self.expression(doc, (*path, "expr"), feat.expr, env)
+            got = self.expression(doc, (*path, "expr"), feat.expr, env, final=True)
             if got is not None and not self._fits(got, unit):
                 self.err(
                     doc,
@@ -425,6 +467,9 @@ class _Checker(CheckContext):
         if params_doc is None:
             return
         params = params_doc.model.parameters
+        if doc.model.from_log is not None:
+            check_log_distribution(self, doc, params)
+            return
         counts: dict[str, int] = {}
         for name, values in doc.model.values.items():
             path: PathT = ("values", name)
@@ -614,9 +659,8 @@ class _Checker(CheckContext):
                     seen.add(el)
             if ab.reflect is not None and lang is not None:
                 env = {**self.base_env(), **features}
-                self.expression(
-                    doc, (*path, "reflect", "when"), ab.reflect.when, env, condition=True
-                )
+                rpath: PathT = (*path, "reflect", "when")
+                self.expression(doc, rpath, ab.reflect.when, env, condition=True, final=True)
                 for j, el in enumerate(ab.reflect.negate):
                     if el not in members and lang is not None:
                         self.err(
@@ -735,6 +779,10 @@ class _Checker(CheckContext):
                 unknown_code="E042",
                 unknown_msg=plan_msg,
             )
+        if node.until is not None:
+            # over the state as perceived, the parameters and the time since the lane started
+            self.expression(doc, (*path, "until"), node.until, {**self.base_env(), **punits},
+                            condition=True)  # fmt: skip
 
     def check_learning_element(self, doc: Checked[m.LearningElement]) -> None:
         le = doc.model
@@ -911,6 +959,14 @@ class _Checker(CheckContext):
             lo, hi = lo_hi
             if lo is not None and hi is not None and not lo.si < hi.si:
                 self.err(doc, "E056", f"{fieldname} is empty or inverted", (fieldname,))
+        ball = doc.model.ball
+        for fieldname, dim in BALL_FIELDS.items() if ball is not None else ():
+            path: PathT = ("ball", fieldname)
+            q = self.quantity(doc, getattr(ball, fieldname), path, dim)
+            if q is not None and not q.value > 0 and fieldname != "perception_noise":
+                self.err(doc, "E045", f"the ball's {fieldname} must be positive", path)
+            elif q is not None and q.value < 0:
+                self.err(doc, "E045", f"the ball's {fieldname} must not be negative", path)
 
 
 def _walk(node: m.PlanNode) -> Iterable[m.PlanNode]:

@@ -27,7 +27,7 @@ from rpllearn.spec.project import Checked, PathT
 from rpllearn.spec.sampling import Draw, DrawError, DrawKind, Target, draw_tasks
 from rpllearn.spec.units import ureg
 
-__all__ = ["ROBOT_FIELDS", "check_control_task", "robot_si", "variable_role"]
+__all__ = ["BALL_FIELDS", "ROBOT_FIELDS", "check_control_task", "robot_si", "variable_role"]
 
 #: The quantities of a `Robot` document with their dimensions.
 ROBOT_FIELDS: dict[str, str] = {
@@ -41,6 +41,16 @@ ROBOT_FIELDS: dict[str, str] = {
     "perception_noise_theta": "angle",
     "perception_noise_v": "length/time",
     "perception_noise_omega": "angle/time",
+    "robot_radius": "length",
+    "kick_reach": "length",
+    "kick_angle": "angle",
+    "max_kick_speed": "length/time",
+}
+#: The quantities of a `World`'s ball with their dimensions.
+BALL_FIELDS: dict[str, str] = {
+    "radius": "length",
+    "rolling_friction": "length/time**2",
+    "perception_noise": "length",
 }
 _SECOND = ureg.parse_units("s")
 _DIMENSIONLESS = ureg.parse_units("dimensionless")
@@ -521,8 +531,10 @@ class _EvaluationChecker:
         *,
         unit: pint.Unit | None = None,
         condition: bool = False,
+        final: bool = False,
     ) -> pint.Unit | None:
-        """An expression that reads the names in `bare` and `initial(x)` of `initial` only.
+        """An expression that reads the names in `bare` and `initial(x)` of `initial` only
+        (and `final(x)` of a state variable where `final`).
 
         Returns its unit (dimensionless for a condition) or None after an error.
         """
@@ -559,7 +571,9 @@ class _EvaluationChecker:
                 return None
         full = {**ctx.units, **env, "t": _SECOND, "t_start": _SECOND}
         before = len(ctx.diags)
-        got = ctx.expression(self.doc, path, source, full, condition=condition, unit=unit)
+        got = ctx.expression(
+            self.doc, path, source, full, condition=condition, unit=unit, final=final
+        )
         if len(ctx.diags) > before:
             return None
         return got if got is not None else _DIMENSIONLESS
@@ -586,10 +600,19 @@ class _EvaluationChecker:
             unit = ctx.unit(self.doc, metric.unit, (*mpath, "unit"))
             if unit is None:
                 continue
-            self.scoped((*mpath, "expr"), metric.expr, final, set(final), every, unit=unit)
+            # over the final state: x and final(x) are the same
+            self.scoped(
+                (*mpath, "expr"), metric.expr, final, set(final), every, unit=unit, final=True
+            )
             if metric.on_failure is not None:
                 self.scoped(
-                    (*mpath, "on_failure"), metric.on_failure, final, set(final), every, unit=unit
+                    (*mpath, "on_failure"),
+                    metric.on_failure,
+                    final,
+                    set(final),
+                    every,
+                    unit=unit,
+                    final=True,
                 )
             if metric.lower_bound is not None:
                 self.scoped(

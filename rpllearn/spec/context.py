@@ -19,7 +19,7 @@ from pydantic import BaseModel
 from rpllearn.diagnostics import Diagnostic
 from rpllearn.errors import ExprError
 from rpllearn.spec import models as m
-from rpllearn.spec.expr import Name, check_expr, parse_expr
+from rpllearn.spec.expr import Name, check_expr, name_uses, parse_expr
 from rpllearn.spec.project import Checked, PathT, Quantity, SpecProject, parse_quantity
 from rpllearn.spec.units import dimension_name, format_unit, is_compatible, parse_unit, ureg
 
@@ -64,6 +64,7 @@ class CheckContext:
         self.units: dict[str, pint.Unit] = {}  # state variable -> unit
         self.state: dict[str, m.StateVariable] = {}
         self.features: dict[str, dict[str, pint.Unit]] = {}  # language -> feature -> unit
+        self.roles: dict[str, str] = {}  # simulated quantity -> the state variable denoting it
 
     def err(self, doc: Checked[Any], code: str, msg: str, path: PathT, **kw: Any) -> None:
         self.diags.append(doc.raw.diag(code, msg, path, **kw))
@@ -139,13 +140,34 @@ class CheckContext:
         allowed: Iterable[str] | None = None,
         unknown_code: str = "E107",
         unknown_msg: str = "'{name}' is not available here",
+        final: bool = False,
     ) -> pint.Unit | None:
         """Parse and dimension-check one expression; record it for the compiler.
 
         With `allowed`, names outside it are `unknown_code` errors, `unknown_msg` saying why.
+        `final(x)` is allowed only with `final` (where the episode's end is known), and
+        only of a state variable.
         """
         try:
             expr = parse_expr(source)
+            for node, around in name_uses(expr):
+                if around != "final":
+                    continue
+                if not final:
+                    raise ExprError(
+                        "E112",
+                        "final() is the value at the end of an episode: known in features, "
+                        "reflections and metrics, not here",
+                        max(0, node.offset - len("final(")),
+                        node.length + len("final()"),
+                    )
+                if node.id not in self.state:
+                    raise ExprError(
+                        "E107",
+                        f"final() reads a state variable; '{node.id}' is none",
+                        node.offset,
+                        node.length,
+                    )
             if allowed is not None:
                 allowed = set(allowed)
                 for node in name_nodes(expr):

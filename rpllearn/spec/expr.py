@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import ast
 import bisect
+import dataclasses
 import difflib
 import keyword
 import math
@@ -62,6 +63,7 @@ from rpllearn.spec.units import (
 )
 
 __all__ = [
+    "EPISODE_FUNCTIONS",
     "FUNCTIONS",
     "MAX_DEPTH",
     "MAX_EXPONENT",
@@ -84,7 +86,9 @@ __all__ = [
     "check_quantity",
     "emit_numpy",
     "evaluate",
+    "final_names_used",
     "initial_names_used",
+    "name_uses",
     "names_used",
     "parse_expr",
 ]
@@ -215,9 +219,11 @@ class FunctionDef:
     signature: str
     doc: str
     unit_rule: _UnitRule
-    # Both None only for initial(), which the emitter and interpreter handle themselves.
+    # Both None only for initial() and final(), which the emitter and interpreter handle.
     emit: Callable[[Sequence[str]], str] | None
     apply: Callable[[Sequence[_Array]], _Array] | None
+    units: str = ""  # the unit rule in words, for the docs
+    example: str = ""  # an expression that uses it (checked by the tests)
 
 
 def _as_unit(value: object) -> pint.Unit:
@@ -363,6 +369,10 @@ def _wrap(a: _Array) -> _Array:
     return out
 
 
+#: Functions whose argument is a name read at another moment of the episode.
+EPISODE_FUNCTIONS: Final = frozenset({"initial", "final"})
+
+
 def _emit_wrap(arg: str) -> str:
     """Numpy source wrapping ``arg`` into [-pi, pi): ``a - 2 pi floor((a + pi) / 2 pi)``.
 
@@ -445,8 +455,7 @@ def _unary(func: Callable[[_Array], _Array]) -> Callable[[Sequence[_Array]], _Ar
     return lambda args: func(args[0])
 
 
-#: The functions an expression may call, by name.
-FUNCTIONS: Final[Mapping[str, FunctionDef]] = MappingProxyType(
+_TABLE: Final[dict[str, FunctionDef]] = (
     dict(
         [
             _fn("abs", (1, 1), "abs(x)", "absolute value", _rule_same,
@@ -495,8 +504,50 @@ FUNCTIONS: Final[Mapping[str, FunctionDef]] = MappingProxyType(
                 _rule_travel_time, _emit_travel_time, _travel_time),
             _fn("initial", (1, 1), "initial(name)",
                 "the value of a name at the start of the episode", _rule_same, None, None),
+            _fn("final", (1, 1), "final(name)",
+                "the value of a name at the end of the episode (in features, reflections and"
+                " metrics)", _rule_same, None, None),
         ]
     )
+)  # fmt: skip
+
+# For the docs (`rpllearn docs` writes docs/expressions.md from them): how each function
+# treats units, and an example.
+_UNITS_AND_EXAMPLES: Final[Mapping[str, tuple[str, str]]] = {
+    "abs": ("the unit of x", "abs(y) > 4 m"),
+    "sqrt": ("the square root of the unit of x", "sqrt(x**2 + y**2)"),
+    "hypot": ("compatible units; the unit of a", "hypot(x - initial(x), y - initial(y))"),
+    "atan2": ("compatible units; an angle", "atan2(y - initial(y), x - initial(x))"),
+    "sin": ("an angle or a plain number; a plain number", "sin(theta)"),
+    "cos": ("an angle or a plain number; a plain number", "cos(theta) * v_trans"),
+    "tan": ("an angle or a plain number; a plain number", "tan(10 deg)"),
+    "asin": ("a plain number; an angle", "asin(0.5)"),
+    "acos": ("a plain number; an angle", "acos(0.5)"),
+    "atan": ("a plain number; an angle", "atan(y / x)"),
+    "exp": ("a plain number; a plain number", "exp(-t / 1 s)"),
+    "log": ("a plain number; a plain number", "log(v_trans / 1 m/s)"),
+    "min": ("compatible units; the unit of the first", "min(v_trans, 0.5 m/s)"),
+    "max": ("compatible units; the unit of the first", "max(abs(x), abs(y))"),
+    "clip": ("compatible units; the unit of x", "clip(c_trans, -0.5 m/s, 0.5 m/s)"),
+    "sign": ("any unit; a plain number", "sign(v_rot) * 1 rad/s"),
+    "angle_diff": ("angles (plain numbers are radians); an angle",
+                   "abs(angle_diff(theta, initial(theta))) < 2 deg"),
+    "wrap_angle": ("an angle; an angle", "wrap_angle(theta + 180 deg)"),
+    "min_travel_time": (
+        "X, X/time, X/time, X/time**2 for any X; a time",
+        "min_travel_time(hypot(x - initial(x), y - initial(y)), 0 m/s, 1.2 m/s, 1.5 m/s**2)",
+    ),
+    "initial": ("the unit of the name", "x - initial(x)"),
+    "final": ("the unit of the name", "final(x) - initial(x)"),
+}  # fmt: skip
+
+#: The functions an expression may call, by name.
+FUNCTIONS: Final[Mapping[str, FunctionDef]] = MappingProxyType(
+    {
+        name: dataclasses.replace(f, units=_UNITS_AND_EXAMPLES[name][0],
+                                  example=_UNITS_AND_EXAMPLES[name][1])
+        for name, f in _TABLE.items()
+    }
 )  # fmt: skip
 
 
@@ -838,9 +889,9 @@ class _Converter:
             if isinstance(arg, ast.Starred):
                 raise self.fail("E104", "starred arguments are not allowed", arg)
         _check_arity(fdef, self.span(node), [self.span(a) for a in node.args])
-        if name == "initial" and not isinstance(node.args[0], ast.Name):
+        if name in EPISODE_FUNCTIONS and not isinstance(node.args[0], ast.Name):
             raise self.fail(
-                "E104", "the argument of initial() must be a name, e.g. initial(x)", node.args[0]
+                "E104", f"the argument of {name}() must be a name, e.g. {name}(x)", node.args[0]
             )
         args = tuple(self.convert(a) for a in node.args)
         return Call(name, args, **self.loc(node))
@@ -1071,10 +1122,10 @@ class _Checker:
         if fdef is None:
             raise ExprError("E105", f"unknown function '{expr.func}'", expr.offset, expr.length)
         _check_arity(fdef, (expr.offset, expr.length), [(a.offset, a.length) for a in expr.args])
-        if expr.func == "initial" and not isinstance(expr.args[0], Name):
+        if expr.func in EPISODE_FUNCTIONS and not isinstance(expr.args[0], Name):
             arg = expr.args[0]
             raise ExprError(
-                "E104", "the argument of initial() must be a name", arg.offset, arg.length
+                "E104", f"the argument of {expr.func}() must be a name", arg.offset, arg.length
             )
         units = [self.quantity(a, expr) for a in expr.args]
         return fdef.unit_rule(expr, units)
@@ -1140,23 +1191,37 @@ def _children(expr: Expr) -> tuple[Expr, ...]:
     raise TypeError(f"not an expression node: {type(expr).__name__}")
 
 
-def _walk(expr: Expr, inside_initial: bool = False) -> Iterator[tuple[Name, bool]]:
+def _walk(expr: Expr, around: str | None = None) -> Iterator[tuple[Name, str | None]]:
+    """Every name with the episode function (initial, final) it is read through, if any."""
     if isinstance(expr, Name):
-        yield expr, inside_initial
+        yield expr, around
         return
-    inner = inside_initial or (isinstance(expr, Call) and expr.func == "initial")
+    if around is None and isinstance(expr, Call) and expr.func in EPISODE_FUNCTIONS:
+        around = expr.func
     for child in _children(expr):
-        yield from _walk(child, inner)
+        yield from _walk(child, around)
+
+
+def name_uses(expr: Expr) -> Iterator[tuple[Name, str | None]]:
+    """Every name node of ``expr`` in source order, with ``"initial"`` or ``"final"`` when it
+    is read through that function (else None)."""
+    return _walk(expr)
 
 
 def names_used(expr: Expr) -> tuple[str, ...]:
-    """Names read by ``expr`` in first-use order, not counting those inside ``initial()``."""
-    return tuple(dict.fromkeys(n.id for n, initial in _walk(expr) if not initial))
+    """Names read by ``expr`` in first-use order, not counting those inside ``initial()`` or
+    ``final()``."""
+    return tuple(dict.fromkeys(n.id for n, around in _walk(expr) if around is None))
 
 
 def initial_names_used(expr: Expr) -> tuple[str, ...]:
     """Names whose episode-start value ``expr`` reads through ``initial(name)``."""
-    return tuple(dict.fromkeys(n.id for n, initial in _walk(expr) if initial))
+    return tuple(dict.fromkeys(n.id for n, around in _walk(expr) if around == "initial"))
+
+
+def final_names_used(expr: Expr) -> tuple[str, ...]:
+    """Names whose episode-end value ``expr`` reads through ``final(name)``."""
+    return tuple(dict.fromkeys(n.id for n, around in _walk(expr) if around == "final"))
 
 
 def _si_value(num: Num) -> float:
@@ -1223,9 +1288,9 @@ class _Emitter:
         if isinstance(expr, Not):
             return f"np.logical_not({self.emit(expr.operand)})"
         if isinstance(expr, Call):
-            if expr.func == "initial":
+            if expr.func in EPISODE_FUNCTIONS:
                 arg = expr.args[0]
-                key = f"initial({arg.id})" if isinstance(arg, Name) else ""
+                key = f"{expr.func}({arg.id})" if isinstance(arg, Name) else ""
                 return self.target(key, expr)
             fdef = FUNCTIONS[expr.func]
             if fdef.emit is None:  # pragma: no cover - only initial() has no lowering
@@ -1250,6 +1315,7 @@ def evaluate(
     expr: Expr,
     values: Mapping[str, _Array | float],
     initial: Mapping[str, _Array | float] | None = None,
+    final: Mapping[str, _Array | float] | None = None,
 ) -> _Array:
     """Interpret ``expr`` over SI values (a reference for :func:`emit_numpy`, used in tests).
 
@@ -1258,15 +1324,19 @@ def evaluate(
     inputs). Floating-point warnings are suppressed: the result holds nan or inf instead.
     """
     with np.errstate(all="ignore"):
-        return _Interpreter(values, initial or {}).run(expr)
+        return _Interpreter(values, initial or {}, final or {}).run(expr)
 
 
 class _Interpreter:
     def __init__(
-        self, values: Mapping[str, _Array | float], initial: Mapping[str, _Array | float]
+        self,
+        values: Mapping[str, _Array | float],
+        initial: Mapping[str, _Array | float],
+        final: Mapping[str, _Array | float],
     ) -> None:
         self.values = values
         self.initial = initial
+        self.final = final
 
     def lookup(self, table: Mapping[str, _Array | float], key: str, node: _Node) -> _Array:
         if key not in table:
@@ -1298,10 +1368,11 @@ class _Interpreter:
         if isinstance(expr, Not):
             return np.logical_not(self.run(expr.operand))
         if isinstance(expr, Call):
-            if expr.func == "initial":
+            if expr.func in EPISODE_FUNCTIONS:
                 arg = expr.args[0]
                 name = arg.id if isinstance(arg, Name) else ""
-                return self.lookup(self.initial, name, expr)
+                table = self.initial if expr.func == "initial" else self.final
+                return self.lookup(table, name, expr)
             apply = FUNCTIONS[expr.func].apply
             if apply is None:  # pragma: no cover - only initial() has no interpreter
                 raise TypeError(f"no interpreter for {expr.func}()")

@@ -17,8 +17,10 @@ from rpllearn import catalog
 __all__ = [
     "DOCUMENT_KINDS",
     "Abstraction",
+    "Ball",
     "Choice",
     "CollectMethod",
+    "CommandMode",
     "CompositeVariable",
     "ControlTask",
     "DetectMethod",
@@ -32,6 +34,7 @@ __all__ = [
     "Failure",
     "Feature",
     "FeatureLanguage",
+    "FromLog",
     "GoToStep",
     "GoalVariable",
     "LearningElement",
@@ -190,16 +193,29 @@ class GoToStep(_Model):
 
 
 class PlanNode(_Model):
-    """A node of a collect plan: exactly one of seq, go_to, drive, wait."""
+    """A node of a collect plan: exactly one of seq, go_to, drive, wait; or `until` alone.
+
+    `until` ends a `drive` (its commands hold until the condition holds) or a `wait` (it ends
+    at the condition or the duration, whichever comes first); alone, it waits for it.
+    """
 
     seq: list[PlanNode] | None = None
     go_to: GoToStep | None = None
     drive: dict[Ident, Expr] | None = None
     wait: Expr | None = None
+    until: Expr | None = Field(
+        None, description="a condition over the state, the parameters and t that ends the step"
+    )
 
     @model_validator(mode="after")
     def _one_step(self) -> PlanNode:
+        if self.until is not None and self.seq is None and self.go_to is None:
+            if self.drive is not None and self.wait is not None:
+                raise ValueError("give 'drive' or 'wait' with 'until', not both")
+            return self
         _exactly_one(self, ("seq", "go_to", "drive", "wait"))
+        if self.until is not None:
+            raise ValueError("'until' ends a 'drive' or a 'wait' (or waits alone)")
         return self
 
 
@@ -277,15 +293,39 @@ class ValueSpec(_Model):
         return self
 
 
+class FromLog(_Model):
+    """Parameterizations taken from a recorded stream: one per logged episode."""
+
+    file: str = Field(
+        min_length=1,
+        description="a log (JSON Lines, or the paper's format), relative to this spec file",
+    )
+    values: dict[Ident, Expr] = Field(
+        min_length=1,
+        description="parameter -> expression over initial(x) and final(x) of the logged "
+        "variables, e.g. x_s: initial(x)",
+    )
+
+
 class Distribution(_Model):
-    """`declare distribution ... of type ...`: cross product, with joint groups zipped."""
+    """`declare distribution ... of type ...`: cross product, with joint groups zipped; or
+    the parameterizations of logged episodes (`from_log`)."""
 
     kind: Literal["Distribution"]
     name: Ident
     description: str | None = None
     of: Ident
-    values: dict[Ident, ValueSpec] = Field(min_length=1)
+    values: dict[Ident, ValueSpec] = {}
     joint: list[list[Ident]] = []
+    from_log: FromLog | None = None
+
+    @model_validator(mode="after")
+    def _values_or_log(self) -> Distribution:
+        if bool(self.values) == (self.from_log is not None):
+            raise ValueError("give 'values' or 'from_log', one of them")
+        if self.from_log is not None and self.joint:
+            raise ValueError("the values of a log's episodes vary together: no 'joint' with it")
+        return self
 
 
 # --- control tasks, learning elements and problems (3.3) -------------------------------
@@ -512,6 +552,9 @@ class LearningProblem(_Model):
 # --- simulator -------------------------------------------------------------------------
 
 
+CommandMode = Literal["velocity", "acceleration"]
+
+
 class Robot(_Model):
     """Simulator parameters of a differential-drive robot (Pioneer I defaults)."""
 
@@ -529,16 +572,46 @@ class Robot(_Model):
     perception_noise_theta: QuantityText = "0.1 deg"
     perception_noise_v: QuantityText = "0.005 m/s"
     perception_noise_omega: QuantityText = "0.3 deg/s"
+    trans_command: CommandMode = Field(
+        "velocity",
+        description="the translational command is a velocity set-point (under the acceleration "
+        "limit) or an acceleration",
+    )
+    rot_command: CommandMode = Field(
+        "velocity", description="the rotational command: a velocity set-point or an acceleration"
+    )
+    robot_radius: QuantityText = Field("0.25 m", description="the robot's extent, for the ball")
+    kick_reach: QuantityText = Field(
+        "0.12 m", description="a kick reaches a ball this far in front of the robot's edge"
+    )
+    kick_angle: QuantityText = Field(
+        "30 deg", description="a kick reaches a ball within this bearing from the heading"
+    )
+    max_kick_speed: QuantityText = Field("3 m/s", description="the fastest kick")
+
+
+class Ball(_Model):
+    """The ball on the field: it rolls with friction, bounces off the field's edges, is
+    pushed by the robot and kicked."""
+
+    radius: QuantityText = "0.11 m"
+    rolling_friction: QuantityText = Field("0.4 m/s**2", description="its deceleration")
+    wall_restitution: float = Field(0.5, ge=0, le=1)
+    perception_noise: QuantityText = Field(
+        "0.02 m",
+        description="standard deviation of its perceived position (and of its velocity, in m/s)",
+    )
 
 
 class World(_Model):
-    """The field the robots drive on."""
+    """The field the robots drive on, and the ball on it (if any)."""
 
     kind: Literal["World"]
     name: Ident
     description: str | None = None
     x_range: tuple[QuantityText, QuantityText] = ("-6 m", "6 m")
     y_range: tuple[QuantityText, QuantityText] = ("-4 m", "4 m")
+    ball: Ball | None = None
 
 
 Document = (

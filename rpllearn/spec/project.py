@@ -76,6 +76,9 @@ class SpecProject:
     sha256: str
     documents: list[Checked[Any]]
     exprs: dict[tuple[str, PathT], Expr] = field(default_factory=dict)
+    # distributions from logs: distribution -> parameter -> values (declared units)
+    log_values: dict[str, dict[str, tuple[float, ...]]] = field(default_factory=dict)
+    log_files: list[tuple[str, bytes]] = field(default_factory=list)  # read while checking
 
     def of_kind(self, model: type[T]) -> dict[str, Checked[T]]:
         """The documents of one kind by name, in spec order."""

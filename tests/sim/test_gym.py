@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import warnings
 
@@ -12,7 +13,7 @@ from gymnasium.utils.env_checker import check_env
 from gymnasium.vector import AutoresetMode
 
 from rpllearn.errors import SimError
-from rpllearn.sim import PioneerParams
+from rpllearn.sim import BallParams, PioneerParams
 from rpllearn.sim.gym import PioneerEnv, PioneerVectorEnv
 
 
@@ -149,4 +150,101 @@ def test_sync_vector_env_over_pioneer_env() -> None:
     assert obs.shape == (3, 5)
     obs, *_ = envs.step(np.zeros((3, 2)))
     assert obs in envs.observation_space
+    envs.close()
+
+
+BALL_PARAMS = PioneerParams(ball=BallParams())
+
+
+@pytest.mark.parametrize("goal", [None, (1.0, 1.0)])
+@pytest.mark.parametrize(
+    "params",
+    [
+        BALL_PARAMS,
+        dataclasses.replace(BALL_PARAMS, trans_command="acceleration", rot_command="acceleration"),
+    ],
+)
+def test_check_env_passes_with_a_ball(
+    params: PioneerParams, goal: tuple[float, float] | None
+) -> None:
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message=".*symmetric and normalized.*")
+        check_env(PioneerEnv(params, goal=goal))
+
+
+def test_spaces_with_a_ball_add_ball_observations_and_the_kick() -> None:
+    env = PioneerEnv(BALL_PARAMS)
+    obs_box, act_box = env.observation_space, env.action_space
+    assert isinstance(obs_box, gymnasium.spaces.Box) and isinstance(act_box, gymnasium.spaces.Box)
+    assert obs_box.shape == (9,) and act_box.shape == (3,)
+    assert act_box.low[2] == 0.0 and act_box.high[2] == 3.0  # kick in [0, max_kick_speed]
+    assert act_box.high[:2].tolist() == PioneerEnv().action_space.high.tolist()  # type: ignore[attr-defined]
+    assert obs_box.low[5:].tolist() == [-7.0, -5.0, 0.0, -math.pi]
+    assert obs_box.high[5:].tolist() == [7.0, 5.0, math.hypot(14.0, 10.0), math.pi]
+    # Without a ball, nothing changes.
+    plain = PioneerEnv()
+    assert plain.observation_space.shape == (5,) and plain.action_space.shape == (2,)
+
+
+def test_acceleration_mode_action_bounds_are_the_acceleration_limits() -> None:
+    p = dataclasses.replace(PioneerParams(), trans_command="acceleration")
+    box = PioneerEnv(p).action_space
+    assert isinstance(box, gymnasium.spaces.Box)
+    assert box.high.tolist() == [p.max_trans_accel, 2 * p.max_wheel_speed / p.wheel_base]
+    p = dataclasses.replace(PioneerParams(), rot_command="acceleration")
+    box = PioneerEnv(p).action_space
+    assert isinstance(box, gymnasium.spaces.Box)
+    assert box.high.tolist() == [p.max_wheel_speed, p.max_rot_accel]
+
+
+def test_env_kicks_the_ball_and_observes_it() -> None:
+    env = PioneerEnv(BALL_PARAMS)
+    obs, _ = env.reset(seed=0, options={"pose": (0.0, 0.0, 0.0), "ball": (0.4, 0.0)})
+    assert obs.shape == (9,)
+    assert obs[5:] == pytest.approx([0.4, 0.0, 0.4, 0.0], abs=0.1)
+    assert (env.sim.ball_vx[0], env.sim.ball_vy[0]) == (0.0, 0.0)  # placed at rest
+    env.step(np.array([0.0, 0.0, 2.0]))
+    assert env.sim.ball_vx[0] == 0.0  # latency: the kick has not reached the kicker yet
+    obs, *_ = env.step(np.zeros(3))
+    assert env.sim.ball_vx[0] == pytest.approx(1.96, abs=0.05)  # actuation noise: ~0
+    assert obs[5] == pytest.approx(0.6, abs=0.1) and obs in env.observation_space
+
+
+def test_env_reset_places_the_ball_randomly_on_the_field() -> None:
+    env = PioneerEnv(BALL_PARAMS)
+    seen = []
+    for seed in range(20):
+        env.reset(seed=seed)
+        seen.append((float(env.sim.ball_x[0]), float(env.sim.ball_y[0])))
+    xs, ys = np.array(seen).T
+    assert (np.abs(xs) <= 6.0 - 0.11).all() and (np.abs(ys) <= 4.0 - 0.11).all()
+    assert len(set(seen)) == 20
+
+
+def test_ball_option_without_a_ball_raises() -> None:
+    with pytest.raises(SimError, match="no ball"):
+        PioneerEnv().reset(seed=0, options={"ball": (0.0, 0.0)})
+    with pytest.raises(SimError, match="no ball"):
+        PioneerVectorEnv(2).reset(seed=0, options={"ball": (0.0, 0.0)})
+
+
+def test_vector_env_with_a_ball_steps_autoresets_and_stays_in_space() -> None:
+    n = 6
+    env = PioneerVectorEnv(num_envs=n, params=BALL_PARAMS, max_episode_steps=7)
+    obs, _ = env.reset(seed=3, options={"pose": (0.0, 0.0, 0.0), "ball": (np.arange(6.0), 1.0)})
+    assert obs.shape == (n, 9) and obs in env.observation_space
+    assert env.sim.ball_x.tolist() == list(range(6)) and env.sim.ball_y.tolist() == [1.0] * n
+    assert env.action_space.shape == (n, 3)
+    env.action_space.seed(3)
+    for k in range(1, 20):
+        obs, _, _, truncated, _ = env.step(env.action_space.sample())
+        assert obs in env.observation_space
+        assert truncated.tolist() == [k % 8 == 7] * n
+        if k % 8 == 0:  # reset: the balls lie at rest at new random places
+            assert not env.sim.ball_vx.any() and not env.sim.ball_vy.any()
+            assert (np.abs(env.sim.ball_x) <= 5.89).all()
+            assert env.sim.ball_x.tolist() != list(range(6))
+    envs = gymnasium.vector.SyncVectorEnv([lambda: PioneerEnv(BALL_PARAMS) for _ in range(2)])
+    obs, _ = envs.reset(seed=0)
+    assert obs.shape == (2, 9)
     envs.close()

@@ -31,6 +31,7 @@ from rpllearn.spec.expr import (
     check_quantity,
     emit_numpy,
     evaluate,
+    final_names_used,
     initial_names_used,
     names_used,
     parse_expr,
@@ -94,10 +95,19 @@ def test_equality_ignores_spacing_but_offsets_are_kept() -> None:
 
 @pytest.mark.parametrize(
     ("source", "value", "unit"),
-    [("5 s", 5.0, "s"), ("10s", 10.0, "s"), ("2 deg", 2.0, "deg"), ("0.6 m/s", 0.6, "m/s"),
-     ("1 m/s**2", 1.0, "m/s**2"), ("5 deg/s", 5.0, "deg/s"), ("1.5e-3 m/s^2", 1.5e-3, "m/s^2"),
-     (".5 rad", 0.5, "rad"), ("1_000 mm", 1000.0, "mm"), ("3", 3.0, None)],
-)  # fmt: skip
+    [
+        ("5 s", 5.0, "s"),
+        ("10s", 10.0, "s"),
+        ("2 deg", 2.0, "deg"),
+        ("0.6 m/s", 0.6, "m/s"),
+        ("1 m/s**2", 1.0, "m/s**2"),
+        ("5 deg/s", 5.0, "deg/s"),
+        ("1.5e-3 m/s^2", 1.5e-3, "m/s^2"),
+        (".5 rad", 0.5, "rad"),
+        ("1_000 mm", 1000.0, "mm"),
+        ("3", 3.0, None),
+    ],
+)
 def test_quantity_literals(source: str, value: float, unit: str | None) -> None:
     assert parse_expr(source) == Num(value, unit)
 
@@ -358,13 +368,67 @@ def test_angle_results_are_radians() -> None:
 
 def test_function_table() -> None:
     expected = {
-        "abs", "sqrt", "hypot", "atan2", "sin", "cos", "tan", "asin", "acos", "atan", "exp",
-        "log", "min", "max", "clip", "sign", "angle_diff", "wrap_angle", "min_travel_time",
+        "abs",
+        "sqrt",
+        "hypot",
+        "atan2",
+        "sin",
+        "cos",
+        "tan",
+        "asin",
+        "acos",
+        "atan",
+        "exp",
+        "log",
+        "min",
+        "max",
+        "clip",
+        "sign",
+        "angle_diff",
+        "wrap_angle",
+        "min_travel_time",
         "initial",
-    }  # fmt: skip
+        "final",
+    }
     assert set(FUNCTIONS) == expected
     assert FUNCTIONS["min"].max_args is None and FUNCTIONS["min"].min_args == 2
     assert (FUNCTIONS["clip"].min_args, FUNCTIONS["clip"].max_args) == (3, 3)
+
+
+def test_every_function_has_units_and_an_example_that_checks() -> None:
+    units = {
+        "x": "m",
+        "y": "m",
+        "theta": "rad",
+        "v_trans": "m/s",
+        "v_rot": "rad/s",
+        "c_trans": "m/s",
+        "t": "s",
+    }
+    env = {k: parse_unit(u) for k, u in units.items()}
+    for name, f in FUNCTIONS.items():
+        assert f.units and f.example, name
+        expr = parse_expr(f.example)
+        check_expr(expr, env)  # raises on a unit error
+        assert name in f.example
+
+
+def test_final_reads_the_end_of_the_episode_like_initial_its_start() -> None:
+    expr = parse_expr("final(x) - initial(x) + y")
+    assert names_used(expr) == ("y",)
+    assert initial_names_used(expr) == ("x",)
+    assert final_names_used(expr) == ("x",)
+    got = evaluate(expr, {"y": 1.0}, {"x": 2.0}, {"x": 5.0})
+    assert float(got) == 4.0
+    src = emit_numpy(
+        expr,
+        {"x": parse_unit("m"), "y": parse_unit("m")},
+        {"x": "s.x", "y": "s.y", "initial(x)": "s0.x", "final(x)": "sf.x"},
+    )
+    assert "sf.x" in src and "s0.x" in src
+    with pytest.raises(ExprError) as err:
+        parse_expr("final(x + 1)")
+    assert err.value.code == "E104"
 
 
 def test_names_used() -> None:
@@ -482,12 +546,16 @@ def _wrap_reference(a: Any) -> Any:
 
 
 REPRESENTATIVE: list[tuple[str, Callable[[dict[str, Any], dict[str, Any]], Any]]] = [
-    ("hypot(x - initial(x), y - initial(y))",
-     lambda v, v0: np.hypot(v["x"] - v0["x"], v["y"] - v0["y"])),
+    (
+        "hypot(x - initial(x), y - initial(y))",
+        lambda v, v0: np.hypot(v["x"] - v0["x"], v["y"] - v0["y"]),
+    ),
     ("t - t_start > 10 s", lambda v, v0: v["t"] - v["t_start"] > 10.0),
     ("abs(x) > 6 m or abs(y) > 4 m", lambda v, v0: (np.abs(v["x"]) > 6) | (np.abs(v["y"]) > 4)),
-    ("angle_diff(theta, theta_end) >= 0 deg",
-     lambda v, v0: _wrap_reference(v["theta"] - v["theta_end"]) >= 0),
+    (
+        "angle_diff(theta, theta_end) >= 0 deg",
+        lambda v, v0: _wrap_reference(v["theta"] - v["theta_end"]) >= 0,
+    ),
     ("phi < 0 deg", lambda v, v0: v["phi"] < 0),
     ("c_trans >= 0.6 m/s", lambda v, v0: v["c_trans"] >= 0.6),
     ("x**2 + 1 m**2", lambda v, v0: v["x"] ** 2 + 1.0),
@@ -501,7 +569,7 @@ REPRESENTATIVE: list[tuple[str, Callable[[dict[str, Any], dict[str, Any]], Any]]
     ("v_rot > 5 deg/s", lambda v, v0: v["v_rot"] > 5 * np.pi / 180),
     ("x * y / d - d * 3 ** 2", lambda v, v0: v["x"] * v["y"] / v["d"] - v["d"] * 9.0),
     ("wrap_angle(theta - 3 turn)", lambda v, v0: _wrap_reference(v["theta"] - 6 * np.pi)),
-]  # fmt: skip
+]
 
 floats = st.floats(-100.0, 100.0, allow_nan=False, allow_subnormal=False)
 
@@ -634,10 +702,46 @@ def test_fuzz_ascii(source: str) -> None:
 
 
 TOKENS = [
-    *NAMES, "1", "2.5", "0", "1e3", "5 s", "2 deg", "0.6 m/s", "1 m", "3 cm", "1 foo", "10s",
-    " ", "(", ")", ",", "+", "-", "*", "/", "**", "<", "<=", ">", "==", "!=", " and ", " or ",
-    " not ", " if ", " else ", *FUNCTIONS, "abs(", "hypot(", "initial(", ".", "[", "]", "_",
-]  # fmt: skip
+    *NAMES,
+    "1",
+    "2.5",
+    "0",
+    "1e3",
+    "5 s",
+    "2 deg",
+    "0.6 m/s",
+    "1 m",
+    "3 cm",
+    "1 foo",
+    "10s",
+    " ",
+    "(",
+    ")",
+    ",",
+    "+",
+    "-",
+    "*",
+    "/",
+    "**",
+    "<",
+    "<=",
+    ">",
+    "==",
+    "!=",
+    " and ",
+    " or ",
+    " not ",
+    " if ",
+    " else ",
+    *FUNCTIONS,
+    "abs(",
+    "hypot(",
+    "initial(",
+    ".",
+    "[",
+    "]",
+    "_",
+]
 
 
 @settings(max_examples=300)

@@ -12,6 +12,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+from rpllearn.planlib import Step
 
 from .features import NavFeatures, nav_features
 from .state import BoolArray, FloatArray, State
@@ -30,7 +31,6 @@ __all__ = [
     "Binding",
     "Condition",
     "Params",
-    "Step",
     "abstract_plain",
     "abstract_reflected",
     "end",
@@ -139,19 +139,6 @@ PERTURB: dict[str, float] = {"x_s": 0.1, "y_s": 0.1}
 
 Binding = Callable[[Params], FloatArray]
 
-
-@dataclass(frozen=True, slots=True)
-class Step:
-    """A collect plan node: `seq`, `go_to`, `drive` or `wait`."""
-
-    op: str
-    children: tuple[Step, ...] = ()
-    bindings: tuple[tuple[str, Binding], ...] = ()
-    duration: Binding | None = None
-    via: str = "teleport"
-    tolerance: float = 0.0
-
-
 def _plan_0_go_to_x(p: Params) -> FloatArray:
     """x_s"""
     return np.broadcast_to(np.asarray(p.x_s, dtype=np.float64), p.x_s.shape)
@@ -190,11 +177,14 @@ PLAN = Step(
 
 
 def abstract_plain(
-    s: State, s0: State, t: FloatArray, t_start: FloatArray, f: NavFeatures | None = None
+    s: State, s0: State, t: FloatArray, t_start: FloatArray, f: NavFeatures | None = None, sf: State | None = None
 ) -> dict[str, FloatArray]:
-    """Abstraction `plain`: (d, phi) -> (c_trans, c_rot), declared units."""
+    """Abstraction `plain`: (d, phi) -> (c_trans, c_rot), declared units.
+
+    `sf` is the state at the end of each row's episode (`s` itself if not given).
+    """
     if f is None:
-        f = nav_features(s, s0, t, t_start)
+        f = nav_features(s, s0, t, t_start, sf)
     return {
         "d": f.d,
         "phi": f.phi / 0.017453292519943295,
@@ -231,7 +221,7 @@ def routine_outputs_plain(y: FloatArray, mask: BoolArray) -> dict[str, FloatArra
 
 
 def _reflect_reflected(
-    s: State, s0: State, f: NavFeatures, t: FloatArray, t_start: FloatArray
+    s: State, s0: State, f: NavFeatures, t: FloatArray, t_start: FloatArray, sf: State
 ) -> BoolArray:
     """Reflection factor of `reflected`: phi < 0 deg -> negate phi, c_rot, dtheta.
 
@@ -241,12 +231,15 @@ def _reflect_reflected(
 
 
 def abstract_reflected(
-    s: State, s0: State, t: FloatArray, t_start: FloatArray, f: NavFeatures | None = None
+    s: State, s0: State, t: FloatArray, t_start: FloatArray, f: NavFeatures | None = None, sf: State | None = None
 ) -> dict[str, FloatArray]:
-    """Abstraction `reflected`: (d, phi) -> (c_trans, c_rot), declared units."""
+    """Abstraction `reflected`: (d, phi) -> (c_trans, c_rot), declared units.
+
+    `sf` is the state at the end of each row's episode (`s` itself if not given).
+    """
     if f is None:
-        f = nav_features(s, s0, t, t_start)
-    sign = np.where(_reflect_reflected(s, s0, f, t, t_start), -1.0, 1.0)
+        f = nav_features(s, s0, t, t_start, sf)
+    sign = np.where(_reflect_reflected(s, s0, f, t, t_start, s if sf is None else sf), -1.0, 1.0)
     return {
         "d": f.d,
         "phi": sign * f.phi / 0.017453292519943295,
@@ -266,7 +259,7 @@ def routine_inputs_reflected(now: State, goal: State) -> tuple[FloatArray, BoolA
     """
     zero = np.zeros_like(now.x)
     f = nav_features(goal, now, zero, zero)
-    mask = _reflect_reflected(goal, now, f, zero, zero)
+    mask = _reflect_reflected(goal, now, f, zero, zero, goal)
     sign = np.where(mask, -1.0, 1.0)
     columns = [
         f.d,
@@ -284,7 +277,8 @@ def routine_outputs_reflected(y: FloatArray, mask: BoolArray) -> dict[str, Float
     }
 
 
-# Each takes (s, s0, t, t_start) and, optionally, the features already computed from them.
+# Each takes (s, s0, t, t_start) and, optionally, the features already computed from them
+# and the episodes' final states.
 ABSTRACTIONS: dict[str, Callable[..., dict[str, FloatArray]]] = {
     "plain": abstract_plain,
     "reflected": abstract_reflected,

@@ -26,8 +26,9 @@ class NavFeatures:
     elapsed: FloatArray  # t - t_start, declared in s
 
 
-def nav_features(s: State, s0: State, t: FloatArray, t_start: FloatArray) -> NavFeatures:
-    """Compute `nav_features` for state `s`, relative to the initial state `s0`."""
+def nav_features(s: State, s0: State, t: FloatArray, t_start: FloatArray, sf: State | None = None) -> NavFeatures:
+    """Compute `nav_features` for state `s`, relative to the initial state `s0` (and the
+    final state `sf` of the episode; `s` itself by default, as for a routine's goal)."""
     # specs/agilo/features.yaml:9: hypot(x - initial(x), y - initial(y))
     f_d = np.broadcast_to(np.hypot((s.x - s0.x), (s.y - s0.y)), t.shape).astype(np.float64)
     # specs/agilo/features.yaml:13: angle_diff(atan2(y - initial(y), x - initial(x)), initial(theta))

@@ -12,6 +12,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+from rpllearn.planlib import Step
 
 from .features import SpinFeatures, spin_features
 from .state import BoolArray, FloatArray, State
@@ -30,7 +31,6 @@ __all__ = [
     "Binding",
     "Condition",
     "Params",
-    "Step",
     "abstract_by_turn",
     "abstract_mirrored",
     "end",
@@ -128,19 +128,6 @@ PERTURB: dict[str, float] = {}
 
 Binding = Callable[[Params], FloatArray]
 
-
-@dataclass(frozen=True, slots=True)
-class Step:
-    """A collect plan node: `seq`, `go_to`, `drive` or `wait`."""
-
-    op: str
-    children: tuple[Step, ...] = ()
-    bindings: tuple[tuple[str, Binding], ...] = ()
-    duration: Binding | None = None
-    via: str = "teleport"
-    tolerance: float = 0.0
-
-
 def _plan_0_go_to_px(p: Params) -> FloatArray:
     """home_x"""
     return np.broadcast_to(np.asarray(p.home_x, dtype=np.float64), p.home_x.shape)
@@ -185,11 +172,14 @@ PLAN = Step(
 
 
 def abstract_by_turn(
-    s: State, s0: State, t: FloatArray, t_start: FloatArray, f: SpinFeatures | None = None
+    s: State, s0: State, t: FloatArray, t_start: FloatArray, f: SpinFeatures | None = None, sf: State | None = None
 ) -> dict[str, FloatArray]:
-    """Abstraction `by_turn`: (turned) -> (cmd_turn), declared units."""
+    """Abstraction `by_turn`: (turned) -> (cmd_turn), declared units.
+
+    `sf` is the state at the end of each row's episode (`s` itself if not given).
+    """
     if f is None:
-        f = spin_features(s, s0, t, t_start)
+        f = spin_features(s, s0, t, t_start, sf)
     return {
         "turned": f.turned,
         "cmd_turn": s.cmd_turn,
@@ -222,7 +212,7 @@ def routine_outputs_by_turn(y: FloatArray, mask: BoolArray) -> dict[str, FloatAr
 
 
 def _reflect_mirrored(
-    s: State, s0: State, f: SpinFeatures, t: FloatArray, t_start: FloatArray
+    s: State, s0: State, f: SpinFeatures, t: FloatArray, t_start: FloatArray, sf: State
 ) -> BoolArray:
     """Reflection factor of `mirrored`: turned < 0 rad -> negate turned, cmd_turn.
 
@@ -232,12 +222,15 @@ def _reflect_mirrored(
 
 
 def abstract_mirrored(
-    s: State, s0: State, t: FloatArray, t_start: FloatArray, f: SpinFeatures | None = None
+    s: State, s0: State, t: FloatArray, t_start: FloatArray, f: SpinFeatures | None = None, sf: State | None = None
 ) -> dict[str, FloatArray]:
-    """Abstraction `mirrored`: (turned) -> (cmd_turn), declared units."""
+    """Abstraction `mirrored`: (turned) -> (cmd_turn), declared units.
+
+    `sf` is the state at the end of each row's episode (`s` itself if not given).
+    """
     if f is None:
-        f = spin_features(s, s0, t, t_start)
-    sign = np.where(_reflect_mirrored(s, s0, f, t, t_start), -1.0, 1.0)
+        f = spin_features(s, s0, t, t_start, sf)
+    sign = np.where(_reflect_mirrored(s, s0, f, t, t_start, s if sf is None else sf), -1.0, 1.0)
     return {
         "turned": sign * f.turned,
         "cmd_turn": sign * s.cmd_turn,
@@ -254,7 +247,7 @@ def routine_inputs_mirrored(now: State, goal: State) -> tuple[FloatArray, BoolAr
     """
     zero = np.zeros_like(now.px)
     f = spin_features(goal, now, zero, zero)
-    mask = _reflect_mirrored(goal, now, f, zero, zero)
+    mask = _reflect_mirrored(goal, now, f, zero, zero, goal)
     sign = np.where(mask, -1.0, 1.0)
     columns = [
         sign * f.turned,
@@ -270,7 +263,8 @@ def routine_outputs_mirrored(y: FloatArray, mask: BoolArray) -> dict[str, FloatA
     }
 
 
-# Each takes (s, s0, t, t_start) and, optionally, the features already computed from them.
+# Each takes (s, s0, t, t_start) and, optionally, the features already computed from them
+# and the episodes' final states.
 ABSTRACTIONS: dict[str, Callable[..., dict[str, FloatArray]]] = {
     "by_turn": abstract_by_turn,
     "mirrored": abstract_mirrored,

@@ -25,8 +25,9 @@ class SpinFeatures:
     duration: FloatArray  # t - t_start, declared in ms
 
 
-def spin_features(s: State, s0: State, t: FloatArray, t_start: FloatArray) -> SpinFeatures:
-    """Compute `spin_features` for state `s`, relative to the initial state `s0`."""
+def spin_features(s: State, s0: State, t: FloatArray, t_start: FloatArray, sf: State | None = None) -> SpinFeatures:
+    """Compute `spin_features` for state `s`, relative to the initial state `s0` (and the
+    final state `sf` of the episode; `s` itself by default, as for a routine's goal)."""
     # tests/data/spin_skill/model.yaml:18: angle_diff(heading, initial(heading))
     f_turned = np.broadcast_to((lambda _a: _a - 6.283185307179586 * np.floor((_a + 3.141592653589793) * 0.15915494309189535))(s.heading - s0.heading), t.shape).astype(np.float64)
     # tests/data/spin_skill/model.yaml:19: hypot(px - initial(px), py - initial(py))

@@ -129,3 +129,9 @@ experiences:
     where: "cv > 0.1 m/s"
     most_efficient: {by: elapsed, cells: {dist: 0.1 m}}
 learning_element: sink_net
+---
+kind: World
+name: sink_field
+x_range: [-5 m, 5 m]
+y_range: [-4 m, 4 m]
+ball: {radius: 11 cm, rolling_friction: 0.3 m/s**2}
