@@ -5,9 +5,12 @@
 lanes are the sub-environments, with next-step autoreset (like Gymnasium's
 ``CartPoleVectorEnv``). Nothing is registered with Gymnasium at import.
 
-Observation: the perceived ``(x, y, theta, v, omega)`` as ``float64``, followed, when the
-params have a ball, by the perceived ``(ball_x, ball_y, ball_distance, ball_bearing)``. The
-perceived values are clipped into the observation box, which extends the field by
+Observation and action are the simulator's percepts and commands as
+:data:`rpllearn.catalog.QUANTITIES` declares them, in its order and SI units
+(:func:`observed_roles`, :func:`commanded_roles`): the perceived ``(x, y, theta, v,
+omega)`` as ``float64``, followed, when the params have a ball, by the perceived
+``(ball_x, ball_y, ball_vx, ball_vy, ball_distance, ball_bearing)``. The perceived values
+are clipped into the observation box, which extends the field by
 :data:`OBSERVATION_MARGIN` metres and allows twice the reachable speeds; the clip only
 matters for a robot stepped long after leaving the field. Action: ``(translational m/s,
 rotational rad/s)`` within ``±max_wheel_speed`` and ``±2 max_wheel_speed / wheel_base``
@@ -29,10 +32,18 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 from numpy.typing import NDArray
 
+from rpllearn import catalog
 from rpllearn.errors import SimError
 from rpllearn.sim.pioneer import FAILURE_REASONS, PioneerParams, PioneerSim
 
-__all__ = ["GOAL_RADIUS", "OBSERVATION_MARGIN", "PioneerEnv", "PioneerVectorEnv"]
+__all__ = [
+    "GOAL_RADIUS",
+    "OBSERVATION_MARGIN",
+    "PioneerEnv",
+    "PioneerVectorEnv",
+    "commanded_roles",
+    "observed_roles",
+]
 
 #: A goal counts as reached closer than this (m).
 GOAL_RADIUS = 0.1
@@ -40,26 +51,57 @@ GOAL_RADIUS = 0.1
 OBSERVATION_MARGIN = 1.0
 
 
-def _spaces(params: PioneerParams) -> tuple[spaces.Box, spaces.Box]:
-    """The single-robot observation and action boxes for ``params``."""
+def observed_roles(params: PioneerParams) -> tuple[str, ...]:
+    """The observation's quantities: every percept of the catalog, the ball's with a ball."""
+    ball = params.ball is not None
+    return tuple(
+        q.role for q in catalog.QUANTITIES if not q.command and (q.entity != "ball" or ball)
+    )
+
+
+def commanded_roles(params: PioneerParams) -> tuple[str, ...]:
+    """The action's quantities: every command of the catalog, the kick with a ball."""
+    ball = params.ball is not None
+    return tuple(q.role for q in catalog.QUANTITIES if q.command and (q.role != "kick" or ball))
+
+
+def _bounds(role: str, params: PioneerParams) -> tuple[float, float]:
+    """The box of one quantity, SI, from what it is (its meaning and dimension)."""
+    q = catalog.BY_ROLE[role]
     vmax = params.max_wheel_speed
     wmax = 2.0 * vmax / params.wheel_base
     (x0, x1), (y0, y1) = params.field_x, params.field_y
     m = OBSERVATION_MARGIN
-    low = [x0 - m, y0 - m, -math.pi, -2.0 * vmax, -2.0 * wmax]
-    high = [x1 + m, y1 + m, math.pi, 2.0 * vmax, 2.0 * wmax]
-    trans = params.max_trans_accel if params.trans_command == "acceleration" else vmax
-    rot = params.max_rot_accel if params.rot_command == "acceleration" else wmax
-    act_low, act_high = [-trans, -rot], [trans, rot]
-    if params.ball is not None:
-        far = math.hypot(x1 - x0 + 2.0 * m, y1 - y0 + 2.0 * m)
-        low += [x0 - m, y0 - m, 0.0, -math.pi]  # ball x, y, distance, bearing
-        high += [x1 + m, y1 + m, far, math.pi]
-        act_low.append(0.0)  # kick
-        act_high.append(params.ball.max_kick_speed)
+    if q.quantity == "position":
+        return (x0 - m, x1 + m) if q.dims[0] == "x" else (y0 - m, y1 + m)
+    if q.dimension == "angle":
+        return -math.pi, math.pi
+    if q.quantity == "distance":
+        return 0.0, math.hypot(x1 - x0 + 2.0 * m, y1 - y0 + 2.0 * m)
+    if role == "kick":
+        assert params.ball is not None
+        return 0.0, params.ball.max_kick_speed
+    if q.command:
+        mode = getattr(params, catalog.COMMAND_MODES[role])
+        if mode == "acceleration":
+            a = params.max_trans_accel if q.dims[0] == "translational" else params.max_rot_accel
+            return -a, a
+        top = vmax if q.dims[0] == "translational" else wmax
+        return -top, top
+    if q.entity == "ball":  # pushed or kicked, never faster than the kick or the robot
+        fast = 2.0 * max(vmax, params.ball.max_kick_speed if params.ball else 0.0)
+        return -fast, fast
+    top = vmax if q.dimension == "length/time" else wmax
+    return -2.0 * top, 2.0 * top
+
+
+def _spaces(params: PioneerParams) -> tuple[spaces.Box, spaces.Box]:
+    """The single-robot observation and action boxes for ``params``."""
+    obs = [_bounds(r, params) for r in observed_roles(params)]
+    act = [_bounds(r, params) for r in commanded_roles(params)]
     return (
-        spaces.Box(np.array(low), np.array(high), dtype=np.float64),
-        spaces.Box(np.array(act_low), np.array(act_high), dtype=np.float64),
+        spaces.Box(np.array([b[0] for b in obs]), np.array([b[1] for b in obs]), dtype=np.float64),
+        spaces.Box(np.array([b[0] for b in act]), np.array([b[1] for b in act]), dtype=np.float64),
     )
 
 
@@ -124,6 +166,7 @@ class PioneerEnv(gymnasium.Env[NDArray[Any], NDArray[Any]]):
         self._steps = 0
         self._all = np.ones(1, dtype=np.bool_)
         self._ball = self.params.ball is not None
+        self._roles = observed_roles(self.params)
 
     @property
     def sim(self) -> PioneerSim:
@@ -134,12 +177,7 @@ class PioneerEnv(gymnasium.Env[NDArray[Any], NDArray[Any]]):
 
     def _observation(self) -> NDArray[np.float64]:
         p = self.sim.observe()
-        values = [p.x[0], p.y[0], p.theta[0], p.v[0], p.omega[0]]
-        if self._ball:
-            assert p.ball_x is not None and p.ball_y is not None
-            assert p.ball_distance is not None and p.ball_bearing is not None
-            values += [p.ball_x[0], p.ball_y[0], p.ball_distance[0], p.ball_bearing[0]]
-        obs = np.array(values, dtype=np.float64)
+        obs = np.array([getattr(p, role)[0] for role in self._roles], dtype=np.float64)
         np.clip(obs, self._obs_box.low, self._obs_box.high, out=obs)
         return obs
 
@@ -240,7 +278,8 @@ class PioneerVectorEnv(VectorEnv[NDArray[np.float64], NDArray[np.float64], NDArr
         self._steps = np.zeros(self.num_envs, dtype=np.int64)  # (n,)
         self._prev_done = np.zeros(self.num_envs, dtype=np.bool_)  # (n,)
         self._ball = self.params.ball is not None
-        self._n_act = 3 if self._ball else 2
+        self._roles = observed_roles(self.params)
+        self._n_act = len(commanded_roles(self.params))
 
     @property
     def sim(self) -> PioneerSim:
@@ -290,12 +329,7 @@ class PioneerVectorEnv(VectorEnv[NDArray[np.float64], NDArray[np.float64], NDArr
 
     def _observation(self) -> NDArray[np.float64]:
         p = self.sim.observe()
-        columns = [p.x, p.y, p.theta, p.v, p.omega]
-        if self._ball:
-            assert p.ball_x is not None and p.ball_y is not None
-            assert p.ball_distance is not None and p.ball_bearing is not None
-            columns += [p.ball_x, p.ball_y, p.ball_distance, p.ball_bearing]
-        obs = np.stack(columns, axis=1)  # (n, 5), with a ball (n, 9)
+        obs = np.stack([getattr(p, role) for role in self._roles], axis=1)  # (n, 5) or (n, 11)
         np.clip(obs, self._obs_box.low, self._obs_box.high, out=obs)
         return obs
 

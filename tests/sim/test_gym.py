@@ -12,9 +12,10 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 from gymnasium.vector import AutoresetMode
 
+from rpllearn import catalog
 from rpllearn.errors import SimError
 from rpllearn.sim import BallParams, PioneerParams
-from rpllearn.sim.gym import PioneerEnv, PioneerVectorEnv
+from rpllearn.sim.gym import PioneerEnv, PioneerVectorEnv, commanded_roles, observed_roles
 
 
 @pytest.mark.parametrize("goal", [None, (1.0, 1.0)])
@@ -176,11 +177,14 @@ def test_spaces_with_a_ball_add_ball_observations_and_the_kick() -> None:
     env = PioneerEnv(BALL_PARAMS)
     obs_box, act_box = env.observation_space, env.action_space
     assert isinstance(obs_box, gymnasium.spaces.Box) and isinstance(act_box, gymnasium.spaces.Box)
-    assert obs_box.shape == (9,) and act_box.shape == (3,)
+    assert obs_box.shape == (11,) and act_box.shape == (3,)
     assert act_box.low[2] == 0.0 and act_box.high[2] == 3.0  # kick in [0, max_kick_speed]
     assert act_box.high[:2].tolist() == PioneerEnv().action_space.high.tolist()  # type: ignore[attr-defined]
-    assert obs_box.low[5:].tolist() == [-7.0, -5.0, 0.0, -math.pi]
-    assert obs_box.high[5:].tolist() == [7.0, 5.0, math.hypot(14.0, 10.0), math.pi]
+    # ball x, y, vx, vy (up to twice the fastest kick), distance, bearing: the catalog's order
+    assert obs_box.low[5:].tolist() == [-7.0, -5.0, -6.0, -6.0, 0.0, -math.pi]
+    assert obs_box.high[5:].tolist() == [7.0, 5.0, 6.0, 6.0, math.hypot(14.0, 10.0), math.pi]
+    assert observed_roles(BALL_PARAMS) == tuple(q.role for q in catalog.QUANTITIES if not q.command)
+    assert commanded_roles(BALL_PARAMS) == ("cmd_v", "cmd_omega", "kick")
     # Without a ball, nothing changes.
     plain = PioneerEnv()
     assert plain.observation_space.shape == (5,) and plain.action_space.shape == (2,)
@@ -200,8 +204,8 @@ def test_acceleration_mode_action_bounds_are_the_acceleration_limits() -> None:
 def test_env_kicks_the_ball_and_observes_it() -> None:
     env = PioneerEnv(BALL_PARAMS)
     obs, _ = env.reset(seed=0, options={"pose": (0.0, 0.0, 0.0), "ball": (0.4, 0.0)})
-    assert obs.shape == (9,)
-    assert obs[5:] == pytest.approx([0.4, 0.0, 0.4, 0.0], abs=0.1)
+    assert obs.shape == (11,)
+    assert obs[5:] == pytest.approx([0.4, 0.0, 0.0, 0.0, 0.4, 0.0], abs=0.1)
     assert (env.sim.ball_vx[0], env.sim.ball_vy[0]) == (0.0, 0.0)  # placed at rest
     env.step(np.array([0.0, 0.0, 2.0]))
     assert env.sim.ball_vx[0] == 0.0  # latency: the kick has not reached the kicker yet
@@ -232,7 +236,7 @@ def test_vector_env_with_a_ball_steps_autoresets_and_stays_in_space() -> None:
     n = 6
     env = PioneerVectorEnv(num_envs=n, params=BALL_PARAMS, max_episode_steps=7)
     obs, _ = env.reset(seed=3, options={"pose": (0.0, 0.0, 0.0), "ball": (np.arange(6.0), 1.0)})
-    assert obs.shape == (n, 9) and obs in env.observation_space
+    assert obs.shape == (n, 11) and obs in env.observation_space
     assert env.sim.ball_x.tolist() == list(range(6)) and env.sim.ball_y.tolist() == [1.0] * n
     assert env.action_space.shape == (n, 3)
     env.action_space.seed(3)
@@ -246,5 +250,5 @@ def test_vector_env_with_a_ball_steps_autoresets_and_stays_in_space() -> None:
             assert env.sim.ball_x.tolist() != list(range(6))
     envs = gymnasium.vector.SyncVectorEnv([lambda: PioneerEnv(BALL_PARAMS) for _ in range(2)])
     obs, _ = envs.reset(seed=0)
-    assert obs.shape == (2, 9)
+    assert obs.shape == (2, 11)
     envs.close()
