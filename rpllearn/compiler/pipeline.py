@@ -2,12 +2,16 @@
 
 from __future__ import annotations
 
+import importlib
+import importlib.abc
+import importlib.machinery
 import importlib.util
+import os
 import sys
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from types import ModuleType
+from types import CodeType, ModuleType
 
 from rpllearn.compiler.codegen import render, write_package
 from rpllearn.compiler.ir import ProjectIR
@@ -28,8 +32,11 @@ class Compiled:
     out: Path
 
     def module(self, name: str) -> ModuleType:
-        """Import a generated module (e.g. `state`, `experience_nav_experience`)."""
-        return import_generated(self.out, self.ir)[name]
+        """Import a generated module (e.g. `state`, `experience_nav_experience`).
+
+        The module runs from `files`, the compiler's own output, never from the files on disk.
+        """
+        return import_generated(self.out, self.ir, self.files)[name]
 
 
 def default_out(paths: Sequence[Path]) -> Path:
@@ -50,47 +57,179 @@ def compile_project(paths: Sequence[Path], out: Path | None = None) -> Compiled:
 
 
 def check_package(compiled: Compiled) -> list[str]:
-    """Files on disk that differ from (or are missing against) what the specs give."""
+    """Files on disk that differ from (or are missing against) what the specs give, then every
+    file or directory in the package directory that the compiler did not write.
+
+    Nothing is exempt: a `__pycache__/` (and each file in it) is reported like any stray
+    file. rpllearn never creates one there, since it runs the package from `Compiled.files`
+    rather than importing it from disk (see `import_generated`); one that exists was made by
+    someone importing the directory themselves, or planted, and `rpllearn compile` (which
+    replaces the whole directory) removes it.
+    """
     stale = []
     for name, text in compiled.files.items():
         path = compiled.out / name
-        if not path.exists() or path.read_text(encoding="utf-8") != text:
+        try:
+            same = path.is_file() and path.read_text(encoding="utf-8") == text
+        except (OSError, UnicodeDecodeError):
+            same = False
+        if not same:
             stale.append(name)
     if compiled.out.is_dir():
-        extra = {p.name for p in compiled.out.iterdir() if p.is_file()} - set(compiled.files)
-        stale.extend(sorted(n for n in extra if not n.endswith(".pyc")))
+        stale.extend(sorted(_unexpected(compiled.out, set(compiled.files))))
     return stale
 
 
+def _unexpected(out: Path, expected: set[str]) -> list[str]:
+    """Relative names (POSIX; directories end in `/`) under `out` that are not `expected`."""
+    found: list[str] = []
+    # os.walk neither follows symlinked directories nor hides dot files: a symlinked directory
+    # is reported by its name, a symlinked file like any file.
+    for dirpath, dirnames, filenames in os.walk(out):
+        rel = Path(dirpath).relative_to(out)
+        found.extend(f"{(rel / d).as_posix()}/" for d in dirnames)
+        found.extend(n for f in filenames if (n := (rel / f).as_posix()) not in expected)
+    return found
+
+
 def ensure_compiled(paths: Sequence[Path], out: Path | None = None) -> Compiled:
-    """Compile and write only when the package on disk is stale, so no stale plan ever runs."""
+    """Compile and write only when the package on disk is stale, so no stale plan ever runs.
+
+    Any file the compiler did not write (a `__pycache__/` included) makes it stale, so the
+    rewrite, which replaces the whole directory, leaves exactly the compiler's files.
+    """
     compiled = compile_project(paths, out)
     if check_package(compiled):
         write_package(compiled.files, compiled.out)
     return compiled
 
 
+class _PlanLoader(importlib.abc.InspectLoader):
+    """Serves the modules of one generated package from verified text, never from disk.
+
+    `files` maps file names relative to the package (`state.py`, `__init__.py`) to their text;
+    a module is compiled from that text (its file name on disk kept for tracebacks), so no
+    bytecode is read or written and no file the compiler did not produce can be imported as a
+    submodule: the package's `__path__` is empty.
+    """
+
+    def __init__(self, package: str, out: Path, files: Mapping[str, str]) -> None:
+        self.package = package
+        self.out = out
+        self.files = dict(files)
+
+    def file_of(self, fullname: str) -> str | None:
+        """The file that holds module `fullname`, if it belongs to this package."""
+        if fullname == self.package:
+            return "__init__.py"
+        prefix, dot, rest = fullname.partition(".")
+        if prefix != self.package or not dot or not rest:
+            return None
+        rel = rest.replace(".", "/")
+        if rel.rsplit("/", 1)[-1] == "__init__":
+            return None
+        for name in (f"{rel}.py", f"{rel}/__init__.py"):
+            if name in self.files:
+                return name
+        return None
+
+    def _file(self, fullname: str) -> str:
+        name = self.file_of(fullname)
+        if name is None:
+            raise ImportError(f"{fullname} is not a module of {self.package}", name=fullname)
+        return name
+
+    def spec(self, fullname: str) -> importlib.machinery.ModuleSpec | None:
+        name = self.file_of(fullname)
+        if name is None:
+            return None
+        return importlib.util.spec_from_loader(
+            fullname, self, origin=str(self.out / name), is_package=self._is_init(name)
+        )
+
+    @staticmethod
+    def _is_init(name: str) -> bool:
+        return name.rsplit("/", 1)[-1] == "__init__.py"
+
+    def is_package(self, fullname: str) -> bool:
+        return self._is_init(self._file(fullname))
+
+    def get_source(self, fullname: str) -> str:
+        return self.files[self._file(fullname)]
+
+    def get_code(self, fullname: str) -> CodeType:
+        name = self._file(fullname)
+        # dont_inherit: this module's `from __future__` flags must not leak into the plan's.
+        return compile(self.files[name], str(self.out / name), "exec", dont_inherit=True)
+
+    def create_module(self, spec: importlib.machinery.ModuleSpec) -> ModuleType | None:
+        return None
+
+    def exec_module(self, module: ModuleType) -> None:
+        name = self._file(module.__name__)
+        module.__file__ = str(self.out / name)
+        exec(self.get_code(module.__name__), module.__dict__)
+
+
+class _PlanFinder(importlib.abc.MetaPathFinder):
+    """First on `sys.meta_path`: answers only for the generated packages registered in it."""
+
+    def __init__(self) -> None:
+        self.packages: dict[str, _PlanLoader] = {}
+
+    def find_spec(
+        self,
+        fullname: str,
+        path: Sequence[str] | None,
+        target: ModuleType | None = None,
+        /,
+    ) -> importlib.machinery.ModuleSpec | None:
+        loader = self.packages.get(fullname.partition(".")[0])
+        return None if loader is None else loader.spec(fullname)
+
+
+_FINDER = _PlanFinder()
 _imported: dict[tuple[str, str], dict[str, ModuleType]] = {}
 
 
-def import_generated(out: Path, ir: ProjectIR) -> dict[str, ModuleType]:
-    """Import every module of a generated package under a name unique to its spec hash."""
+def _loaded(package: str) -> list[str]:
+    return [n for n in sys.modules if n == package or n.startswith(f"{package}.")]
+
+
+def _served_by(loader: _PlanLoader) -> bool:
+    """Whether every loaded module of `loader`'s package was run by `loader`."""
+    return all(
+        getattr(getattr(sys.modules[n], "__spec__", None), "loader", None) is loader
+        for n in _loaded(loader.package)
+    )
+
+
+def import_generated(
+    out: Path, ir: ProjectIR, files: Mapping[str, str] | None = None
+) -> dict[str, ModuleType]:
+    """Import every module of a generated package under a name unique to its spec hash.
+
+    The modules are compiled from `files` (default: `render(ir)`), the compiler's output that
+    `ensure_compiled` compares with the disk, and never imported from `out`: neither a
+    `__pycache__/*.pyc` nor any other file there can run, and nothing is written there.
+    `out` only names the modules' files (for tracebacks) and keys the cache.
+    """
     key = (str(out.resolve()), ir.sha256)
     if key in _imported:
         return _imported[key]
+    texts = dict(render(ir) if files is None else files)
     pkg_name = f"rpllearn_plan_{ir.name}_{ir.sha256[:12]}"
-    # Absolute: a relative search location would be resolved against whatever the working
-    # directory is at import time, and Python caches path finders by that string.
-    out = out.resolve()
-    init = out / "__init__.py"
-    spec = importlib.util.spec_from_file_location(
-        pkg_name, init, submodule_search_locations=[str(out)]
-    )
-    if spec is None or spec.loader is None:
-        raise CompileError(f"cannot import the generated package in {out}")
-    package = importlib.util.module_from_spec(spec)
-    sys.modules[pkg_name] = package
-    spec.loader.exec_module(package)
+    loader = _FINDER.packages.get(pkg_name)
+    if loader is None or loader.files != texts or not _served_by(loader):
+        # Never reuse a module run from other text (or by anyone else) under this name.
+        for name in _loaded(pkg_name):
+            del sys.modules[name]
+        _FINDER.packages[pkg_name] = _PlanLoader(pkg_name, out.resolve(), texts)
+    if sys.meta_path[:1] != [_FINDER]:  # ahead of every finder that searches the disk
+        if _FINDER in sys.meta_path:
+            sys.meta_path.remove(_FINDER)
+        sys.meta_path.insert(0, _FINDER)
+    package = importlib.import_module(pkg_name)
     modules: dict[str, ModuleType] = {"__init__": package}
     names = ["state", "features", "distributions", "tasks", "log"]
     names += [f"experience_{c.name}" for c in ir.classes]

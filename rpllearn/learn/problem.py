@@ -9,12 +9,11 @@ command; the runtime calls `predict` between the generated `routine_inputs_*` an
 
 from __future__ import annotations
 
-import importlib.util
 import os
 import re
 import sys
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from types import ModuleType
 from typing import Any
@@ -46,23 +45,37 @@ __all__ = [
 
 @dataclass(frozen=True)
 class LearnedRoutine:
-    """A learned routine on disk and what it was learned from."""
+    """A learned routine on disk and what it was learned from.
+
+    `source` is the routine's text as exported from `net` (what `module_path` was checked
+    to hold); `module()` runs that text, not the file.
+    """
 
     problem: str
     artifact: Path
     module_path: Path
     net: TrainedNet
     metadata: dict[str, Any]
+    source: str = field(repr=False)
 
     def module(self) -> ModuleType:
-        """Import the generated routine module."""
+        """Run the verified routine source in a fresh module.
+
+        The text is compiled here rather than imported from `module_path`: the import system
+        would prefer a matching `__pycache__/*.pyc` next to it, which nothing checked.
+        """
         name = f"rpllearn_routine_{self.problem}_{abs(hash(self.module_path)) % 10**8}"
-        spec = importlib.util.spec_from_file_location(name, self.module_path)
-        if spec is None or spec.loader is None:
-            raise TrainError(f"cannot import the routine module {self.module_path}")
-        mod = importlib.util.module_from_spec(spec)
+        # dont_inherit: this module's `from __future__` flags must not leak into the routine.
+        code = compile(self.source, str(self.module_path), "exec", dont_inherit=True)
+        mod = ModuleType(name)
+        mod.__file__ = str(self.module_path)
         sys.modules[name] = mod
-        spec.loader.exec_module(mod)
+        try:
+            exec(code, mod.__dict__)
+        except BaseException:
+            if sys.modules.get(name) is mod:
+                del sys.modules[name]
+            raise
         return mod
 
 
@@ -226,8 +239,9 @@ def learn_problem(
     artifact = out / f"{problem}.npz"
     save_artifact(artifact, net, metadata)
     module_path = out / f"routine_{problem}.py"
-    _write_atomic(module_path, routine_source(ir, problem, net))
-    return LearnedRoutine(problem, artifact, module_path, net, metadata)
+    source = routine_source(ir, problem, net)
+    _write_atomic(module_path, source)
+    return LearnedRoutine(problem, artifact, module_path, net, metadata, source)
 
 
 def load_routine(compiled: Compiled, problem: str, out_dir: Path | None = None) -> LearnedRoutine:
@@ -257,7 +271,7 @@ def load_routine(compiled: Compiled, problem: str, out_dir: Path | None = None) 
             f"{module_path} does not match {artifact} (edited, or from another learning run); "
             f"delete it to regenerate it from the artifact, or learn '{problem}' again"
         )
-    return LearnedRoutine(problem, artifact, module_path, net, metadata)
+    return LearnedRoutine(problem, artifact, module_path, net, metadata, expected)
 
 
 def _write_atomic(path: Path, text: str) -> None:
