@@ -16,14 +16,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rpllearn.compiler.pipeline import Compiled
+from rpllearn.db.batch import EpisodeBatch
 from rpllearn.errors import SimError, StorageError
-from rpllearn.runtime.collect import (
-    STATUS_ABORTED,
-    STATUS_FAILED,
-    STATUS_SUCCEEDED,
-    EpisodeBatch,
-    abstract_episodes,
-)
+from rpllearn.runtime.abstraction import abstract_episodes
+from rpllearn.runtime.recorder import STATUS_ABORTED, STATUS_FAILED, STATUS_SUCCEEDED
 
 __all__ = ["detect_episodes", "read_log"]
 
