@@ -27,8 +27,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from rpllearn.angles import wrap_angle
 from rpllearn.control.base import Commands, Roles, Routine
-from rpllearn.sim.pioneer import wrap_angle
 
 __all__ = [
     "BezierNavigator",

@@ -15,10 +15,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from rpllearn.angles import wrap_angle
 from rpllearn.control.base import Commands, Roles, Routine
 from rpllearn.control.bezier import BezierRoutine
 from rpllearn.runtime.steering import pure_pursuit, turn_rate
-from rpllearn.sim.pioneer import wrap_angle
 
 __all__ = [
     "PROGRAMMED",

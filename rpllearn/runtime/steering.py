@@ -24,7 +24,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from rpllearn import catalog
-from rpllearn.sim.pioneer import wrap_angle
+from rpllearn.angles import wrap_angle
 
 __all__ = ["drive_to_pose", "pure_pursuit", "turn_rate"]
 

@@ -9,6 +9,7 @@ with this package.
 
 from __future__ import annotations
 
+from rpllearn.angles import wrap_angle, wrap_angle_scalar
 from rpllearn.sim.pioneer import (
     COMMAND_MODES,
     FAILURE_NONE,
@@ -19,9 +20,8 @@ from rpllearn.sim.pioneer import (
     Percept,
     PioneerParams,
     PioneerSim,
-    wrap_angle,
 )
-from rpllearn.sim.reference import PioneerReference, ScalarPercept, wrap_angle_scalar
+from rpllearn.sim.reference import PioneerReference, ScalarPercept
 
 __all__ = [
     "COMMAND_MODES",

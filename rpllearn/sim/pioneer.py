@@ -30,26 +30,8 @@ The model of one control cycle, shared exactly with :mod:`rpllearn.sim.reference
    straight line when ``omega == 0``) and ``theta`` is wrapped into ``[-pi, pi)``.
 
 With a ball (:attr:`PioneerParams.ball`, a :class:`BallParams`), every lane has one, and
-after the robot's pose is integrated the ball is advanced in this order:
-
-a. Kick: if the applied kick (m/s, through the latency buffer like the other commands) is
-   ``> 0``, the ball's centre lies within ``kick_angle`` of the robot's heading and at most
-   ``robot_radius + radius + kick_reach`` from the robot's centre, the ball's velocity along
-   the heading ``(cos theta, sin theta)`` becomes at least ``min(kick, max_kick_speed)`` (a
-   kick held for several cycles kicks once). (The bearing test is written
-   ``dot(d, heading) >= |d| cos(kick_angle)``, which needs no ``atan2``.)
-b. Rolling: the speed ``s`` drops by ``rolling_friction * dt`` (not below 0) and the ball
-   moves along its direction by the exact distance of a uniform deceleration:
-   ``(s + s') / 2 * dt``, or ``s**2 / (2 a)`` if it stops within the cycle (computed as the
-   smaller of the two, which is the same thing without a mask).
-c. Walls: a ball whose centre lies beyond a field bound minus its radius is mirrored back
-   inside at that bound (first the upper, then the lower one, per axis), the velocity
-   component across it negated and scaled by ``wall_restitution``; finally the centre is
-   clipped into the bounds (which only matters for absurd speeds).
-d. Push: if the centres are closer than ``robot_radius + radius``, the ball is moved out
-   along the line between the centres (along the heading if they coincide) to touching
-   distance, and its velocity component along that line becomes the larger of its own and
-   the robot's (whose velocity is ``v (cos theta, sin theta)``).
+after the robot's pose is integrated the ball is advanced as :mod:`rpllearn.sim.ball`
+describes (kick, rolling, walls, push).
 
 Random draws, in this order, all from the one generator given to the constructor:
 ``step`` draws ``standard_normal((2, n))`` (row 0 left wheel, row 1 right wheel) and
@@ -64,15 +46,23 @@ command modes and the ball existed.
 from __future__ import annotations
 
 import math
-import sys
-from collections.abc import Iterator
-from dataclasses import dataclass
-from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from rpllearn.angles import wrap_angle
 from rpllearn.errors import SimError
+from rpllearn.sim.ball import BallKernel
+from rpllearn.sim.params import (
+    COMMAND_MODES,
+    FAILURE_NONE,
+    FAILURE_NONFINITE_COMMAND,
+    FAILURE_NONFINITE_STATE,
+    FAILURE_REASONS,
+    BallParams,
+    PioneerParams,
+)
+from rpllearn.sim.percept import Percept, locate
 
 __all__ = [
     "COMMAND_MODES",
@@ -84,203 +74,7 @@ __all__ = [
     "Percept",
     "PioneerParams",
     "PioneerSim",
-    "wrap_angle",
 ]
-
-FAILURE_NONE = 0
-FAILURE_NONFINITE_COMMAND = 1
-FAILURE_NONFINITE_STATE = 2
-#: Names of the failure reason codes stored in :attr:`PioneerSim.failure`, indexed by code.
-FAILURE_REASONS: tuple[str, ...] = ("none", "non-finite command", "non-finite state")
-
-_PI = math.pi
-_TWO_PI = 2.0 * math.pi
-_INV_TWO_PI = 1.0 / _TWO_PI
-
-_TINY = sys.float_info.min  # the smallest normal double: a floor for divisors that may be 0
-
-#: The values of :attr:`PioneerParams.trans_command` and :attr:`PioneerParams.rot_command`.
-COMMAND_MODES: tuple[str, ...] = ("velocity", "acceleration")
-
-
-def _check(owner: str, name: str, value: float, low: float, high: float, strict: bool) -> None:
-    # A finite real in [low, high] (or (low, high] when strict).
-    ok = _is_real(value) and math.isfinite(value)
-    if ok:
-        v = float(value)
-        ok = (v > low if strict else v >= low) and v <= high
-    if not ok:
-        lo = "(" if strict else "["
-        raise SimError(f"{owner}.{name} must be finite and in {lo}{low}, {high}], got {value!r}")
-
-
-@dataclass(frozen=True)
-class BallParams:
-    """The ball of the field and the robots' kicker (SI units)."""
-
-    radius: float = 0.11  # m
-    rolling_friction: float = 0.4  # m/s^2, the deceleration of a rolling ball
-    wall_restitution: float = 0.5  # share of the speed across a wall kept by a bounce
-    perception_noise: float = 0.02  # m std-dev of its perceived x, y; m/s of its vx, vy
-    kick_reach: float = 0.12  # m, the gap between the robot's front and the ball it reaches
-    kick_angle: float = math.pi / 6.0  # rad, the widest bearing of a ball that can be kicked
-    max_kick_speed: float = 3.0  # m/s
-
-    def validate(self) -> None:
-        """Raise :class:`SimError` unless every parameter describes a possible ball."""
-        inf = math.inf
-        _check("BallParams", "radius", self.radius, 0.0, inf, True)
-        _check("BallParams", "rolling_friction", self.rolling_friction, 0.0, inf, False)
-        _check("BallParams", "wall_restitution", self.wall_restitution, 0.0, 1.0, False)
-        _check("BallParams", "perception_noise", self.perception_noise, 0.0, inf, False)
-        _check("BallParams", "kick_reach", self.kick_reach, 0.0, inf, False)
-        _check("BallParams", "kick_angle", self.kick_angle, 0.0, math.pi, False)
-        _check("BallParams", "max_kick_speed", self.max_kick_speed, 0.0, inf, True)
-
-
-@dataclass(frozen=True)
-class PioneerParams:
-    """Physical and noise parameters of a Pioneer I robot and its field (SI units)."""
-
-    control_cycle: float = 0.1  # s, one step
-    wheel_base: float = 0.33  # m, distance between the wheels
-    max_wheel_speed: float = 1.2  # m/s per wheel; translation and rotation compete for it
-    max_trans_accel: float = 1.5  # m/s^2
-    max_rot_accel: float = 6.0  # rad/s^2
-    latency_cycles: int = 1  # commands take effect this many cycles later
-    actuation_noise: float = 0.02  # relative std-dev of each wheel speed
-    perception_noise_xy: float = 0.005  # m std-dev of perceived x, y
-    perception_noise_theta: float = 0.002  # rad
-    perception_noise_v: float = 0.005  # m/s
-    perception_noise_omega: float = 0.005  # rad/s
-    field_x: tuple[float, float] = (-6.0, 6.0)  # m, (min, max)
-    field_y: tuple[float, float] = (-4.0, 4.0)  # m, (min, max)
-    trans_command: str = "velocity"  # or "acceleration" (m/s^2), see COMMAND_MODES
-    rot_command: str = "velocity"  # or "acceleration" (rad/s^2)
-    robot_radius: float = 0.25  # m, for the ball: kicking reach and pushing
-    ball: BallParams | None = None  # no ball by default
-
-    def validate(self) -> None:
-        """Raise :class:`SimError` unless every parameter describes a possible robot."""
-        positive = {
-            "control_cycle": self.control_cycle,
-            "wheel_base": self.wheel_base,
-            "max_wheel_speed": self.max_wheel_speed,
-            "max_trans_accel": self.max_trans_accel,
-            "max_rot_accel": self.max_rot_accel,
-        }
-        for name, value in positive.items():
-            if not _is_real(value) or not math.isfinite(value) or value <= 0.0:
-                raise SimError(f"PioneerParams.{name} must be finite and > 0, got {value!r}")
-        non_negative = {
-            "actuation_noise": self.actuation_noise,
-            "perception_noise_xy": self.perception_noise_xy,
-            "perception_noise_theta": self.perception_noise_theta,
-            "perception_noise_v": self.perception_noise_v,
-            "perception_noise_omega": self.perception_noise_omega,
-        }
-        for name, value in non_negative.items():
-            if not _is_real(value) or not math.isfinite(value) or value < 0.0:
-                raise SimError(f"PioneerParams.{name} must be finite and >= 0, got {value!r}")
-        lat = self.latency_cycles
-        if isinstance(lat, bool) or not isinstance(lat, int | np.integer) or lat < 0:
-            raise SimError(f"PioneerParams.latency_cycles must be an int >= 0, got {lat!r}")
-        for name, bounds in (("field_x", self.field_x), ("field_y", self.field_y)):
-            if (
-                len(bounds) != 2
-                or not all(_is_real(b) and math.isfinite(b) for b in bounds)
-                or not bounds[0] < bounds[1]
-            ):
-                raise SimError(
-                    f"PioneerParams.{name} must be finite (min, max) with min < max, got {bounds!r}"
-                )
-        for name, mode in (
-            ("trans_command", self.trans_command),
-            ("rot_command", self.rot_command),
-        ):
-            if not isinstance(mode, str) or mode not in COMMAND_MODES:
-                raise SimError(
-                    f"PioneerParams.{name} must be one of {', '.join(COMMAND_MODES)}, got {mode!r}"
-                )
-        _check("PioneerParams", "robot_radius", self.robot_radius, 0.0, math.inf, True)
-        if self.ball is not None:
-            if not isinstance(self.ball, BallParams):
-                raise SimError(
-                    f"PioneerParams.ball must be BallParams or None, got {type(self.ball).__name__}"
-                )
-            self.ball.validate()
-            for name, (lo, hi) in (("field_x", self.field_x), ("field_y", self.field_y)):
-                if not hi - lo > 2.0 * self.ball.radius:
-                    raise SimError(f"PioneerParams.{name} is too narrow for the ball")
-
-
-def _is_real(value: object) -> bool:
-    return isinstance(value, int | float | np.integer | np.floating) and not isinstance(value, bool)
-
-
-class Percept(NamedTuple):
-    """What the robots perceive of their state: true state plus perception noise.
-
-    Every field is a fresh ``float64`` array of shape ``(n,)``. The ball's fields are
-    ``None`` without a ball. ``ball_distance`` and ``ball_bearing`` (wrapped into
-    ``[-pi, pi)``, relative to the heading) locate the ball's centre from the robot's, both
-    as perceived.
-
-    Iterating a percept yields the fields that are not ``None`` (the five of the robot, then
-    the six of the ball, if any), so ``Percept(*(a[lanes] for a in p))`` and
-    ``zip(p, q)`` work whether or not there is a ball; ``len`` and indexing see all eleven.
-    """
-
-    x: NDArray[np.float64]
-    y: NDArray[np.float64]
-    theta: NDArray[np.float64]  # wrapped into [-pi, pi)
-    v: NDArray[np.float64]
-    omega: NDArray[np.float64]
-    ball_x: NDArray[np.float64] | None = None
-    ball_y: NDArray[np.float64] | None = None
-    ball_vx: NDArray[np.float64] | None = None
-    ball_vy: NDArray[np.float64] | None = None
-    ball_distance: NDArray[np.float64] | None = None
-    ball_bearing: NDArray[np.float64] | None = None  # wrapped into [-pi, pi)
-
-    def __iter__(self) -> Iterator[NDArray[np.float64]]:
-        """The fields that are present, in order (the ball's only with a ball)."""
-        for value in tuple.__iter__(self):
-            if value is not None:
-                yield value
-
-
-def wrap_angle(theta: NDArray[np.float64], scratch: NDArray[np.float64] | None = None) -> None:
-    """Wrap angles in place into ``[-pi, pi)``; the same arithmetic as the reference.
-
-    ``theta - 2 pi floor((theta + pi) / (2 pi))`` leaves angles already in range
-    bit-identical (the common case in a step) and is much cheaper than ``np.remainder``;
-    the two masked fix-ups absorb rounding at the interval ends, in this order so that the
-    result always lies in ``[-pi, pi)``. ``scratch`` (same shape) avoids an allocation.
-    """
-    k = np.empty_like(theta) if scratch is None else scratch
-    np.add(theta, _PI, out=k)
-    np.multiply(k, _INV_TWO_PI, out=k)
-    np.floor(k, out=k)
-    np.multiply(k, _TWO_PI, out=k)
-    np.subtract(theta, k, out=theta)
-    mask = np.less(theta, -_PI)
-    np.add(theta, _TWO_PI, out=theta, where=mask)
-    np.greater_equal(theta, _PI, out=mask)
-    np.subtract(theta, _TWO_PI, out=theta, where=mask)
-
-
-def _norm(
-    x: NDArray[np.float64],
-    y: NDArray[np.float64],
-    out: NDArray[np.float64],
-    scratch: NDArray[np.float64],
-) -> None:
-    # sqrt(x^2 + y^2) into `out`, the arithmetic of the reference's math.sqrt(x*x + y*y).
-    np.multiply(x, x, out=out)
-    np.multiply(y, y, out=scratch)
-    np.add(out, scratch, out=out)
-    np.sqrt(out, out=out)
 
 
 class PioneerSim:
@@ -343,23 +137,11 @@ class PioneerSim:
         self._acc_r = params.rot_command == "acceleration"
         self._amax_t = float(params.max_trans_accel)
         self._amax_r = float(params.max_rot_accel)
-        ball = params.ball
-        self._ball = ball
-        if ball is not None:
-            r = float(ball.radius)
-            self._touch = float(params.robot_radius) + r
-            self._reach = self._touch + float(ball.kick_reach)
-            self._cos_kick = math.cos(float(ball.kick_angle))
-            self._kmax = float(ball.max_kick_speed)
-            a = float(ball.rolling_friction)
-            self._ad = a * self._dt
-            self._inv_2a = 1.0 / (2.0 * a) if a > 0.0 else 0.0
-            self._rest = -float(ball.wall_restitution)
-            (x0, x1), (y0, y1) = params.field_x, params.field_y
-            self._walls = (
-                (float(x0) + r, float(x1) - r),
-                (float(y0) + r, float(y1) - r),
-            )
+        xy, th = params.perception_noise_xy, params.perception_noise_theta
+        noise = (xy, xy, th, params.perception_noise_v, params.perception_noise_omega)
+        self._sig_observe = np.array(noise, np.float64)[:, None]  # (5, 1), rows of observe()
+        self._ball = params.ball
+        self._kernel = None if params.ball is None else BallKernel(params, n)
 
         # Preallocated scratch, so that step() allocates (almost) nothing.
         self._alloc_scratch(n)
@@ -371,9 +153,8 @@ class PioneerSim:
         self._b1: NDArray[np.bool_] = np.empty(n, np.bool_)
         self._b2: NDArray[np.bool_] = np.empty(n, np.bool_)
         self._ok: NDArray[np.bool_] = np.empty(n, np.bool_)
-        self._bs: list[NDArray[np.float64]] = []  # the ball's scratch (12 arrays)
-        if self._ball is not None:
-            self._bs = [np.empty(n, f64) for _ in range(12)]
+        if self._kernel is not None:
+            self._kernel.resize(n)
 
     # -- properties -------------------------------------------------------------------
 
@@ -613,7 +394,8 @@ class PioneerSim:
         # 2. Latency: apply the command from `latency` cycles ago, store the new one.
         #    The applied kick is copied to the ball's scratch before its slot is reused.
         lat = self._latency
-        kick = self._bs[0] if ball else s0
+        kernel = self._kernel
+        kick = kernel.scratch[0] if kernel is not None else s0
         if lat == 0:
             self._store(s8, ct, cmd_ok, ok)
             self._store(s9, cr, cmd_ok, ok)
@@ -719,8 +501,9 @@ class PioneerSim:
         np.isfinite(nx, out=b1)
         np.isfinite(ny, out=b2)
         np.logical_and(b1, b2, out=b1)
-        if ball:
-            self._ball_step(nx, ny, nth, v1, kick, b1)  # clears b1 where the ball is not finite
+        if kernel is not None:  # clears b1 where the ball is not finite
+            balls = (self.ball_x, self.ball_y, self.ball_vx, self.ball_vy)
+            kernel.step(balls, nx, ny, nth, v1, kick, b1, b2, ok)  # b2, ok free until the commit
         if not bool(b1.all()):
             np.logical_not(b1, out=b1)  # non-finite state
             np.logical_not(failed, out=b2)
@@ -736,8 +519,8 @@ class PioneerSim:
             np.copyto(self.v, v1)
             np.copyto(self.omega, w1)
             np.add(self.t, self._dt, out=self.t)
-            if ball:
-                bs = self._bs
+            if kernel is not None:
+                bs = kernel.scratch
                 np.copyto(self.ball_x, bs[1])
                 np.copyto(self.ball_y, bs[2])
                 np.copyto(self.ball_vx, bs[3])
@@ -750,151 +533,19 @@ class PioneerSim:
             np.copyto(self.v, v1, where=ok)
             np.copyto(self.omega, w1, where=ok)
             np.add(self.t, self._dt, out=self.t, where=ok)
-            if ball:
-                bs = self._bs
+            if kernel is not None:
+                bs = kernel.scratch
                 np.copyto(self.ball_x, bs[1], where=ok)
                 np.copyto(self.ball_y, bs[2], where=ok)
                 np.copyto(self.ball_vx, bs[3], where=ok)
                 np.copyto(self.ball_vy, bs[4], where=ok)
 
-    def _ball_step(
-        self,
-        rx: NDArray[np.float64],
-        ry: NDArray[np.float64],
-        rth: NDArray[np.float64],
-        rv: NDArray[np.float64],
-        kick: NDArray[np.float64],
-        finite: NDArray[np.bool_],
-    ) -> None:
-        # The ball's cycle (kick, rolling, walls, push) against the robot's new pose
-        # (rx, ry, rth) and speed rv, into the scratch bs[1:5] (x, y, vx, vy). Lanes whose
-        # new ball state is not finite are cleared in `finite`. Lengths are
-        # sqrt(x^2 + y^2), which is ten times cheaper than np.hypot; masked updates whose
-        # masks are usually empty are skipped by one test of the whole mask.
-        _, bx, by, vx, vy, ch, sh, dx, dy, d, t0, t1 = self._bs
-        m1, m2 = self._b2, self._ok  # free until the commit
-        np.cos(rth, out=ch)
-        np.sin(rth, out=sh)
-
-        # a. Kick: in front (the cosine of the bearing at least cos(kick_angle)), in reach.
-        np.subtract(self.ball_x, rx, out=dx)
-        np.subtract(self.ball_y, ry, out=dy)
-        _norm(dx, dy, d, t0)
-        np.multiply(dx, ch, out=t0)
-        np.multiply(dy, sh, out=t1)
-        np.add(t0, t1, out=t0)  # d . heading
-        np.multiply(d, self._cos_kick, out=t1)
-        np.greater_equal(t0, t1, out=m1)
-        np.less_equal(d, self._reach, out=m2)
-        np.logical_and(m1, m2, out=m1)
-        np.greater(kick, 0.0, out=m2)
-        np.logical_and(m1, m2, out=m1)
-        np.copyto(vx, self.ball_vx)
-        np.copyto(vy, self.ball_vy)
-        if bool(m1.any()):
-            # The ball's speed along the heading becomes at least the kick's: a kick held
-            # for several cycles is one kick.
-            np.minimum(kick, self._kmax, out=t0)  # kick speed
-            np.multiply(vx, ch, out=t1)
-            np.subtract(t0, t1, out=t0)
-            np.multiply(vy, sh, out=t1)
-            np.subtract(t0, t1, out=t0)  # kick - the ball's speed along the heading
-            np.greater(t0, 0.0, out=m2)
-            np.logical_and(m1, m2, out=m1)
-            np.multiply(t0, ch, out=t1)
-            np.add(vx, t1, out=vx, where=m1)
-            np.multiply(t0, sh, out=t1)
-            np.add(vy, t1, out=vy, where=m1)
-
-        # b. Rolling: uniform deceleration, exact distance, stopping within the cycle. The
-        #    distance min((s + s') / 2 dt, s^2 / (2 a)) is the first while the ball rolls
-        #    through the cycle (s > a dt) and the second when it stops within it.
-        _norm(vx, vy, d, t0)  # s
-        np.subtract(d, self._ad, out=t0)
-        np.maximum(t0, 0.0, out=t0)  # s'
-        np.add(d, t0, out=t1)
-        np.multiply(t1, self._half_dt, out=t1)  # (s + s') / 2 dt
-        if self._inv_2a > 0.0:
-            np.multiply(d, d, out=dx)
-            np.multiply(dx, self._inv_2a, out=dx)  # s^2 / (2 a)
-            np.minimum(t1, dx, out=t1)  # distance
-        np.maximum(d, _TINY, out=d)  # a resting ball: distance 0 / TINY = 0
-        np.divide(t1, d, out=t1)  # distance per unit speed
-        np.divide(t0, d, out=t0)  # s' / s
-        np.multiply(vx, t1, out=bx)
-        np.add(self.ball_x, bx, out=bx)
-        np.multiply(vy, t1, out=by)
-        np.add(self.ball_y, by, out=by)
-        np.multiply(vx, t0, out=vx)
-        np.multiply(vy, t0, out=vy)
-
-        # c. Walls: mirror at the upper, then the lower bound; the crossing velocity
-        #    component reversed and scaled; clipped into the bounds.
-        for pos, vel, (lo, hi) in ((bx, vx, self._walls[0]), (by, vy, self._walls[1])):
-            np.greater(pos, hi, out=m1)
-            np.less(pos, lo, out=m2)
-            if bool(m1.any()) or bool(m2.any()):
-                np.subtract(2.0 * hi, pos, out=pos, where=m1)
-                np.multiply(vel, self._rest, out=vel, where=m1)
-                np.less(pos, lo, out=m2)
-                np.subtract(2.0 * lo, pos, out=pos, where=m2)
-                np.multiply(vel, self._rest, out=vel, where=m2)
-                np.clip(pos, lo, hi, out=pos)
-
-        # d. Push: a ball overlapping the robot is moved out to touching distance; its
-        #    velocity along the line of centres is at least the robot's.
-        np.subtract(bx, rx, out=dx)
-        np.subtract(by, ry, out=dy)
-        _norm(dx, dy, d, t0)
-        np.less(d, self._touch, out=m1)
-        if bool(m1.any()):
-            np.equal(d, 0.0, out=m2)
-            np.maximum(d, _TINY, out=d)
-            np.divide(dx, d, out=t0)  # ux
-            np.divide(dy, d, out=t1)  # uy
-            if bool(m2.any()):  # coincident centres: out along the heading
-                np.copyto(t0, ch, where=m2)
-                np.copyto(t1, sh, where=m2)
-            np.multiply(t0, self._touch, out=d)
-            np.add(rx, d, out=bx, where=m1)
-            np.multiply(t1, self._touch, out=d)
-            np.add(ry, d, out=by, where=m1)
-            np.multiply(vx, t0, out=d)
-            np.multiply(vy, t1, out=dx)
-            np.add(d, dx, out=d)  # the ball's component along u
-            np.multiply(ch, t0, out=dx)
-            np.multiply(sh, t1, out=dy)
-            np.add(dx, dy, out=dx)
-            np.multiply(dx, rv, out=dx)  # the robot's component along u
-            np.subtract(dx, d, out=dx)
-            np.greater(dx, 0.0, out=m2)
-            np.logical_and(m1, m2, out=m2)
-            np.multiply(dx, t0, out=dy)
-            np.add(vx, dy, out=vx, where=m2)
-            np.multiply(dx, t1, out=dy)
-            np.add(vy, dy, out=vy, where=m2)
-
-        for arr in (bx, by, vx, vy):
-            np.isfinite(arr, out=m1)
-            np.logical_and(finite, m1, out=finite)
-
     # -- perception -------------------------------------------------------------------
 
     def observe(self) -> Percept:
         """Perceived state of every lane: true state plus Gaussian perception noise."""
-        p = self._params
         noise = self._rng.standard_normal((5, self._n))  # (5, n): x, y, theta, v, omega
-        sig = np.array(
-            [
-                p.perception_noise_xy,
-                p.perception_noise_xy,
-                p.perception_noise_theta,
-                p.perception_noise_v,
-                p.perception_noise_omega,
-            ],
-            dtype=np.float64,
-        )
-        noise *= sig[:, None]
+        noise *= self._sig_observe
         noise[0] += self.x
         noise[1] += self.y
         noise[2] += self.theta
@@ -909,35 +560,18 @@ class PioneerSim:
         ball[1] += self.ball_y
         ball[2] += self.ball_vx
         ball[3] += self.ball_vy
-        dist, bearing = self._locate(noise[0], noise[1], noise[2], ball[0], ball[1])
+        dist, bearing = locate(noise[0], noise[1], noise[2], ball[0], ball[1])
         return Percept(
             noise[0], noise[1], noise[2], noise[3], noise[4], ball[0], ball[1], ball[2], ball[3],
             dist, bearing,
         )  # fmt: skip
-
-    @staticmethod
-    def _locate(
-        x: NDArray[np.float64],
-        y: NDArray[np.float64],
-        theta: NDArray[np.float64],
-        bx: NDArray[np.float64],
-        by: NDArray[np.float64],
-    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        # Distance and bearing (relative to theta, wrapped) of (bx, by) from (x, y).
-        dx = bx - x
-        dy = by - y
-        dist: NDArray[np.float64] = np.sqrt(dx * dx + dy * dy)
-        bearing: NDArray[np.float64] = np.arctan2(dy, dx)
-        bearing -= theta
-        wrap_angle(bearing)
-        return dist, bearing
 
     def truth(self) -> Percept:
         """The true state of every lane as a :class:`Percept` (fresh copies; draws nothing)."""
         x, y, theta = self.x.copy(), self.y.copy(), self.theta.copy()
         if self._ball is None:
             return Percept(x, y, theta, self.v.copy(), self.omega.copy())
-        dist, bearing = self._locate(x, y, theta, self.ball_x, self.ball_y)
+        dist, bearing = locate(x, y, theta, self.ball_x, self.ball_y)
         return Percept(
             x,
             y,

@@ -19,8 +19,9 @@ from typing import NamedTuple
 
 import numpy as np
 
+from rpllearn.angles import wrap_angle_scalar
 from rpllearn.errors import SimError
-from rpllearn.sim.pioneer import (
+from rpllearn.sim.params import (
     FAILURE_NONE,
     FAILURE_NONFINITE_COMMAND,
     FAILURE_NONFINITE_STATE,
@@ -28,24 +29,9 @@ from rpllearn.sim.pioneer import (
     PioneerParams,
 )
 
-__all__ = ["PioneerReference", "ScalarPercept", "wrap_angle_scalar"]
+__all__ = ["PioneerReference", "ScalarPercept"]
 
-_PI = math.pi
-_TWO_PI = 2.0 * math.pi
-_INV_TWO_PI = 1.0 / _TWO_PI
 _TINY = sys.float_info.min
-
-
-def wrap_angle_scalar(theta: float) -> float:
-    """Wrap one angle into ``[-pi, pi)`` with the arithmetic of ``pioneer.wrap_angle``."""
-    if not math.isfinite(theta):
-        return theta  # left for the finiteness check of the caller
-    th = theta - float(math.floor((theta + _PI) * _INV_TWO_PI)) * _TWO_PI
-    if th < -_PI:
-        th += _TWO_PI
-    if th >= _PI:
-        th -= _TWO_PI
-    return th
 
 
 class ScalarPercept(NamedTuple):
