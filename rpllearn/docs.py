@@ -11,6 +11,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from rpllearn import catalog
+from rpllearn.fileio import write_atomic
 from rpllearn.spec.expr import FUNCTIONS
 
 __all__ = ["pages", "write_docs"]
@@ -106,5 +107,5 @@ def write_docs(out: Path, *, check: bool = False) -> list[str]:
             stale.append(name)
             if not check:
                 out.mkdir(parents=True, exist_ok=True)
-                path.write_text(text, encoding="utf-8")
+                write_atomic(path, text)
     return stale

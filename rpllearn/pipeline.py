@@ -10,6 +10,7 @@ import numpy as np
 
 from rpllearn.compiler.pipeline import Compiled
 from rpllearn.evaluate import EvalReport, evaluable_tasks, evaluate, problems_of
+from rpllearn.fileio import write_atomic
 from rpllearn.learn.problem import LearnedRoutine, learn_problem, select_training_set
 from rpllearn.runtime.executor import CollectReport, collect
 
@@ -54,7 +55,7 @@ def plot_training_sets(
         links = "".join(
             f"![selected experiences of {n}](distribution_{n}.png)\n\n" for n in problems
         )
-        report.write_text(report.read_text(encoding="utf-8") + "\n" + links, encoding="utf-8")
+        write_atomic(report, report.read_text(encoding="utf-8") + "\n" + links)
     return files
 
 

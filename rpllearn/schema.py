@@ -6,6 +6,7 @@ import json
 from pathlib import Path
 from typing import Any
 
+from rpllearn.fileio import write_atomic
 from rpllearn.spec.models import DOCUMENT_KINDS
 
 __all__ = ["render_schemas", "write_schemas"]
@@ -51,5 +52,5 @@ def write_schemas(out_dir: Path, *, check: bool = False) -> list[str]:
         if current != text:
             stale.append(name)
             if not check:
-                path.write_text(text, encoding="utf-8")
+                write_atomic(path, text)
     return stale

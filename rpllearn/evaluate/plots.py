@@ -17,6 +17,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from rpllearn.evaluate.episodes import Episodes
 from rpllearn.evaluate.stats import mean_interval
+from rpllearn.fileio import write_atomic
 
 __all__ = ["plot_courses", "plot_distribution", "plot_metrics", "plot_trajectories"]
 
@@ -35,7 +36,7 @@ def _pyplot() -> Any:
 def _save(fig: Any, path: Path) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=_DPI)
+    write_atomic(path, lambda fh: fig.savefig(fh, dpi=_DPI, format="png"))
     _pyplot().close(fig)
     return path
 

@@ -17,11 +17,8 @@ numpy only: loading a model must not need torch.
 
 from __future__ import annotations
 
-import contextlib
 import hashlib
 import json
-import os
-import tempfile
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, TypeAlias
@@ -30,6 +27,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rpllearn.errors import StorageError
+from rpllearn.fileio import write_atomic
 from rpllearn.learn import TrainedNet
 
 __all__ = ["FORMAT_VERSION", "JSONValue", "load_artifact", "save_artifact"]
@@ -92,23 +90,10 @@ def save_artifact(path: Path, net: TrainedNet, metadata: Mapping[str, JSONValue]
         arrays[name] = np.ascontiguousarray(getattr(net, name), dtype=np.float64)
     arrays[_DIGEST] = _bytes_array(_digest(arrays).encode("ascii"))
 
-    tmp_name: str | None = None
     try:
-        with tempfile.NamedTemporaryFile(
-            dir=path.parent, prefix=f".{path.name}.", suffix=".tmp", delete=False
-        ) as fh:
-            tmp_name = fh.name
-            np.savez(fh, allow_pickle=False, **arrays)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp_name, path)
-        tmp_name = None
+        write_atomic(path, lambda fh: np.savez(fh, allow_pickle=False, **arrays))
     except OSError as exc:
         raise StorageError(f"{path}: cannot write artifact: {exc}") from exc
-    finally:
-        if tmp_name is not None:
-            with contextlib.suppress(OSError):
-                os.unlink(tmp_name)
 
 
 def _read_arrays(path: Path) -> dict[str, NDArray[Any]]:
