@@ -373,10 +373,12 @@ def experiences_delete(
     from rpllearn.db.export import delete_episodes
 
     _, store = _store(paths, db, read_only=False)
-    n = _run(
+    deleted = _run(
         lambda: delete_episodes(store, run=run, status=status, experience_class=experience_class)
     )
-    typer.echo(f"deleted {n} episodes")
+    typer.echo(f"deleted {deleted.episodes} episodes")
+    for key in deleted.runs:
+        typer.echo(f"deleted run {key} (no episodes left)")
 
 
 @experiences_app.command("export")

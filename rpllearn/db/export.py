@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -14,7 +15,9 @@ from rpllearn.compiler.pipeline import Compiled
 from rpllearn.db.store import EpisodeStore
 from rpllearn.errors import StorageError
 
-__all__ = ["delete_episodes", "export", "list_runs", "show_episode"]
+__all__ = ["STATUSES", "Deleted", "delete_episodes", "export", "list_runs", "show_episode"]
+
+STATUSES = ("succeeded", "aborted", "failed")  # every status an episode can have
 
 
 def list_runs(store: EpisodeStore) -> list[tuple[Any, ...]]:
@@ -56,25 +59,72 @@ def _where(
     return (" WHERE " + " AND ".join(clauses)) if clauses else "", params
 
 
+@dataclass
+class Deleted:
+    """What `delete_episodes` deleted: episodes, and the runs left without episodes."""
+
+    episodes: int
+    runs: list[str] = field(default_factory=list)
+
+
+def _check_filter(
+    store: EpisodeStore, run: str | None, status: str | None, experience_class: str | None
+) -> None:
+    """A filter naming a status, class or run that does not exist is an error (a typo)."""
+    if status is not None and status not in STATUSES:
+        raise StorageError(f"no status '{status}' (succeeded, aborted or failed); nothing deleted")
+    if experience_class is not None:
+        known = {c.name for c in store.ir.classes}
+        known |= {r[0] for r in store.query("SELECT DISTINCT experience_class FROM episodes")}
+        if experience_class not in known:
+            raise StorageError(
+                f"no experience class '{experience_class}' (known: {', '.join(sorted(known))}); "
+                "nothing deleted"
+            )
+    if run is not None and not store.query("SELECT 1 FROM runs WHERE run_id = ?", [run]):
+        raise StorageError(
+            f"no run '{run}' in {store.path} ('rpllearn experiences list' shows the runs); "
+            "nothing deleted"
+        )
+
+
 def delete_episodes(
     store: EpisodeStore,
     *,
     run: str | None = None,
     status: str | None = None,
     experience_class: str | None = None,
-) -> int:
-    """Delete matching episodes with their raw and abstract rows; returns how many."""
+) -> Deleted:
+    """Delete matching episodes with their raw and abstract rows, and the runs they leave
+    without episodes (so that collecting such a run again starts it anew, with any
+    options); returns what was deleted."""
     where, params = _where(run, status, experience_class)
     if not where:
         raise StorageError("give --run, --status or --experience-class to choose what to delete")
+    _check_filter(store, run, status, experience_class)
     ids = f"SELECT episode_id FROM episodes{where}"
     n = store.query(f"SELECT count(*) FROM episodes{where}", params)[0][0]
     with store.transaction():
+        touched = {
+            r[0] for r in store.query(f"SELECT DISTINCT run_id FROM episodes{where}", params)
+        }
+        if run is not None:
+            touched.add(run)  # a run without episodes (killed before its first shard) too
         for t in tables(store.ir):
             if t.name.startswith("abstract_") or t.name == "raw_steps":
                 store.query(f'DELETE FROM "{t.name}" WHERE episode_id IN ({ids})', params)
         store.query(f"DELETE FROM episodes{where}", params)
-    return int(n)
+        emptied = [
+            str(r[0])
+            for r in store.query(
+                "SELECT run_id FROM runs WHERE run_id NOT IN (SELECT run_id FROM episodes) "
+                "ORDER BY ordinal"
+            )
+            if r[0] in touched
+        ]
+        for key in emptied:
+            store.query("DELETE FROM runs WHERE run_id = ?", [key])
+    return Deleted(int(n), emptied)
 
 
 def export(
@@ -107,7 +157,7 @@ def export(
                 )
                 args = params
             path = out / f"{t.name}.parquet"
-            store.con.execute(f"COPY ({sql}) TO '{_sql_path(path)}' (FORMAT PARQUET)", list(args))
+            store.query(f"COPY ({sql}) TO '{_sql_path(path)}' (FORMAT PARQUET)", args)
             written.append(path)
         return written
     log = compiled.module("log")

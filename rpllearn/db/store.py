@@ -36,56 +36,258 @@ def run_key(experience_class: str, distribution: str, seed: int, mode: str = "ac
     return f"{mode}:{experience_class}/{distribution}/seed={seed}"
 
 
+# Extensions are never installed or loaded behind the user's back: a file of another format
+# (SQLite, ...) would otherwise make DuckDB download a scanner over the network.
+_CONFIG = {"autoinstall_known_extensions": False, "autoload_known_extensions": False}
+_MAGIC = b"DUCK"  # bytes 8..12 of a DuckDB file (its main header)
+_BLOCKS_START = 3 * 4096  # its blocks follow the main header and two database headers
+_DAMAGE = ("Could not read enough bytes", "Corrupt database file", "does not match stored checksum")
+_CATALOG = """
+SELECT 'table', schema_name, table_name FROM duckdb_tables()
+    WHERE database_name = current_database() AND NOT internal AND NOT temporary
+UNION ALL SELECT 'view', schema_name, view_name FROM duckdb_views()
+    WHERE database_name = current_database() AND NOT internal AND NOT temporary
+UNION ALL SELECT 'sequence', schema_name, sequence_name FROM duckdb_sequences()
+    WHERE database_name = current_database() AND NOT temporary
+UNION ALL SELECT 'macro', schema_name, function_name FROM duckdb_functions()
+    WHERE database_name = current_database() AND NOT internal
+    AND function_type IN ('macro', 'table_macro')
+UNION ALL SELECT 'type', schema_name, type_name FROM duckdb_types()
+    WHERE database_name = current_database() AND NOT internal
+UNION ALL SELECT 'schema', schema_name, schema_name FROM duckdb_schemas()
+    WHERE database_name = current_database() AND NOT internal
+"""
+
+
 def _lock_holder(message: str) -> str:
     match = re.search(r"\(PID (\d+)\)", message)
     return f"process {match.group(1)}" if match else "another process"
 
 
+def _connect(path: Path, read_only: bool) -> duckdb.DuckDBPyConnection:
+    return duckdb.connect(str(path), read_only=read_only, config=dict(_CONFIG))
+
+
+def _damaged(path: Path, detail: str) -> StorageError:
+    return StorageError(
+        f"the episode database {path} is damaged ({detail}); rpllearn leaves it as it is: "
+        "restore it from a backup, or move it away and collect again into a new database"
+    )
+
+
+def _not_duckdb(path: Path, head: bytes, size: int) -> StorageError:
+    kind = (
+        "a SQLite database"
+        if head.startswith(b"SQLite format 3\x00")
+        else f"a file of {size} bytes in another format"
+    )
+    return StorageError(
+        f"{path} is not a DuckDB database ({kind}, not a valid DuckDB database file); "
+        "rpllearn leaves it untouched: give another --db"
+    )
+
+
+def _file_state(path: Path) -> str:
+    """'missing', 'empty' (0 bytes) or 'duckdb'; a file of another format is reported
+    without DuckDB opening it."""
+    try:
+        size = path.stat().st_size
+        if size == 0 or path.is_dir():
+            return "empty" if size == 0 else "duckdb"  # DuckDB names a directory itself
+        with path.open("rb") as fh:
+            head = fh.read(16)
+    except FileNotFoundError:
+        return "missing"
+    except OSError as exc:
+        raise StorageError(f"cannot open the episode database {path}: {exc.strerror}") from None
+    if head[8:12] != _MAGIC:
+        raise _not_duckdb(path, head, size)
+    return "duckdb"  # damage further in is found (and reported) as DuckDB reads it
+
+
+def _describe(objects: Sequence[tuple[str, str, str]]) -> str:
+    names = [f"{k} {n if s == 'main' or k == 'schema' else f'{s}.{n}'}" for k, s, n in objects]
+    more = f" and {len(names) - 5} more" if len(names) > 5 else ""
+    return ", ".join(names[:5]) + more
+
+
 class EpisodeStore:
-    """A connection to the episode database of one project."""
+    """A connection to the episode database of one project.
+
+    Every opening checks the file before anything is written to it: a file that is not a
+    DuckDB database, a damaged one, one of other contents than rpllearn's tables or with
+    tables of other specs is refused and left as it is. A missing or 0-byte file (left by
+    a failed first creation) is no database yet; opening it for writing creates one.
+    """
 
     def __init__(self, path: Path, ir: ProjectIR, *, read_only: bool = False) -> None:
         self.path = path
         self.ir = ir
         self._open = False  # a batch transaction is open (begin_batch .. commit_batch)
-        if read_only and not path.exists():
-            raise StorageError(f"no episode database at {path}; run 'rpllearn collect' first")
+        state = _file_state(path)
+        if read_only and state != "duckdb":
+            empty = " (an empty file left by a failed first creation)" if state == "empty" else ""
+            raise StorageError(
+                f"no episode database at {path}{empty}; run 'rpllearn collect' first"
+            )
+        if state == "empty":
+            self._remove_empty()
+        elif state == "duckdb" and not read_only:
+            self._inspect()  # by a read-only connection: a refused file stays byte-identical
+        self.con = self._connection(read_only)
         try:
-            self.con = duckdb.connect(str(path), read_only=read_only)
-        except duckdb.IOException as exc:
-            text = str(exc)
-            if "lock" in text.lower():
+            present = self._check_contents(self.con, check_size=read_only)
+            if not present and read_only:
                 raise StorageError(
-                    f"the episode database {path} is locked by {_lock_holder(text)}; "
-                    "wait for it to finish or use another --db"
-                ) from None
-            raise StorageError(f"cannot open the episode database {path}: {text}") from None
-        except duckdb.Error as exc:
-            raise StorageError(f"{path} is not a usable DuckDB database: {exc}") from None
-        try:
-            # Tables of other specs are reported before any DDL touches them, so opening
-            # another project's database for writing fails with the same clear message.
-            present = self._check_tables()
+                    f"no episode database in {path} yet (an empty DuckDB database); "
+                    "run 'rpllearn collect' first"
+                )
             if not read_only:
                 # Bulk inserts may then run in parallel; every read orders explicitly.
                 self.con.execute("SET preserve_insertion_order = false")
-                if "schema_version" in present:
-                    self._check_version()  # an old schema is reported, not migrated by DDL
                 if present != {t.name for t in tables(self.ir)}:
                     self._ensure_schema()
-            self._check_version()
+            self._check_version(self.con)
         except BaseException:
             self.con.close()
             raise
 
     def close(self) -> None:
-        self.con.close()
+        try:
+            self.con.close()  # closing checkpoints: it may read (and find damage) too
+        except duckdb.Error as exc:
+            raise self._error(exc, "cannot close the episode database") from None
 
     def __enter__(self) -> EpisodeStore:
         return self
 
-    def __exit__(self, *exc: object) -> None:
-        self.close()
+    def __exit__(self, exc_type: object, *exc: object) -> None:
+        if exc_type is None:
+            self.close()
+        else:
+            with contextlib.suppress(duckdb.Error, StorageError):  # the first error counts
+                self.close()
+
+    # --- opening --------------------------------------------------------------------------
+
+    def _error(self, exc: duckdb.Error, doing: str) -> StorageError:
+        """A DuckDB error as a StorageError that says what the user can do about it."""
+        text = str(exc)
+        if re.search(r"Could not set lock|Conflicting lock", text):
+            return StorageError(
+                f"the episode database {self.path} is locked by {_lock_holder(text)}; "
+                "wait for it to finish or use another --db"
+            )
+        if any(d in text for d in _DAMAGE):
+            return _damaged(self.path, text.strip().splitlines()[0])
+        if "different configuration" in text:
+            return StorageError(
+                f"the episode database {self.path} is already open in this process with other "
+                "settings; close that connection first"
+            )
+        return StorageError(f"{doing} {self.path}: {text}")
+
+    def _connection(self, read_only: bool) -> duckdb.DuckDBPyConnection:
+        try:
+            return _connect(self.path, read_only)
+        except duckdb.Error as exc:
+            raise self._error(exc, "cannot open the episode database") from None
+
+    def _remove_empty(self) -> None:
+        """Remove a 0-byte file, so that DuckDB creates the database in its place."""
+        wal = self.path.with_name(self.path.name + ".wal")
+        if wal.exists() and wal.stat().st_size > 0:
+            raise _damaged(self.path, f"an empty file, but a write-ahead log {wal.name}")
+        try:
+            # DuckDB locks the file before it reads it: a creation under way elsewhere (which
+            # would leave the file empty for a moment) is reported as a lock, not removed.
+            _connect(self.path, False).close()
+        except duckdb.Error as exc:
+            if "not a valid DuckDB database" not in str(exc):
+                raise self._error(exc, "cannot open the episode database") from None
+        else:
+            return  # this DuckDB makes a database of an empty file itself
+        with contextlib.suppress(FileNotFoundError):
+            if self.path.stat().st_size == 0:
+                self.path.unlink()
+
+    def _inspect(self) -> None:
+        """Check an existing database through a read-only connection, before writing."""
+        try:
+            con = _connect(self.path, True)
+        except duckdb.ConnectionException as exc:
+            if "different configuration" in str(exc):
+                return  # open for writing in this process: the writing connection checks it
+            raise self._error(exc, "cannot open the episode database") from None
+        except duckdb.Error as exc:
+            raise self._error(exc, "cannot open the episode database") from None
+        try:
+            self._check_contents(con, check_size=True)
+        finally:
+            con.close()
+
+    def _check_contents(self, con: duckdb.DuckDBPyConnection, *, check_size: bool) -> set[str]:
+        """The database holds this project's tables and nothing else; returns those present.
+
+        An empty database (no tables, views, ... at all) returns the empty set. With
+        `check_size` (a connection that sees the file as it is on disk, not the writes of
+        another connection of this process), a truncated file is reported as damaged.
+        """
+        try:
+            objects = [(str(k), str(s), str(n)) for k, s, n in con.execute(_CATALOG).fetchall()]
+            present = self._check_tables(con)
+            if "schema_version" not in present:
+                if objects:
+                    raise StorageError(
+                        f"{self.path} is not an rpllearn episode database: it holds "
+                        f"{_describe(objects)}; rpllearn leaves it untouched: give another --db"
+                    )
+                return set()
+            self._check_version(con)  # an old schema is reported, not migrated by DDL
+            if check_size:
+                self._check_size(con, present)
+        except duckdb.Error as exc:
+            raise self._error(exc, "cannot read the episode database") from None
+        extra = [o for o in objects if not (o[0] == "table" and o[1] == "main" and o[2] in present)]
+        theirs = [
+            o for o in extra if o[0] == "table" and o[1] == "main" and o[2].startswith("abstract_")
+        ]
+        if extra and extra == theirs:
+            raise StorageError(
+                f"{_describe(theirs)} in {self.path} {'was' if len(theirs) == 1 else 'were'} "
+                "made by other specs (no experience class of this project stores it); use "
+                "another --db for this project"
+            )
+        if extra:
+            raise StorageError(
+                f"{self.path} is not an rpllearn episode database: beside rpllearn's tables it "
+                f"holds {_describe(extra)}; rpllearn leaves it untouched: give another --db"
+            )
+        return present
+
+    def _check_size(self, con: duckdb.DuckDBPyConnection, present: set[str]) -> None:
+        """Every block the tables' data lies in is within the file: it is not truncated.
+
+        (Without this, DuckDB finds a truncation only when a query reads a missing block,
+        or never, when rpllearn writes over it.) The header's block count is no bound: a
+        checkpoint may cut free blocks off the end of the file.
+        """
+        row = con.execute(
+            "SELECT block_size FROM pragma_database_size() WHERE database_name = current_database()"
+        ).fetchone()
+        if row is None or row[0] is None:
+            return
+        last = -1
+        for table in sorted(present):
+            used = con.execute(
+                "SELECT max(block_id) FROM pragma_storage_info(?)", [f"main.{table}"]
+            ).fetchone()
+            if used is not None and used[0] is not None:
+                last = max(last, int(used[0]))
+        need = _BLOCKS_START + (last + 1) * int(row[0])
+        size = self.path.stat().st_size
+        if last >= 0 and size < need:
+            raise _damaged(self.path, f"truncated: {size} bytes, its tables need {need}")
 
     # --- schema ---------------------------------------------------------------------------
 
@@ -101,32 +303,39 @@ class EpisodeStore:
                         "INSERT INTO schema_version VALUES (?, ?)", [SCHEMA_VERSION, self.ir.sha256]
                     )
         except duckdb.Error as exc:
-            raise StorageError(f"cannot create the schema in {self.path}: {exc}") from None
+            raise self._error(exc, "cannot create the schema in") from None
 
-    def _check_version(self) -> None:
+    def _check_version(self, con: duckdb.DuckDBPyConnection) -> None:
         try:
-            row = self.con.execute("SELECT version FROM schema_version LIMIT 1").fetchone()
-        except duckdb.Error:
+            row = con.execute("SELECT version FROM schema_version LIMIT 1").fetchone()
+        except duckdb.CatalogException:
             raise StorageError(f"{self.path} is not an rpllearn episode database") from None
+        except duckdb.Error as exc:
+            raise self._error(exc, "cannot read the episode database") from None
         if row is None or row[0] != SCHEMA_VERSION:
             raise StorageError(
                 f"{self.path} has schema version {row[0] if row else 'none'}, this rpllearn "
                 f"expects {SCHEMA_VERSION}"
             )
 
-    def _check_tables(self) -> set[str]:
+    def _check_tables(self, con: duckdb.DuckDBPyConnection) -> set[str]:
         """Every table of this project's schema that exists has this project's columns.
 
-        Returns the names of the schema's tables that exist.
+        Returns the names of the schema's tables that exist. A `schema_version` of other
+        columns is not rpllearn's: it is left out, so the database counts as foreign.
         """
         expected = {t.name: t.column_names for t in tables(self.ir)}
         have: dict[str, list[str]] = {}
-        for table, column in self.con.execute(
+        for table, column in con.execute(
             "SELECT table_name, column_name FROM duckdb_columns() "
-            "WHERE schema_name = 'main' ORDER BY table_name, column_index"
+            "WHERE database_name = current_database() AND schema_name = 'main' "
+            "ORDER BY table_name, column_index"
         ).fetchall():
             if table in expected:
                 have.setdefault(table, []).append(column)
+        if tuple(have.get("schema_version", ())) != expected["schema_version"]:
+            have.pop("schema_version", None)
+            return set(have)  # no rpllearn database: reported with everything it holds
         for name, cols in have.items():
             if tuple(cols) != expected[name]:
                 raise StorageError(
@@ -137,13 +346,21 @@ class EpisodeStore:
 
     @contextmanager
     def transaction(self) -> Iterator[None]:
-        self.con.execute("BEGIN TRANSACTION")
+        self._sql("BEGIN TRANSACTION")
         try:
             yield
         except BaseException:
-            self.con.execute("ROLLBACK")
+            with contextlib.suppress(duckdb.Error):  # DuckDB may have ended it already
+                self.con.execute("ROLLBACK")
             raise
-        self.con.execute("COMMIT")
+        self._sql("COMMIT")
+
+    def _sql(self, sql: str, params: Sequence[Any] = ()) -> list[tuple[Any, ...]]:
+        """Run a statement of rpllearn's own; DuckDB errors as StorageErrors."""
+        try:
+            return self.con.execute(sql, list(params)).fetchall()
+        except duckdb.Error as exc:
+            raise self._error(exc, "cannot use the episode database") from None
 
     # --- runs -----------------------------------------------------------------------------
 
@@ -162,7 +379,7 @@ class EpisodeStore:
         A run's episodes depend on its collection options (shard size, lanes); resuming
         with other options would mix episodes of two different runs, so it is refused.
         """
-        rows = self.con.execute("SELECT run_id, options, ordinal FROM runs").fetchall()
+        rows = self._sql("SELECT run_id, options, ordinal FROM runs")
         keys = [r[0] for r in rows]
         if key in keys:
             before = rows[keys.index(key)][1]
@@ -173,7 +390,7 @@ class EpisodeStore:
                 )
             return int(rows[keys.index(key)][2])
         ordinal = max((int(r[2]) for r in rows), default=0) + 1
-        self.con.execute(
+        self._sql(
             "INSERT INTO runs VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
             [
                 key,
@@ -192,9 +409,7 @@ class EpisodeStore:
 
     def stored_indices(self, key: str) -> set[int]:
         """Parameterization indices of run `key` already in the database."""
-        rows = self.con.execute(
-            "SELECT param_index FROM episodes WHERE run_id = ?", [key]
-        ).fetchall()
+        rows = self._sql("SELECT param_index FROM episodes WHERE run_id = ?", [key])
         return {int(r[0]) for r in rows}
 
     # --- writing --------------------------------------------------------------------------
@@ -236,7 +451,7 @@ class EpisodeStore:
             if isinstance(exc, duckdb.ConstraintException):
                 raise StorageError(f"episodes of run {key} are already stored: {exc}") from None
             if isinstance(exc, duckdb.Error):
-                raise StorageError(f"cannot store episodes in {self.path}: {exc}") from None
+                raise self._error(exc, "cannot store episodes in") from None
             raise
 
     def _ids(self, ordinal: int, batch: EpisodeBatch) -> NDArray[np.int64]:
@@ -317,7 +532,7 @@ class EpisodeStore:
         try:
             return self.con.execute(sql, list(params)).fetchall()
         except duckdb.Error as exc:
-            raise StorageError(f"query failed on {self.path}: {exc}") from None
+            raise self._error(exc, "query failed on") from None
 
     def arrays(self, sql: str, params: Sequence[Any] = ()) -> dict[str, np.ndarray[Any, Any]]:
         """The result of a query as numpy arrays by column."""
@@ -325,5 +540,5 @@ class EpisodeStore:
             # A cursor of its own: no pending result of this connection can block the query.
             table: pa.Table = self.con.cursor().sql(sql, params=list(params)).to_arrow_table()
         except duckdb.Error as exc:
-            raise StorageError(f"query failed on {self.path}: {exc}") from None
+            raise self._error(exc, "query failed on") from None
         return {name: table.column(name).to_numpy() for name in table.column_names}
