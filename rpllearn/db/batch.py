@@ -9,7 +9,12 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
-__all__ = ["EpisodeBatch"]
+__all__ = ["STATUSES", "STATUS_ABORTED", "STATUS_FAILED", "STATUS_SUCCEEDED", "EpisodeBatch"]
+
+#: How an episode ended: its end condition held, or it was aborted or failed (by a failure
+#: condition of its experience class, or by the simulator).
+STATUS_SUCCEEDED, STATUS_ABORTED, STATUS_FAILED = "succeeded", "aborted", "failed"
+STATUSES = (STATUS_SUCCEEDED, STATUS_ABORTED, STATUS_FAILED)
 
 
 @dataclass

@@ -12,12 +12,11 @@ from numpy.typing import NDArray
 
 from rpllearn.compiler.ddl import tables
 from rpllearn.compiler.pipeline import Compiled
+from rpllearn.db.batch import STATUSES
 from rpllearn.db.store import EpisodeStore
 from rpllearn.errors import StorageError
 
-__all__ = ["STATUSES", "Deleted", "delete_episodes", "export", "list_runs", "show_episode"]
-
-STATUSES = ("succeeded", "aborted", "failed")  # every status an episode can have
+__all__ = ["Deleted", "delete_episodes", "export", "list_runs", "show_episode"]
 
 
 def list_runs(store: EpisodeStore) -> list[tuple[Any, ...]]:

@@ -13,14 +13,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rpllearn.compiler.ir import ProjectIR
-from rpllearn.db.batch import EpisodeBatch
+from rpllearn.db.batch import STATUS_ABORTED, STATUS_FAILED, STATUS_SUCCEEDED, EpisodeBatch
 
 __all__ = ["STATUS_ABORTED", "STATUS_FAILED", "STATUS_SUCCEEDED", "Recorder"]
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
-
-STATUS_SUCCEEDED, STATUS_ABORTED, STATUS_FAILED = "succeeded", "aborted", "failed"
 
 
 class Recorder:
