@@ -71,6 +71,19 @@ def _account(report: CollectReport, batch: EpisodeBatch, stored: int) -> None:
     report.robot_steps += batch.robot_steps
 
 
+def _same_specs(store: EpisodeStore, key: str, compiled: Compiled, db: Path) -> None:
+    """A run is resumed only from the specs it was made from: its episodes, parameters and
+    abstractions follow from them, and one run must not mix two projects' episodes."""
+    row = store.con.execute("SELECT spec_sha256 FROM runs WHERE run_id = ?", [key]).fetchone()
+    if row is not None and row[0] != compiled.ir.sha256:
+        raise StorageError(
+            f"run {key} in {db} was made from other specs (sha256 {str(row[0])[:12]}, these "
+            f"are {compiled.ir.sha256[:12]}), so it cannot be resumed from them: collect "
+            f"with another --seed or --db, or delete the run first: rpllearn experiences "
+            f"delete --run '{key}'"
+        )
+
+
 def collect(
     compiled: Compiled,
     db: Path,
@@ -96,6 +109,7 @@ def collect(
             f"max_episode_steps={options.max_episode_steps} "
             f"max_setup_steps={options.max_setup_steps}"
         )
+        _same_specs(store, key, compiled, db)
         ordinal = store.run_ordinal(key, experience_class, distribution, seed, options=described)
         todo, done = pending_shards(store, key, size, shard_size, seed)
         report = CollectReport(key, size, skipped=done)
@@ -179,6 +193,7 @@ def collect_passive(
     key = f"passive:{experience_class}/{log.name}/sha256={digest}"
     start = time.perf_counter()
     with EpisodeStore(db, compiled.ir) as store:
+        _same_specs(store, key, compiled, db)
         ordinal = store.run_ordinal(key, experience_class, "-", 0, "passive", str(log))
         done = store.stored_indices(key)
         report = CollectReport(key, 0, skipped=len(done))

@@ -8,9 +8,9 @@ every expression and quantity. All errors are collected and raised together as o
 
 from __future__ import annotations
 
-import contextlib
 import hashlib
 import math
+import os
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -20,15 +20,21 @@ from pydantic import BaseModel, ValidationError
 
 from rpllearn import catalog
 from rpllearn.diagnostics import Diagnostic, SourcePos
-from rpllearn.errors import SpecError
+from rpllearn.errors import ExprError, SpecError
 from rpllearn.spec import models as m
 from rpllearn.spec.check_log import check_log_distribution
 from rpllearn.spec.check_task import BALL_FIELDS, ROBOT_FIELDS, check_control_task
 from rpllearn.spec.context import CheckContext, article, did_you_mean
-from rpllearn.spec.expr import names_used
-from rpllearn.spec.loader import RawDocument, discover, display_path, load_files
+from rpllearn.spec.expr import Binary, BoolOp, Compare, Expr, Name, Num, names_used, parse_expr
+from rpllearn.spec.loader import (
+    RawDocument,
+    discover,
+    display_path,
+    load_files,
+    printable_path,
+)
 from rpllearn.spec.project import Checked, PathT, Quantity, SpecProject, parse_quantity
-from rpllearn.spec.units import dimension_name, format_unit, ureg
+from rpllearn.spec.units import dimension_name, format_unit, parse_unit, si_factor, ureg
 
 __all__ = [
     "Checked",
@@ -45,20 +51,38 @@ LEARNING_FUNCTIONS = ("rprop", "adam", "sgd")
 _IDENT_PATTERN = r"^[A-Za-z][A-Za-z0-9_]*$"
 #: Above this many values a distribution is a typo (a step far too small), not a plan.
 MAX_VALUES = 10_000_000
+#: Parameterizations of one distribution (its cross product, joint groups zipped).
+MAX_PARAMETERIZATIONS = 10_000_000
+#: The largest seed: seeds are stored as BIGINT.
+MAX_SEED = 2**63 - 1
+#: Cycles an episode records at most before it is aborted (as
+#: `rpllearn.runtime.collect.CollectOptions.max_episode_steps`, which the front end may not
+#: import); what the memory estimate of a collection assumes without a time-out.
+MAX_EPISODE_STEPS = 2000
+_DEFAULT_CONTROL_CYCLE = 0.1  # s, as `Robot.control_cycle`
 
 
 def load_project(paths: Sequence[Path]) -> SpecProject:
-    """Load and check the spec project in `paths`; raise SpecError with every error."""
+    """Load and check the spec project in `paths`; raise SpecError with every error.
+
+    The project's hash depends only on its contents and its files' paths relative to the
+    project root (the directory given, or the common parent of what is given), not on the
+    working directory or how the paths were written.
+    """
+    bad = [name for name in map(printable_path, paths) if name is not None]
+    if bad:
+        msg = "the path is not valid UTF-8; rename it in UTF-8 (or give a UTF-8 path to it)"
+        raise SpecError([Diagnostic("E001", msg, SourcePos(name, 1, 1)) for name in bad])
     files = discover(paths)
     root = ", ".join(display_path(p) for p in paths)
     if not files:
         raise SpecError([Diagnostic("E009", f"no .yaml files in {root}", SourcePos(root, 1, 1))])
-    raws, diags = load_files(files)
+    contents: dict[Path, bytes] = {}  # the bytes the loader read: files are read once
+    raws, diags = load_files(files, contents)
+    base = _project_root(paths)
     digest = hashlib.sha256()
     for f in files:
-        digest.update(display_path(f).encode() + b"\0")
-        with contextlib.suppress(OSError):  # unreadable files were reported by the loader
-            digest.update(f.read_bytes())
+        digest.update(_file_record(_relative_to(f, base), contents.get(f, b"")))
     documents: list[Checked[Any]] = []
     for raw in raws:
         doc, errs = _validate(raw)
@@ -74,9 +98,35 @@ def load_project(paths: Sequence[Path]) -> SpecProject:
         raise SpecError(sorted(diags, key=Diagnostic.sort_key))
     if project.log_files:  # the logs distributions are taken from are part of the specs
         for name, data in project.log_files:
-            digest.update(name.encode() + b"\0" + data)
+            digest.update(_file_record(_relative_to(Path(name), base), data))
         project.sha256 = digest.hexdigest()
     return project
+
+
+def _project_root(paths: Sequence[Path]) -> str:
+    """The absolute directory the project's files are named relative to in its hash."""
+    dirs = [
+        os.path.abspath(p) if p.is_dir() else os.path.dirname(os.path.abspath(p)) for p in paths
+    ]
+    try:
+        return os.path.commonpath(dirs)
+    except ValueError:  # paths on different drives
+        return ""
+
+
+def _relative_to(path: Path, root: str) -> str:
+    absolute = os.path.abspath(path)
+    try:
+        return Path(os.path.relpath(absolute, root)).as_posix() if root else absolute
+    except ValueError:  # another drive than the root's
+        return Path(absolute).as_posix()
+
+
+def _file_record(name: str, data: bytes) -> bytes:
+    """What the hash reads of a file: its name and bytes, each length-prefixed (so that no
+    two projects give the same sequence of bytes)."""
+    encoded = name.encode("utf-8", "surrogateescape")
+    return b"".join(len(part).to_bytes(8, "little") + part for part in (encoded, data))
 
 
 def _validate(raw: RawDocument) -> tuple[Checked[Any] | None, list[Diagnostic]]:
@@ -467,8 +517,13 @@ class _Checker(CheckContext):
         if params_doc is None:
             return
         params = params_doc.model.parameters
+        before = len(self.diags)
         if doc.model.from_log is not None:
             check_log_distribution(self, doc, params)
+            logged = self.p.log_values.get(doc.name)
+            if len(self.diags) == before and logged:
+                size = len(next(iter(logged.values())))
+                self.check_collection_memory(doc, size, ("from_log",))
             return
         counts: dict[str, int] = {}
         for name, values in doc.model.values.items():
@@ -528,6 +583,91 @@ class _Checker(CheckContext):
                     f"joint parameters vary together and need as many values each ({detail})",
                     path,
                 )
+        if len(self.diags) == before and counts:
+            self.check_size(doc, counts)
+
+    def check_size(self, doc: Checked[m.Distribution], counts: Mapping[str, int]) -> None:
+        """The cross product of the distribution's values (joint groups zipped) is bounded,
+        and so is the memory collecting it takes."""
+        if set(doc.model.values) - set(counts):
+            return  # a parameter whose range is in error (E056) has no count
+        factors: list[tuple[str, int]] = []
+        grouped: set[str] = set()
+        for group in doc.model.joint:
+            factors.append((f"[{', '.join(group)}]", counts[group[0]]))
+            grouped.update(group)
+        factors.extend((name, n) for name, n in counts.items() if name not in grouped)
+        size = math.prod(n for _, n in factors)
+        if size > MAX_PARAMETERIZATIONS:
+            detail = " x ".join(f"{name} {n}" for name, n in factors)
+            self.err(
+                doc,
+                "E058",
+                f"{size} parameterizations ({detail}) are more than the limit of "
+                f"{MAX_PARAMETERIZATIONS} for one distribution; use coarser steps, fewer "
+                "values, or vary parameters jointly",
+                ("values",),
+                key=True,
+            )
+            return
+        self.check_collection_memory(doc, size, ("values",))
+
+    def check_collection_memory(self, doc: Checked[m.Distribution], size: int, path: PathT) -> None:
+        """Collecting a distribution stores every recorded step of every parameterization:
+        refuse one whose episodes cannot fit in this machine's memory.
+
+        The estimate is parameterizations x recorded steps (the time-out of the experience
+        class over the control cycle, else the most an episode records) x bytes a step
+        (its raw row and its abstract rows), for the experience class of these parameters
+        that records the least.
+        """
+        memory = _physical_memory()
+        sv = self.p.one(m.StateVariables)
+        classes = [
+            c
+            for c in self.p.of_kind(m.ExperienceClass).values()
+            if c.model.parameters == doc.model.of
+        ]
+        if memory is None or sv is None or not classes:
+            return
+        raw = _ROW_BYTES + 8 * (len(sv.model.percept_vector) + len(sv.model.control_vector))
+        cycle = self._control_cycle()
+        best: tuple[int, int, int, str, str] | None = None
+        for cls in classes:
+            steps, why = _recorded_steps(cls.model, cycle)
+            per_step = raw + sum(
+                _ROW_BYTES - 8 + 8 * (len(ab.inputs) + len(ab.outputs) + len(ab.keep))
+                for ab in cls.model.abstractions
+            )
+            need = size * steps * per_step
+            if best is None or need < best[0]:
+                best = (need, steps, per_step, cls.name, why)
+        assert best is not None
+        need, steps, per_step, cls_name, why = best
+        if need > memory:
+            self.err(
+                doc,
+                "E059",
+                f"collecting '{doc.name}' with experience class '{cls_name}' would record up "
+                f"to {size} parameterizations x {steps} steps ({why}) x {per_step} bytes a "
+                f"step: about {_format_bytes(need)}, more than this machine's memory; use "
+                "fewer parameterizations or a shorter time-out",
+                path,
+                key=True,
+            )
+
+    def _control_cycle(self) -> float:
+        """The robot's control cycle in seconds (the default if it is not a time)."""
+        robot = self.p.one(m.Robot)
+        if robot is None:
+            return _DEFAULT_CONTROL_CYCLE
+        try:
+            q = parse_quantity(robot.model.control_cycle)
+        except ExprError:
+            return _DEFAULT_CONTROL_CYCLE
+        if dimension_name(q.unit) != "time" or not q.si > 0:
+            return _DEFAULT_CONTROL_CYCLE
+        return q.si
 
     def check_values(
         self,
@@ -587,6 +727,22 @@ class _Checker(CheckContext):
             if rnd.n <= 0:
                 self.err(
                     doc, "E052", f"random values of '{name}' need n > 0", (*path, "random", "n")
+                )
+            elif rnd.n > MAX_VALUES:
+                self.err(
+                    doc,
+                    "E057",
+                    f"{rnd.n} random values of '{name}' are more than the limit of {MAX_VALUES}",
+                    (*path, "random", "n"),
+                )
+                return 0
+            if rnd.seed is not None and not 0 <= rnd.seed <= MAX_SEED:
+                self.err(
+                    doc,
+                    "E052",
+                    f"the seed of the random values of '{name}' must be between 0 and "
+                    f"{MAX_SEED} (2**63 - 1), not {rnd.seed}",
+                    (*path, "random", "seed"),
                 )
             if rnd.seed is None:
                 self.err(
@@ -967,6 +1123,79 @@ class _Checker(CheckContext):
                 self.err(doc, "E045", f"the ball's {fieldname} must be positive", path)
             elif q is not None and q.value < 0:
                 self.err(doc, "E045", f"the ball's {fieldname} must not be negative", path)
+
+
+_ROW_BYTES = 8 + 4 + 8  # a raw step row's episode id, step and time
+
+
+def _physical_memory() -> int | None:
+    """This machine's physical memory in bytes, if the system tells."""
+    try:
+        pages, size = os.sysconf("SC_PHYS_PAGES"), os.sysconf("SC_PAGE_SIZE")
+    except (AttributeError, ValueError, OSError):
+        return None
+    return pages * size if pages > 0 and size > 0 else None
+
+
+def _recorded_steps(cls: m.ExperienceClass, cycle: float) -> tuple[int, str]:
+    """The most steps an episode of the class records, and why."""
+    limits = []
+    for fail in cls.detect.failures:
+        try:
+            limit = _time_limit(parse_expr(fail.when))
+        except ExprError:
+            continue  # reported by the experience class's checks
+        if limit is not None:
+            limits.append((limit, fail.when))
+    if limits:
+        limit, when = min(limits)
+        steps = min(MAX_EPISODE_STEPS, int(limit / cycle + 1e-9) + 1)
+        return steps, f"its time-out '{when}' at a {cycle:g} s control cycle"
+    return (
+        MAX_EPISODE_STEPS,
+        f"it has no time-out such as 't - t_start > 10 s': at most {MAX_EPISODE_STEPS} an episode",
+    )
+
+
+def _time_limit(expr: Expr) -> float | None:
+    """The seconds after which `t - t_start > limit` (or `>=`, or `limit < t - t_start`)
+    holds, in a condition or any branch of an `or`; None if it is not of that form."""
+    if isinstance(expr, BoolOp) and expr.op == "or":
+        found = [x for x in map(_time_limit, expr.values) if x is not None]
+        return min(found) if found else None
+    if not isinstance(expr, Compare) or len(expr.ops) != 1:
+        return None
+    (op,), (left, right) = expr.ops, expr.operands
+    if op in ("<", "<="):
+        left, right = right, left
+    elif op not in (">", ">="):
+        return None
+    elapsed = (
+        isinstance(left, Binary)
+        and left.op == "-"
+        and isinstance(left.left, Name)
+        and left.left.id == "t"
+        and isinstance(left.right, Name)
+        and left.right.id == "t_start"
+    )
+    if not elapsed or not isinstance(right, Num) or right.unit is None:
+        return None
+    try:
+        unit = parse_unit(right.unit)
+    except ExprError:
+        return None
+    if dimension_name(unit) != "time":
+        return None
+    return max(0.0, right.value * si_factor(unit))
+
+
+def _format_bytes(n: int) -> str:
+    value = float(n)
+    for unit in ("bytes", "kB", "MB", "GB", "TB", "PB"):
+        if value < 1000 or unit == "PB":
+            return f"{value:.0f} {unit}" if unit == "bytes" else f"{value:.1f} {unit}"
+        value /= 1000
+    raise AssertionError("unreachable")  # pragma: no cover
 
 
 def _walk(node: m.PlanNode) -> Iterable[m.PlanNode]:

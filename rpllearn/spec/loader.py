@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import os
 import re
+import stat
 from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -19,14 +20,19 @@ import yaml
 from rpllearn.diagnostics import Diagnostic, SourcePos
 
 __all__ = [
+    "MAX_DOCUMENTS",
     "MAX_FILE_BYTES",
     "NodePos",
     "RawDocument",
     "discover",
     "load_files",
+    "printable_path",
 ]
 
 MAX_FILE_BYTES = 1 << 20  # 1 MiB: a spec larger than this is a mistake, not a spec
+#: Documents of a project, over all its files: a hand-written project has tens. The checks
+#: resolve references by name, so this also bounds their work.
+MAX_DOCUMENTS = 1000
 MAX_DEPTH = 100  # nesting of mappings and sequences; deeper YAML is refused, not recursed into
 
 # The line breaks YAML counts (and PyYAML's marks use); str.splitlines knows more.
@@ -207,27 +213,102 @@ def display_path(path: Path) -> str:
         return str(path)
 
 
-def load_files(files: Sequence[Path]) -> tuple[list[RawDocument], list[Diagnostic]]:
-    """Load every document of the given files; collect all errors instead of stopping."""
+def printable_path(path: Path) -> str | None:
+    """None if `path` is valid UTF-8 (as every name in a diagnostic must be), else the
+    path with its undecodable bytes shown as U+FFFD."""
+    text = display_path(path)
+    try:
+        text.encode("utf-8")
+    except UnicodeEncodeError:
+        return os.fsencode(text).decode("utf-8", "replace")
+    return None
+
+
+def load_files(
+    files: Sequence[Path], contents: dict[Path, bytes] | None = None
+) -> tuple[list[RawDocument], list[Diagnostic]]:
+    """Load every document of the given files; collect all errors instead of stopping.
+
+    `contents`, if given, receives the bytes read of every file that could be read, so that
+    they are read once (a file may change, or be a pipe, between two reads). At most
+    :data:`MAX_DOCUMENTS` documents are loaded over all the files.
+    """
     docs: list[RawDocument] = []
     diags: list[Diagnostic] = []
+    budget = MAX_DOCUMENTS
     for path in files:
-        d, e = _load_file(path)
+        d, e, n = _load_file(path, budget, contents)
         docs.extend(d)
         diags.extend(e)
+        budget -= n
     return docs, diags
 
 
-def _load_file(path: Path) -> tuple[list[RawDocument], list[Diagnostic]]:
-    name = display_path(path)
+def _read(path: Path, name: str) -> bytes | Diagnostic:
+    """The bytes of a regular file, at most MAX_FILE_BYTES of them; else an E001.
+
+    Whether the file is too large is decided by the bytes read, not by `stat` (a file in
+    /proc says 0 bytes, a device any); a pipe or device is not opened at all, since opening
+    a pipe blocks until someone writes to it.
+    """
+    where = SourcePos(name, 1, 1)
     try:
-        size = path.stat().st_size
-        if size > MAX_FILE_BYTES:
-            msg = f"file is {size} bytes, more than the limit of {MAX_FILE_BYTES} bytes"
-            return [], [Diagnostic("E001", msg, SourcePos(name, 1, 1))]
-        raw = path.read_bytes()
+        mode = os.stat(path).st_mode
+        if not stat.S_ISREG(mode):
+            return Diagnostic("E001", _not_regular(mode), where)
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_NOCTTY", 0))
+        try:
+            st = os.fstat(fd)  # the file opened, which may not be the one looked at
+            if not stat.S_ISREG(st.st_mode):
+                return Diagnostic("E001", _not_regular(st.st_mode), where)
+            chunks: list[bytes] = []
+            n = 0
+            while n <= MAX_FILE_BYTES:
+                chunk = os.read(fd, MAX_FILE_BYTES + 1 - n)
+                if not chunk:
+                    break
+                chunks.append(chunk)
+                n += len(chunk)
+        finally:
+            os.close(fd)
     except OSError as exc:
-        return [], [Diagnostic("E001", f"cannot read file: {exc.strerror}", SourcePos(name, 1, 1))]
+        return Diagnostic("E001", f"cannot read file: {exc.strerror or exc}", where)
+    if n > MAX_FILE_BYTES:
+        size = f"is {st.st_size} bytes," if st.st_size > MAX_FILE_BYTES else "holds"
+        msg = f"file {size} more than the limit of {MAX_FILE_BYTES} bytes"
+        return Diagnostic("E001", msg, where)
+    return b"".join(chunks)
+
+
+def _not_regular(mode: int) -> str:
+    if stat.S_ISFIFO(mode):
+        what = "a named pipe"
+    elif stat.S_ISDIR(mode):
+        what = "a directory"
+    elif stat.S_ISSOCK(mode):
+        what = "a socket"
+    elif stat.S_ISCHR(mode) or stat.S_ISBLK(mode):
+        what = "a device"
+    else:
+        what = "a special file"
+    return f"cannot read file: it is {what}, not a regular file; give spec files or directories"
+
+
+def _load_file(
+    path: Path, budget: int, contents: dict[Path, bytes] | None
+) -> tuple[list[RawDocument], list[Diagnostic], int]:
+    """The documents of one file, its errors and how many documents it has (at most
+    `budget` are loaded: the documents of the project left to load)."""
+    bad_name = printable_path(path)
+    if bad_name is not None:
+        msg = "the file's path is not valid UTF-8; rename it (or the directory) in UTF-8"
+        return [], [Diagnostic("E001", msg, SourcePos(bad_name, 1, 1))], 0
+    name = display_path(path)
+    raw = _read(path, name)
+    if isinstance(raw, Diagnostic):
+        return [], [raw], 0
+    if contents is not None:
+        contents[path] = raw
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:
@@ -239,15 +320,17 @@ def _load_file(path: Path) -> tuple[list[RawDocument], list[Diagnostic]]:
         line_end = raw.find(b"\n", exc.start)
         shown = raw[line_start : None if line_end < 0 else line_end].decode("utf-8", "replace")
         msg = f"byte 0x{raw[exc.start]:02x} is not valid UTF-8; save the file as UTF-8"
-        return [], [Diagnostic("E002", msg, SourcePos(name, line, col), shown.rstrip("\r"))]
+        return [], [Diagnostic("E002", msg, SourcePos(name, line, col), shown.rstrip("\r"))], 0
     lines = tuple(_LINE_BREAK.split(text))
     diags = list(_tab_errors(name, lines))
     if diags:
-        return [], diags
-    diags = list(_event_errors(name, text, lines))
+        return [], diags, 0
+    counted = [0]
+    diags = list(_event_errors(name, text, lines, max(budget, 0), counted))
     if diags:
-        return [], diags
-    return _compose(name, text, lines)
+        return [], diags, counted[0]
+    docs, diags = _compose(name, text, lines)
+    return docs, diags, counted[0]
 
 
 def _tab_errors(name: str, lines: Sequence[str]) -> Iterator[Diagnostic]:
@@ -285,16 +368,33 @@ def _reader_diag(name: str, text: str, lines: Sequence[str], exc: yaml.YAMLError
     return Diagnostic("E004", str(exc).splitlines()[0], SourcePos(name, 1, 1))
 
 
-def _event_errors(name: str, text: str, lines: Sequence[str]) -> Iterator[Diagnostic]:
+def _event_errors(
+    name: str, text: str, lines: Sequence[str], budget: int, counted: list[int]
+) -> Iterator[Diagnostic]:
     """Anchors and aliases are refused before composing: they hide where a value comes from.
 
     This pass also bounds the nesting depth, so composing and building cannot recurse
-    without limit.
+    without limit, and the number of documents: more than `budget` (the documents the
+    project may still hold) is an error at the first one too many, and the rest of the
+    file is not parsed. `counted[0]` is set to the number of documents seen.
     """
     depth = 0
     try:
         for event in yaml.parse(text, Loader=yaml.SafeLoader):
-            if isinstance(event, yaml.CollectionStartEvent):
+            if isinstance(event, yaml.DocumentStartEvent):
+                counted[0] += 1
+                if counted[0] > budget:
+                    mark = event.start_mark
+                    line, col = (mark.line + 1, mark.column + 1) if mark else (1, 1)
+                    msg = (
+                        f"too many documents: a spec project may hold at most {MAX_DOCUMENTS} "
+                        "(over all its files); is this file generated? split the project"
+                    )
+                    pos = SourcePos(name, line, col)
+                    marker = 3 if lines[line - 1][col - 1 : col + 2] == "---" else 1
+                    yield _diag_at(lines, pos, "E001", msg, marker)
+                    return
+            elif isinstance(event, yaml.CollectionStartEvent):
                 depth += 1
                 if depth > MAX_DEPTH:
                     mark = event.start_mark
