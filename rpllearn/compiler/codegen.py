@@ -1,15 +1,33 @@
 """Render the generated plan package of a project from its IR.
 
-Stages: `render` (templates over the IR) -> `format` (normalise whitespace) -> `write`
-(atomically, all files or none). The output depends only on the IR: no timestamps, no
-hash-ordered iteration, so the same specs give byte-identical files.
+Stages: `render` (one Jinja template per file over the IR) -> `format_python` (ruff
+format) -> `write_package` (atomically, all files or none). Every generated line comes
+from a template in `rpllearn/compiler/templates`; the filters here only turn values into
+literals (`pyfloat`, `pylist`, `pytuple`, `pyrepr`), order names (`all_order`), drop
+redundant parentheses of a lowered expression (`bare`), and wrap the prose the formatter
+leaves alone (`docstring`, `comment`, `with_comment`).
+
+Layout is the formatter's: the rendered Python text is passed through `ruff format
+--isolated` (ruff's defaults, no configuration file read) with the ruff of this
+environment, so every file passes `ruff format --check --isolated` and a long expression
+(a condition lowered to numpy may be hundreds of characters) is broken as the formatter
+breaks it. Running the formatter, rather than writing formatted text by hand, keeps one
+layout rule for all generated code. The output depends only on the IR and the ruff
+version: no timestamps, no hash-ordered iteration, so the same specs give byte-identical
+files with the same ruff, in any process and on any machine.
 """
 
 from __future__ import annotations
 
+import functools
+import importlib
 import os
+import re
 import shutil
+import subprocess
 import tempfile
+import textwrap
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -17,11 +35,26 @@ import jinja2
 
 from rpllearn import __version__
 from rpllearn.compiler.ddl import render_ddl
-from rpllearn.compiler.ir import ExperienceClassIR, PlanIR, ProjectIR, RoutineIR
+from rpllearn.compiler.ir import ExperienceClassIR, PlanIR, ProjectIR
+from rpllearn.compiler.plan_package import MODULES, experience_module
 from rpllearn.errors import CompileError
 from rpllearn.logio import lisp_key
 
-__all__ = ["Binding", "header", "python_all", "render", "write_package"]
+__all__ = [
+    "LINE_LENGTH",
+    "PlanFunction",
+    "PlanStep",
+    "format_python",
+    "header",
+    "plan_steps",
+    "python_header",
+    "render",
+    "template_environment",
+    "write_package",
+]
+
+#: The line length of `ruff format --isolated` (ruff's default), which prose is wrapped to.
+LINE_LENGTH = 88
 
 
 def _camel(name: str) -> str:
@@ -29,6 +62,7 @@ def _camel(name: str) -> str:
 
 
 def _pyfloat(value: float) -> str:
+    """A float literal that reads back as exactly `value` (`repr` round-trips)."""
     text = repr(float(value))
     if text in ("inf", "-inf", "nan"):
         raise CompileError(f"non-finite constant {text} in generated code")
@@ -40,118 +74,25 @@ def _pylist(values: list[float] | tuple[float, ...]) -> str:
     return "[" + ", ".join(_pyfloat(v) for v in values) + "]"
 
 
+def _pytuple(items: list[str] | tuple[str, ...]) -> str:
+    """A tuple literal of strings, a one-tuple with its comma."""
+    inner = ", ".join(f'"{i}"' for i in items)
+    return f"({inner},)" if len(items) == 1 else f"({inner})"
+
+
 def _g12(value: float) -> str:
     """A number for a comment, without the float noise of a unit conversion."""
     return f"{value:.12g}"
 
 
-def _pytuple(items: list[str] | tuple[str, ...]) -> str:
-    """A tuple literal of strings, as a person would write it."""
-    inner = ", ".join(f'"{i}"' for i in items)
-    return f"({inner},)" if len(items) == 1 else f"({inner})"
-
-
-def python_all(items: list[str]) -> str:
-    """An `__all__` list, sorted as ruff's RUF022 sorts it (constants, classes, functions)."""
+def _all_order(names: list[str]) -> list[str]:
+    """`__all__` names in the order ruff's RUF022 wants: constants, classes, functions."""
 
     def key(name: str) -> tuple[int, str]:
         kind = 0 if name.isupper() else 1 if name[:1].isupper() else 2
         return (kind, name)
 
-    body = "".join(f'    "{n}",\n' for n in sorted(items, key=key))
-    return "__all__ = [\n" + body + "]"
-
-
-def _env() -> jinja2.Environment:
-    env = jinja2.Environment(
-        loader=jinja2.PackageLoader("rpllearn.compiler", "templates"),
-        trim_blocks=True,
-        lstrip_blocks=True,
-        keep_trailing_newline=True,
-        undefined=jinja2.StrictUndefined,
-        autoescape=False,
-    )
-    env.filters["camel"] = _camel
-    env.filters["lispkey"] = lisp_key
-    env.filters["pyfloat"] = _pyfloat
-    env.filters["pytuple"] = _pytuple
-    env.filters["bare"] = _bare
-    env.filters["pyall"] = python_all
-    env.filters["pylist"] = _pylist
-    env.filters["g12"] = _g12
-    env.filters["routine_spec"] = _routine_spec
-    return env
-
-
-def _routine_spec(r: RoutineIR, indent: int) -> str:
-    """The `RoutineSpec(...)` literal of a routine and its steps, at `indent` spaces, with a
-    trailing comma: the generated expressions in the order of the IR."""
-    pad = " " * indent
-    outputs = [f'("{var}", {r.fn}__out_{var})' for var, _ in r.outputs]
-    until = f"{r.fn}__until" if r.until is not None else "None"
-    lines = [
-        f"{pad}RoutineSpec(",
-        f'{pad}    name="{r.name}",',
-        f"{pad}    outputs={_tuple_src(outputs) if outputs else '()'},",
-        f"{pad}    until={until},",
-    ]
-    if r.steps:
-        lines.append(f"{pad}    steps=(")
-        lines.extend(_routine_spec(step, indent + 8) for step in r.steps)
-        lines.append(f"{pad}    ),")
-    else:
-        lines.append(f"{pad}    steps=(),")
-    lines.append(f"{pad}),")
-    return "\n".join(lines)
-
-
-def header(ir: ProjectIR) -> str:
-    """The first line of every generated file."""
-    files = ", ".join(ir.files)
-    return f"# generated by rpllearn {__version__} from {files} (sha256:{ir.sha256}). Do not edit."
-
-
-@dataclass(frozen=True)
-class Binding:
-    """A plan binding rendered as a small function of the parameters; an `until` condition
-    as one of the state, the parameters and the time."""
-
-    fn: str
-    source: str
-    python: str
-    until: bool = False
-
-
-def _plan_source(node: PlanIR, bindings: list[Binding], indent: int = 0) -> str:
-    """The `Step` expression of a plan node, to be placed at `indent` levels; bindings (the
-    small functions it refers to) are appended in plan order."""
-    if node.op == "seq":
-        pad = "    " * (indent + 1)
-        kids = "".join(
-            f"{pad}    {_plan_source(c, bindings, indent + 2)},\n" for c in node.children
-        )
-        return f'Step(\n{pad}"seq",\n{pad}children=(\n{kids}{pad}),\n{"    " * indent})'
-    until = ""
-    if node.until is not None:
-        fn = f"_plan_{len(bindings)}_until"
-        bindings.append(Binding(fn, node.until.source, node.until.python, until=True))
-        until = f", until={fn}"
-    if node.op == "wait":
-        duration = ""
-        if node.duration is not None:
-            fn = f"_plan_{len(bindings)}_wait"
-            bindings.append(Binding(fn, node.duration.source, node.duration.python))
-            duration = f", duration={fn}"
-        return f'Step("wait"{duration}{until})'
-    items = []
-    for var, expr in node.bindings:
-        fn = f"_plan_{len(bindings)}_{node.op}_{var}"
-        bindings.append(Binding(fn, expr.source, expr.python))
-        items.append(f'("{var}", {fn})')
-    extra = (
-        f', via="{node.via}", tolerance={_pyfloat(node.tolerance_si)}' if node.op == "go_to" else ""
-    )
-    return f'Step("{node.op}", bindings={_tuple_src(items)}{extra}{until})'
+    return sorted(names, key=key)
 
 
 def _matching(source: str, open_at: int) -> int:
@@ -164,8 +105,9 @@ def _matching(source: str, open_at: int) -> int:
 
 
 def _bare(source: str) -> str:
-    """Drop parentheses a person would not write: around the whole expression (it becomes an
-    argument) and around the sole argument of a call, `f((a - b))`."""
+    """Drop parentheses a person would not write, which the formatter keeps: around the
+    whole expression (it becomes an argument) and around the sole argument of a call,
+    `f((a - b))`."""
     i = source.find("((")
     while i != -1:
         inner_close = _matching(source, i + 1)
@@ -178,57 +120,226 @@ def _bare(source: str) -> str:
     return source
 
 
-def _tuple_src(items: list[str]) -> str:
-    return f"({items[0]},)" if len(items) == 1 else f"({', '.join(items)})"
+def _wrap(text: str, width: int, first: str = "", rest: str = "") -> list[str]:
+    """`text` reflowed into lines of at most `width` (a longer word keeps its own line)."""
+    return textwrap.wrap(
+        " ".join(text.split()),
+        width,
+        initial_indent=first,
+        subsequent_indent=rest,
+        break_long_words=False,
+        break_on_hyphens=False,
+    ) or [first.rstrip()]
 
 
-def _format(text: str) -> str:
-    """Strip trailing whitespace, collapse 3+ blank lines to 2, end with one newline."""
-    lines = [line.rstrip() for line in text.splitlines()]
-    out: list[str] = []
-    blank = 0
-    for line in lines:
-        blank = blank + 1 if not line else 0
-        if blank <= 2:
-            out.append(line)
-    while out and not out[-1]:
-        out.pop()
-    return "\n".join(out) + "\n"
+def _docstring(text: str, indent: int = 4) -> str:
+    """`text` as a docstring at `indent` spaces, its paragraphs (split at blank lines)
+    reflowed to the line length; a paragraph whose lines are indented (a literal block) is
+    kept line by line. The formatter never breaks a string, so this is where prose is laid
+    out."""
+    pad = " " * indent
+    text = textwrap.dedent(text).strip("\n").replace("\\", "\\\\").replace('"', '\\"')
+    paragraphs = re.split(r"\n[ \t]*\n", text)
+    one_line = " ".join(paragraphs[0].split())
+    if len(paragraphs) == 1 and indent + len(one_line) + 6 <= LINE_LENGTH:
+        return f'"""{one_line}"""'
+    lines: list[str] = []
+    for i, paragraph in enumerate(paragraphs):
+        if i:
+            lines.append("")
+        if paragraph.startswith((" ", "\t")):
+            lines.extend(line.rstrip() for line in paragraph.splitlines())
+        else:
+            lines.extend(_wrap(paragraph, LINE_LENGTH - indent, '"""' if i == 0 else ""))
+    if paragraphs[0].startswith((" ", "\t")):
+        lines[0] = '"""' + lines[0].lstrip()
+    body = "".join(f"\n{pad}{line}" if line else "\n" for line in lines[1:])
+    return f'{lines[0]}{body}\n{pad}"""'
+
+
+def _comment(text: str, indent: int = 0) -> str:
+    """`text` as `#` comment lines at `indent` spaces, reflowed to the line length."""
+    pad = " " * indent
+    return f"\n{pad}".join(_wrap(text, LINE_LENGTH - indent, "# ", "# "))
+
+
+def _with_comment(code: str, note: str, indent: int = 4) -> str:
+    """A line of `code` with `note` as its trailing comment, or the comment on the lines
+    above it where that line would be too long."""
+    line = f"{code}  # {' '.join(note.split())}"
+    if indent + len(line) <= LINE_LENGTH:
+        return line
+    return f"{_comment(note, indent)}\n{' ' * indent}{code}"
+
+
+def header(ir: ProjectIR) -> str:
+    """The one-line header of a generated file other than Python (`schema.sql`)."""
+    files = ", ".join(ir.files)
+    return f"# generated by rpllearn {__version__} from {files} (sha256:{ir.sha256}). Do not edit."
+
+
+def python_header(ir: ProjectIR, routine: str | None = None) -> str:
+    """The comment lines a generated Python file starts with: the specs' digest (first line),
+    then the version and the spec files; `routine` names the learning problem of a learned
+    routine. The first line holds the full digest, so it is the one line that may exceed the
+    line length (by at most 11 characters)."""
+    files = ", ".join(ir.files)
+    if routine is None:
+        first = f"# generated (sha256:{ir.sha256}). Do not edit."
+        rest = f"Plan package by rpllearn {__version__} from the specs of that digest: {files}."
+    else:
+        first = f"# generated by rpllearn (sha256:{ir.sha256})"
+        rest = (
+            f"Routine learned by '{routine}', by rpllearn {__version__} from the specs of that "
+            f"digest: {files}. Do not edit."
+        )
+    return first + "\n" + _comment(rest)
+
+
+@dataclass(frozen=True)
+class PlanFunction:
+    """A function of the collect plan: a binding of the parameters (or a wait's duration),
+    or, with `until`, a condition of the state, the parameters and the time."""
+
+    fn: str
+    source: str
+    python: str
+    until: bool = False
+
+
+@dataclass(frozen=True)
+class PlanStep:
+    """A plan node as the template writes it: IR values, and the names of its functions."""
+
+    op: str
+    children: tuple[PlanStep, ...]
+    bindings: tuple[tuple[str, str], ...]  # (variable, function)
+    duration: str | None
+    until: str | None
+    via: str
+    tolerance: float
+
+
+def plan_steps(node: PlanIR, functions: list[PlanFunction]) -> PlanStep:
+    """The `PlanStep` tree of a plan; the functions it refers to are appended to
+    `functions` in plan order, numbered by that order (`_plan_<k>_...`)."""
+
+    def add(suffix: str, source: str, python: str, until: bool = False) -> str:
+        fn = f"_plan_{len(functions)}_{suffix}"
+        functions.append(PlanFunction(fn, source, python, until))
+        return fn
+
+    children = tuple(plan_steps(c, functions) for c in node.children)
+    until = duration = None
+    if node.until is not None:
+        until = add("until", node.until.source, node.until.python, until=True)
+    if node.op == "wait" and node.duration is not None:
+        duration = add("wait", node.duration.source, node.duration.python)
+    bindings = tuple(
+        (var, add(f"{node.op}_{var}", expr.source, expr.python)) for var, expr in node.bindings
+    )
+    return PlanStep(node.op, children, bindings, duration, until, node.via, node.tolerance_si)
+
+
+@functools.cache
+def template_environment(package: str) -> jinja2.Environment:
+    """The Jinja environment of the templates in `package`'s `templates` directory, with
+    the filters above. Undefined names fail; nothing is escaped (the output is Python).
+    One per package, so each template is compiled once."""
+    env = jinja2.Environment(
+        loader=jinja2.PackageLoader(package, "templates"),
+        trim_blocks=True,
+        lstrip_blocks=True,
+        keep_trailing_newline=True,
+        undefined=jinja2.StrictUndefined,
+        autoescape=False,
+    )
+    env.filters.update(
+        camel=_camel,
+        lispkey=lisp_key,
+        pyfloat=_pyfloat,
+        pylist=_pylist,
+        pytuple=_pytuple,
+        pyrepr=repr,
+        g12=_g12,
+        all_order=_all_order,
+        bare=_bare,
+        docstring=_docstring,
+        comment=_comment,
+        with_comment=_with_comment,
+    )
+    return env
+
+
+def _ruff() -> str:
+    """The ruff executable of this environment (not one found on `PATH`, which may be
+    another version and lay the code out otherwise)."""
+    try:
+        found: str = importlib.import_module("ruff").find_ruff_bin()
+    except (ImportError, FileNotFoundError) as exc:
+        raise CompileError(
+            "formatting the generated code needs ruff installed in this Python environment "
+            f"(pip install ruff): {exc}"
+        ) from None
+    return found
+
+
+@functools.lru_cache(maxsize=64)
+def _formatted(items: tuple[tuple[str, str], ...]) -> tuple[str, ...]:
+    with tempfile.TemporaryDirectory(prefix="rpllearn-format-") as tmp:
+        paths = [Path(tmp) / name for name, _ in items]
+        for path, (_, text) in zip(paths, items, strict=True):
+            path.write_text(text, encoding="utf-8")
+        proc = subprocess.run(
+            [_ruff(), "format", "--isolated", "--no-cache", *map(str, paths)],
+            capture_output=True,
+            text=True,
+            check=False,
+        )
+        if proc.returncode != 0:
+            report = (proc.stderr or proc.stdout).replace(tmp + os.sep, "")
+            raise CompileError(f"ruff format rejected the generated code:\n{report.strip()}")
+        return tuple(path.read_text(encoding="utf-8") for path in paths)
+
+
+def format_python(files: Mapping[str, str]) -> dict[str, str]:
+    """File name -> text of Python files, as `ruff format --isolated` writes them.
+
+    One ruff run formats all of them; the result is cached for the same input.
+    """
+    items = tuple(sorted(files.items()))
+    return dict(zip((name for name, _ in items), _formatted(items), strict=True))
+
+
+_TEMPLATES = {"__init__": "init", **{m: m for m in MODULES}}
 
 
 def render(ir: ProjectIR) -> dict[str, str]:
     """Relative file name -> text of every generated file."""
-    env = _env()
-    head = header(ir)
-    head_py = head + "\n# ruff: noqa: E501"
-    ctx = {"ir": ir, "header": head_py, "version": __version__}
-    files = {
-        "__init__.py": env.get_template("init.py.j2").render(ctx),
-        "state.py": env.get_template("state.py.j2").render(ctx),
-        "features.py": env.get_template("features.py.j2").render(ctx),
-        "distributions.py": env.get_template("distributions.py.j2").render(ctx),
-        "tasks.py": env.get_template("tasks.py.j2").render(ctx),
-        "log.py": env.get_template("log.py.j2").render(ctx),
+    env = template_environment("rpllearn.compiler")
+    ctx = {"ir": ir, "header": python_header(ir), "version": __version__}
+    python = {
+        f"{module}.py": env.get_template(f"{template}.py.j2").render(ctx)
+        for module, template in _TEMPLATES.items()
     }
     for cls in ir.classes:
-        files[f"experience_{cls.name}.py"] = _render_class(env, ir, cls, head_py)
-    files["schema.sql"] = render_ddl(ir, head)
+        python[f"{experience_module(cls.name)}.py"] = _render_class(env, ir, cls, ctx)
+    files = format_python(python)
+    files["schema.sql"] = render_ddl(ir, header(ir))
     files["py.typed"] = ""
-    return {name: (_format(text) if text else text) for name, text in sorted(files.items())}
+    return dict(sorted(files.items()))
 
 
-def _render_class(env: jinja2.Environment, ir: ProjectIR, cls: ExperienceClassIR, head: str) -> str:
-    params = (
-        next(d.parameters for d in ir.distributions if d.of == cls.parameters)
-        if any(d.of == cls.parameters for d in ir.distributions)
-        else ()
-    )
+def _render_class(
+    env: jinja2.Environment, ir: ProjectIR, cls: ExperienceClassIR, ctx: dict[str, object]
+) -> str:
+    params = next((d.parameters for d in ir.distributions if d.of == cls.parameters), ())
     if not params:
         raise CompileError(f"experience class '{cls.name}' has no distribution of its parameters")
-    bindings: list[Binding] = []
-    plan = _plan_source(cls.plan, bindings)
+    functions: list[PlanFunction] = []
+    plan = plan_steps(cls.plan, functions)
     return env.get_template("experience.py.j2").render(
-        ir=ir, c=cls, header=head, params=params, plan=plan, bindings=bindings
+        ctx, c=cls, params=params, plan=plan, functions=functions
     )
 
 

@@ -12,10 +12,22 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from types import CodeType, ModuleType
+from typing import cast
 
 from rpllearn.compiler.codegen import render, write_package
 from rpllearn.compiler.ir import ProjectIR
 from rpllearn.compiler.lower import lower, project_name
+from rpllearn.compiler.plan_package import (
+    MODULES,
+    DistributionsModule,
+    ExperienceModule,
+    FeaturesModule,
+    LogModule,
+    PackageModule,
+    StateModule,
+    TasksModule,
+    experience_module,
+)
 from rpllearn.errors import CompileError
 from rpllearn.spec.check import SpecProject, load_project
 
@@ -37,6 +49,37 @@ class Compiled:
         The module runs from `files`, the compiler's own output, never from the files on disk.
         """
         return import_generated(self.out, self.ir, self.files)[name]
+
+    # Typed access to the generated modules: the names each provides are those of its
+    # protocol in `rpllearn.compiler.plan_package`, which the templates implement.
+
+    def package(self) -> PackageModule:
+        """The package itself: its project, spec digest and experience classes."""
+        return cast(PackageModule, self.module("__init__"))
+
+    def state(self) -> StateModule:
+        """The `state` module: the state vector and the units of its variables."""
+        return cast(StateModule, self.module("state"))
+
+    def features(self) -> FeaturesModule:
+        """The `features` module: the feature languages."""
+        return cast(FeaturesModule, self.module("features"))
+
+    def distributions(self) -> DistributionsModule:
+        """The `distributions` module: the parameterizations of every distribution."""
+        return cast(DistributionsModule, self.module("distributions"))
+
+    def tasks(self) -> TasksModule:
+        """The `tasks` module: the control tasks."""
+        return cast(TasksModule, self.module("tasks"))
+
+    def log(self) -> LogModule:
+        """The `log` module: raw experience logs over this project's vectors."""
+        return cast(LogModule, self.module("log"))
+
+    def experience(self, experience_class: str) -> ExperienceModule:
+        """The module of an experience class: its critic, collect plan and abstractions."""
+        return cast(ExperienceModule, self.module(experience_module(experience_class)))
 
 
 def default_out(paths: Sequence[Path]) -> Path:
@@ -231,8 +274,7 @@ def import_generated(
         sys.meta_path.insert(0, _FINDER)
     package = importlib.import_module(pkg_name)
     modules: dict[str, ModuleType] = {"__init__": package}
-    names = ["state", "features", "distributions", "tasks", "log"]
-    names += [f"experience_{c.name}" for c in ir.classes]
+    names = [*MODULES, *(experience_module(c.name) for c in ir.classes)]
     for name in names:
         modules[name] = importlib.import_module(f"{pkg_name}.{name}")
     if getattr(package, "SPEC_SHA256", None) != ir.sha256:

@@ -64,7 +64,7 @@ class _Expander:
         self.ir = compiled.ir
         self.models_dir = models_dir
         self.roles = Roles.of(self.ir)
-        self.tasks_mod = compiled.module("tasks")
+        self.tasks_mod = compiled.tasks()
 
     def task_variants(self, task: ControlTaskIR) -> list[Variant]:
         specs = self.tasks_mod.TASKS[task.name].routines
@@ -164,13 +164,13 @@ class _Expander:
         for out in ab.outputs:
             if out not in commands:
                 raise TrainError(f"output '{out}' of '{problem}' is not a command")
-        exp = self.compiled.module(f"experience_{lp.experience_class}")
-        state_mod = self.compiled.module("state")
+        exp = self.compiled.experience(lp.experience_class)
+        state_mod = self.compiled.state()
         predict = routine.module().predict
         bounds = {v.name: v.bounds_si for v in ir.variables if v.bounds_si is not None}
         goal_binds = tuple((g.name, g.binds) for g in task.goal)
-        inputs = getattr(exp, f"routine_inputs_{ab.name}")
-        outputs = getattr(exp, f"routine_outputs_{ab.name}")
+        inputs = exp.ROUTINE_INPUTS[ab.name]
+        outputs = exp.ROUTINE_OUTPUTS[ab.name]
         variables = tuple(v.name for v in ir.variables)
         return lambda: LearnedApproach(
             goal_binds, state_mod.state_from_mapping, variables, inputs, outputs, predict, bounds

@@ -218,7 +218,7 @@ def _plots(ir: ProjectIR, result: TaskResult, out_dir: Path) -> list[Path]:
 def _write_logs(compiled: Compiled, result: TaskResult, out_dir: Path, k: int) -> list[Path]:
     """The first `k` tasks' courses as JSON Lines streams, usable for passive collection."""
     ir = compiled.ir
-    log = compiled.module("log")
+    log = compiled.log()
     factor = {v.name: v.si_factor for v in ir.variables}
     written = []
     for name, ep in result.episodes.items():

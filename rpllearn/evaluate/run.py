@@ -22,6 +22,7 @@ from numpy.typing import NDArray
 
 from rpllearn.compiler.ir import ControlTaskIR, EvaluationIR, ProjectIR
 from rpllearn.compiler.pipeline import Compiled
+from rpllearn.compiler.plan_package import StateModule
 from rpllearn.control.variants import variants
 from rpllearn.diagnostics import Diagnostic
 from rpllearn.errors import SpecError, TrainError
@@ -33,6 +34,7 @@ from rpllearn.evaluate.episodes import (
     run_episodes,
 )
 from rpllearn.evaluate.stats import paired_difference, summary, wilson_interval
+from rpllearn.planlib import TaskSpec
 from rpllearn.runtime.binding import Binding, pioneer_params
 from rpllearn.sim.pioneer import PioneerSim
 from rpllearn.spec.sampling import DrawError, TaskDraw, draw_tasks
@@ -233,9 +235,9 @@ def run_evaluation(
         )
     tasks = draw_test_tasks(ir, task, n_tasks, seed)
     used_seed = ev.seed if seed is None else seed
-    spec = compiled.module("tasks").TASKS[task_name]
-    state_mod = compiled.module("state")
-    binding = Binding(ir, state_mod)
+    spec = compiled.tasks().TASKS[task_name]
+    state_mod = compiled.state()
+    binding = Binding(ir, compiled.module("state"))
     params = pioneer_params(ir)
     goal = spec.goal_type(**tasks.goal)
     result = TaskResult(
@@ -276,7 +278,7 @@ def run_evaluation(
 
 
 def _bounds(
-    spec: Any, state_mod: Any, ep: Episodes, goal: Any, time_limit: float
+    spec: TaskSpec, state_mod: StateModule, ep: Episodes, goal: Any, time_limit: float
 ) -> dict[str, FloatArray]:
     s0 = state_mod.state_from_mapping(ep.initial)
     zero = np.zeros(ep.n)
@@ -288,8 +290,8 @@ def _bounds(
 
 
 def _score(
-    spec: Any,
-    state_mod: Any,
+    spec: TaskSpec,
+    state_mod: StateModule,
     ep: Episodes,
     goal: Any,
     time_limit: float,

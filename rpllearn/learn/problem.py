@@ -10,10 +10,9 @@ command; the runtime calls `predict` between the generated `routine_inputs_*` an
 from __future__ import annotations
 
 import os
-import re
 import sys
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from types import ModuleType
 from typing import Any
@@ -22,14 +21,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rpllearn import __version__
-from rpllearn.compiler.codegen import header, python_all
+from rpllearn.compiler.codegen import python_header
 from rpllearn.compiler.ir import AbstractionIR, ProjectIR
 from rpllearn.compiler.pipeline import Compiled
 from rpllearn.db.store import EpisodeStore
 from rpllearn.errors import TrainError
 from rpllearn.learn import TrainedNet
 from rpllearn.learn.artifact import load_artifact, save_artifact
-from rpllearn.learn.export import render_routine_module
+from rpllearn.learn.export import Reflection, render_routine_module
 from rpllearn.learn.select import selection_sql
 from rpllearn.spec.expr import emit_numpy, names_used, parse_expr
 from rpllearn.spec.units import parse_unit
@@ -105,34 +104,26 @@ def select_training_set(
     return x, y, sql
 
 
-def _reflection_source(ab: AbstractionIR) -> str:
-    """Numpy source of the routine's reflection, if its condition reads only inputs."""
+def _reflection(ab: AbstractionIR) -> Reflection:
+    """The abstraction's reflection for its routine: the columns it negates and, if its
+    condition reads only inputs, that condition in numpy over them."""
+    negate = Reflection(
+        negate_inputs=tuple(i for i, n in enumerate(ab.inputs) if n in ab.negate),
+        negate_outputs=tuple(i for i, n in enumerate(ab.outputs) if n in ab.negate),
+    )
     if ab.reflect_when is None:
-        return (
-            "def reflect_mask(inputs: NDArray[np.float64]) -> NDArray[np.bool_]:\n"
-            '    """This abstraction has no reflection."""\n'
-            "    return np.zeros(inputs.shape[0], dtype=np.bool_)\n"
-        )
+        return negate
     expr = parse_expr(ab.reflect_when.source)
     used = names_used(expr)
     if any(n not in ab.inputs for n in used):
-        return (
-            "def reflect_mask(inputs: NDArray[np.float64]) -> NDArray[np.bool_]:\n"
-            '    """The reflection condition reads more than the inputs: pass `mask`."""\n'
-            "    raise ValueError('pass the reflection mask to command()')\n"
-        )
+        return replace(negate, condition=ab.reflect_when.source)
     env = {e.name: parse_unit(e.unit) for e in ab.elements}
-    names = {n: f"x_{n}" for n in ab.inputs}
-    body = "".join(
-        f"    x_{n} = inputs[:, {i}] * {ab.element(n).si_factor!r}\n"
-        for i, n in enumerate(ab.inputs)
-        if n in used
-    )
-    return (
-        "def reflect_mask(inputs: NDArray[np.float64]) -> NDArray[np.bool_]:\n"
-        f'    """Where the reflection holds: {ab.reflect_when.source}."""\n'
-        f"{body}"
-        f"    return np.asarray({emit_numpy(expr, env, names)}, dtype=np.bool_)\n"
+    reads = tuple((n, i, ab.element(n).si_factor) for i, n in enumerate(ab.inputs) if n in used)
+    return replace(
+        negate,
+        condition=ab.reflect_when.source,
+        numpy=emit_numpy(expr, env, {n: f"x_{n}" for n in ab.inputs}),
+        reads=reads,
     )
 
 
@@ -140,47 +131,14 @@ def routine_source(ir: ProjectIR, problem: str, net: TrainedNet) -> str:
     """The generated routine module: the net (numpy only) plus the reflection wrapper."""
     lp = ir.problem(problem)
     ab = ir.experience_class(lp.experience_class).abstraction(lp.abstraction)
-    head = header(ir).replace("Do not edit.", f"Routine learned by '{problem}'. Do not edit.")
-    base = render_routine_module(
+    return render_routine_module(
         net,
         routine_name=problem,
         input_names=ab.inputs,
         output_names=ab.outputs,
-        header=head,
+        header=python_header(ir, routine=problem),
+        reflection=_reflection(ab),
     )
-    neg_in = [i for i, n in enumerate(ab.inputs) if n in ab.negate]
-    neg_out = [i for i, n in enumerate(ab.outputs) if n in ab.negate]
-    wrapper = (
-        "\n\n# --- the abstraction's reflection around the net --------------------------------\n\n"
-        f"NEGATE_INPUTS: tuple[int, ...] = {tuple(neg_in)!r}\n"
-        f"NEGATE_OUTPUTS: tuple[int, ...] = {tuple(neg_out)!r}\n\n\n"
-        f"{_reflection_source(ab)}\n\n"
-        "def command(\n"
-        "    inputs: NDArray[np.float64], mask: NDArray[np.bool_] | None = None\n"
-        ") -> NDArray[np.float64]:\n"
-        '    """Abstract inputs (n, k), unreflected, declared units -> outputs (n, m)."""\n'
-        "    x = np.array(inputs, dtype=np.float64)\n"
-        "    m = reflect_mask(x) if mask is None else np.asarray(mask, dtype=np.bool_)\n"
-        "    sign = np.where(m, -1.0, 1.0)[:, None]\n"
-        "    for i in NEGATE_INPUTS:\n"
-        "        x[:, i : i + 1] *= sign\n"
-        "    y = predict(x)\n"
-        "    for i in NEGATE_OUTPUTS:\n"
-        "        y[:, i : i + 1] *= sign\n"
-        "    return y\n"
-    )
-    text = base.rstrip("\n") + "\n" + wrapper
-    match = re.search(r"__all__ = \[(.*?)\]", text, re.S)
-    if match is None:
-        raise TrainError("the routine module has no __all__")
-    names = re.findall(r'"(\w+)"', match.group(1))
-    names += ["NEGATE_INPUTS", "NEGATE_OUTPUTS", "command", "reflect_mask"]
-    text = text[: match.start()] + python_all(names) + text[match.end() :]
-    if "NDArray" not in base.split("def ", 1)[0]:
-        text = text.replace(
-            "import numpy as np\n", "import numpy as np\nfrom numpy.typing import NDArray\n", 1
-        )
-    return text
 
 
 def learn_problem(

@@ -20,8 +20,8 @@ def abstract_episodes(compiled: Compiled, batch: EpisodeBatch) -> None:
     units), so a stored or exported episode abstracts to exactly the same rows.
     """
     ir = compiled.ir
-    exp = compiled.module(f"experience_{batch.experience_class}")
-    state_mod = compiled.module("state")
+    exp = compiled.experience(batch.experience_class)
+    state_mod = compiled.state()
     informative = batch.episodes["informative"] if batch.n_episodes else np.zeros(0, np.bool_)
     every = bool(informative.all())
     keep = None if every else informative[batch.raw["episode"]]
@@ -63,9 +63,8 @@ def abstract_episodes(compiled: Compiled, batch: EpisodeBatch) -> None:
     t = np.asarray(kept(batch.raw["t"]), np.float64)
     zero = np.zeros_like(t)
     # Every abstraction of a class shares its feature language: compute the features once.
-    features = getattr(
-        compiled.module("features"), compiled.ir.experience_class(batch.experience_class).language
-    )(s, s0, t, zero, sf)
+    language = ir.experience_class(batch.experience_class).language
+    features = compiled.features().LANGUAGES[language](s, s0, t, zero, sf)
     for name, fn in exp.ABSTRACTIONS.items():
         cols = fn(s, s0, t, zero, features, sf)
         batch.abstract[name] = {

@@ -59,7 +59,7 @@ def collect_shard(
     (`abstract_episodes`), who may compute them while the raw ones are being stored.
     """
     ir = compiled.ir
-    exp = compiled.module(f"experience_{experience_class}")
+    exp = compiled.experience(experience_class)
     binding = Binding(ir, compiled.module("state"))
     all_params = parameterizations(compiled, experience_class, distribution)
     queue = range(shard.start, shard.stop)

@@ -50,10 +50,7 @@ def parameterizations(
             f"distribution '{distribution}' is of '{dist.of}', but experience class "
             f"'{experience_class}' is parameterized by '{cls.parameters}'"
         )
-    values: dict[str, NDArray[np.float64]] = compiled.module("distributions").DISTRIBUTIONS[
-        distribution
-    ]()
-    return values
+    return compiled.distributions().DISTRIBUTIONS[distribution]()
 
 
 def shards(size: int, shard_size: int, seed: int) -> list[Shard]:

@@ -28,7 +28,7 @@ FloatArray = NDArray[np.float64]
 
 def read_log(compiled: Compiled, path: Path) -> list[Any]:
     """Parse a log in the paper's format or, for `.jsonl`, JSON Lines."""
-    log = compiled.module("log")
+    log = compiled.log()
     try:
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
@@ -76,8 +76,8 @@ def detect_episodes(
 ) -> EpisodeBatch:
     """Recognise the episodes of every stream; one batch in declared units."""
     ir = compiled.ir
-    exp = compiled.module(f"experience_{experience_class}")
-    state_mod = compiled.module("state")
+    exp = compiled.experience(experience_class)
+    state_mod = compiled.state()
     pvalues = _detect_params(compiled, experience_class, overrides or {})
     names = list(exp.PARAMETERS)
     factors = {v.name: v.si_factor for v in ir.variables}
