@@ -17,9 +17,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rpllearn.compiler.ir import ControlTaskIR
-from rpllearn.control.base import Routine
+from rpllearn.control.base import Commands, Routine
 from rpllearn.errors import SimError
 from rpllearn.runtime.binding import Binding
+from rpllearn.runtime.plan import BALL_ROLES
 from rpllearn.sim.pioneer import Percept, PioneerSim
 
 __all__ = ["SIMULATOR_FAILED", "SUCCEEDED", "TIME_LIMIT", "Episodes", "run_episodes"]
@@ -88,32 +89,7 @@ def run_episodes(
     the task's generated goal with one value per lane. Deterministic for a simulator seed.
     """
     n = sim.n_lanes
-    pose = {binding.observed[v]: np.asarray(val, np.float64) for v, val in initial.items()}
-    for value in pose.values():
-        if value.shape != (n,):
-            raise SimError(f"initial values of shape {value.shape} for {n} lanes")
-    zeros = np.zeros(n)
-    ball = {r: pose[r] for r in ("ball_x", "ball_y", "ball_vx", "ball_vy") if r in pose}
-    sim.reset(
-        np.ones(n, np.bool_),
-        pose.get("x", zeros),
-        pose.get("y", zeros),
-        pose.get("theta", zeros),
-        v=pose.get("v", zeros),
-        omega=pose.get("omega", zeros),
-        **ball,
-    )
-    # The commands in force at the start are the ones that keep the initial velocities: the
-    # velocities themselves, or no acceleration.
-    commands = {var: zeros.copy() for var in binding.commanded}
-    robot = binding.ir.robot
-    for role, state, mode in (
-        ("cmd_v", "v", robot.trans_command),
-        ("cmd_omega", "omega", robot.rot_command),
-    ):
-        var = binding.command_var.get(role)
-        if var is not None and mode == "velocity":
-            commands[var] = pose.get(state, zeros).copy()
+    commands = _start(sim, binding, initial)
     start = binding.state(_true_percept(sim), commands)
     variables = [v.name for v in binding.ir.variables if hasattr(start, v.name)]
     s0 = {v: np.array(getattr(start, v)) for v in variables}
@@ -124,9 +100,6 @@ def run_episodes(
     outcome = np.full(n, TIME_LIMIT, np.int8)
     t_end = np.full(n, float(time_limit))
     active = np.ones(n, np.bool_)
-    t_start = np.zeros(n)
-    successes = spec.success
-    failures = spec.failure
     steps = 0
     for step in range(max_steps + 1):
         percept = sim.observe()
@@ -134,16 +107,7 @@ def run_episodes(
         t = sim.t.copy()
         if step == 0:
             routine.start(active.copy(), s, goal, t)
-        ok = np.zeros(n, np.bool_)
-        for _, fn in successes:
-            ok |= fn(s, goal, t, t_start)
-        ok &= active & ~sim.failed
-        bad_code = np.zeros(n, np.int8)
-        for j, (_, fn) in enumerate(failures):
-            hit = fn(s, goal, t, t_start) & (bad_code == 0)
-            bad_code[hit] = j + 1
-        bad_code[sim.failed & (bad_code == 0)] = SIMULATOR_FAILED
-        bad = active & ~ok & (bad_code != 0)
+        ok, bad, bad_code = _judge(spec, sim, s, goal, t, active)
         done = ok | bad
         if step == max_steps:
             done = active.copy()  # the time limit: record where the others stand
@@ -181,3 +145,55 @@ def run_episodes(
         curves=None if curves is None else np.array(curves[:k]),
         dt=sim.params.control_cycle,
     )
+
+
+def _start(sim: PioneerSim, binding: Binding, initial: Mapping[str, FloatArray]) -> Commands:
+    """Reset every lane to its initial state; the commands in force at the start."""
+    n = sim.n_lanes
+    pose = {binding.observed[v]: np.asarray(val, np.float64) for v, val in initial.items()}
+    for value in pose.values():
+        if value.shape != (n,):
+            raise SimError(f"initial values of shape {value.shape} for {n} lanes")
+    zeros = np.zeros(n)
+    ball = {r: pose[r] for r in BALL_ROLES if r in pose}
+    sim.reset(
+        np.ones(n, np.bool_),
+        pose.get("x", zeros),
+        pose.get("y", zeros),
+        pose.get("theta", zeros),
+        v=pose.get("v", zeros),
+        omega=pose.get("omega", zeros),
+        **ball,
+    )
+    # The commands in force at the start are the ones that keep the initial velocities: the
+    # velocities themselves, or no acceleration.
+    commands = {var: zeros.copy() for var in binding.commanded}
+    robot = binding.ir.robot
+    for role, state, mode in (
+        ("cmd_v", "v", robot.trans_command),
+        ("cmd_omega", "omega", robot.rot_command),
+    ):
+        var = binding.command_var.get(role)
+        if var is not None and mode == "velocity":
+            commands[var] = pose.get(state, zeros).copy()
+    return commands
+
+
+def _judge(
+    spec: Any, sim: PioneerSim, s: Any, goal: Any, t: FloatArray, active: BoolArray
+) -> tuple[BoolArray, BoolArray, NDArray[np.int8]]:
+    """The active lanes that succeed this cycle, those that fail, and every lane's first
+    failure condition that holds (1-based; the simulator's failure last)."""
+    n = sim.n_lanes
+    t_start = np.zeros(n)  # a test task starts at t = 0
+    ok = np.zeros(n, np.bool_)
+    for _, fn in spec.success:
+        ok |= fn(s, goal, t, t_start)
+    ok &= active & ~sim.failed
+    bad_code = np.zeros(n, np.int8)
+    for j, (_, fn) in enumerate(spec.failure):
+        hit = fn(s, goal, t, t_start) & (bad_code == 0)
+        bad_code[hit] = j + 1
+    bad_code[sim.failed & (bad_code == 0)] = SIMULATOR_FAILED
+    bad: BoolArray = active & ~ok & (bad_code != 0)
+    return ok, bad, bad_code

@@ -84,43 +84,13 @@ def plot_trajectories(
     for ax, name in zip(axes[0], names, strict=True):
         res = results[name]
         k = min(n_show, res.n_recorded)
-        if res.curves is not None:
-            pts = res.curves[:k]
-            step = max(1, pts.shape[1] // 25)
-            ax.plot(
-                pts[:, ::step, 0].ravel(),
-                pts[:, ::step, 1].ravel(),
-                "^",
-                ms=3.0,
-                color="0.45",
-                ls="none",
-            )
-        for gx, gy, gth in goals[:k]:
-            if gth is None:
-                ax.plot([gx], [gy], "kx", ms=6.0)
-            else:
-                ax.quiver(
-                    [gx], [gy], [math.cos(gth)], [math.sin(gth)], color="k", scale=18.0, width=0.006
-                )
+        _draw_path_and_goals(ax, res, goals[:k], k)
         x = res.trace[xy[0]][:, :k]
         y = res.trace[xy[1]][:, :k]
         if norm is not None and heading is not None and velocity is not None:
-            sl = slice(None, None, every)
-            th, v, w = (res.trace[n][sl, :k] for n in (heading, *velocity))
-            xs, ys = x[sl], y[sl]
-            ok = np.isfinite(xs) & np.isfinite(ys) & np.isfinite(th) & np.isfinite(v)
-            ok &= np.isfinite(w)
-            half = 0.5 * velocity_scale * np.abs(v[ok])
-            nx, ny = -np.sin(th[ok]), np.cos(th[ok])  # unit normal to the heading
-            segs = np.stack(
-                [
-                    np.stack([xs[ok] - half * nx, ys[ok] - half * ny], axis=-1),
-                    np.stack([xs[ok] + half * nx, ys[ok] + half * ny], axis=-1),
-                ],
-                axis=1,
-            )  # (m, 2, 2)
-            lines = LineCollection(list(segs), cmap=cmap, norm=norm, linewidths=1.2)
-            lines.set_array(np.degrees(w[ok]))
+            ticks = _velocity_ticks(res, x, y, k, (heading, *velocity), every, velocity_scale)
+            lines = LineCollection(ticks[0], cmap=cmap, norm=norm, linewidths=1.2)
+            lines.set_array(ticks[1])
             ax.add_collection(lines)
         for lane in range(k):
             ax.plot(x[:, lane], y[:, lane], lw=0.5, color="0.2")
@@ -236,3 +206,56 @@ def plot_metrics(
         ax.set_ylabel(f"{metric} [{unit or '1'}]")
         ax.set_title(f"{metric}: mean (95% CI), median")
     return _save(fig, path)
+
+
+def _draw_path_and_goals(
+    ax: Any, res: Episodes, goals: Sequence[tuple[float, float, float | None]], k: int
+) -> None:
+    """The path the routine followed (small triangles), the goal poses (arrows) or
+    positions (crosses)."""
+    if res.curves is not None:
+        pts = res.curves[:k]
+        step = max(1, pts.shape[1] // 25)
+        ax.plot(
+            pts[:, ::step, 0].ravel(),
+            pts[:, ::step, 1].ravel(),
+            "^",
+            ms=3.0,
+            color="0.45",
+            ls="none",
+        )
+    for gx, gy, gth in goals[:k]:
+        if gth is None:
+            ax.plot([gx], [gy], "kx", ms=6.0)
+        else:
+            ax.quiver(
+                [gx], [gy], [math.cos(gth)], [math.sin(gth)], color="k", scale=18.0, width=0.006
+            )
+
+
+def _velocity_ticks(
+    res: Episodes,
+    x: NDArray[np.float64],
+    y: NDArray[np.float64],
+    k: int,
+    names: tuple[str, str, str],
+    every: int,
+    velocity_scale: float,
+) -> tuple[list[NDArray[np.float64]], NDArray[np.float64]]:
+    """Every `every`-th cycle's short line orthogonal to the heading, as long as the speed
+    (`velocity_scale` m per m/s), and the rotational velocity (deg/s) that colours it."""
+    sl = slice(None, None, every)
+    th, v, w = (res.trace[n][sl, :k] for n in names)
+    xs, ys = x[sl], y[sl]
+    ok = np.isfinite(xs) & np.isfinite(ys) & np.isfinite(th) & np.isfinite(v)
+    ok &= np.isfinite(w)
+    half = 0.5 * velocity_scale * np.abs(v[ok])
+    nx, ny = -np.sin(th[ok]), np.cos(th[ok])  # unit normal to the heading
+    segs = np.stack(
+        [
+            np.stack([xs[ok] - half * nx, ys[ok] - half * ny], axis=-1),
+            np.stack([xs[ok] + half * nx, ys[ok] + half * ny], axis=-1),
+        ],
+        axis=1,
+    )  # (m, 2, 2)
+    return list(segs), np.degrees(w[ok])
