@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import contextlib
+import shutil
 from pathlib import Path
 
 import pytest
 
-from rpllearn.compiler.pipeline import ensure_compiled
+from rpllearn.compiler.pipeline import Compiled, ensure_compiled
 from rpllearn.learn.problem import learn_problem
 from rpllearn.runtime.executor import collect
 
@@ -35,3 +36,24 @@ def agilo_models(tmp_path_factory: pytest.TempPathFactory, agilo_db: Path) -> Pa
         for problem in ("variant_1", "variant_2"):
             learn_problem(compiled, agilo_db, problem, root / "models")
     return root / "models"
+
+
+@pytest.fixture
+def work(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
+    """A fresh working directory for the test (compiled packages land under it)."""
+    monkeypatch.chdir(tmp_path)
+    return tmp_path
+
+
+@pytest.fixture
+def compiled(work: Path) -> Compiled:
+    """The agilo specs compiled in the test's working directory."""
+    return ensure_compiled([AGILO])
+
+
+@pytest.fixture
+def models(work: Path, agilo_models: Path) -> Path:
+    """A private copy of the learned variants 1 and 2 (tests may damage it)."""
+    out = work / "models"
+    shutil.copytree(agilo_models, out)
+    return out

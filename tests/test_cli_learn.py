@@ -10,7 +10,7 @@ import pytest
 from typer.testing import CliRunner
 
 from rpllearn.cli import app
-from rpllearn.compiler.pipeline import Compiled, ensure_compiled
+from rpllearn.compiler.pipeline import Compiled
 from rpllearn.db.store import EpisodeStore
 from rpllearn.errors import TrainError
 from rpllearn.learn.problem import learn_problem
@@ -19,17 +19,6 @@ from rpllearn.runtime.executor import collect
 REPO = Path(__file__).resolve().parents[1]
 AGILO = REPO / "specs" / "agilo"
 RPLLEARN = Path(sys.executable).parent / "rpllearn"
-
-
-@pytest.fixture
-def work(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
-    monkeypatch.chdir(tmp_path)
-    return tmp_path
-
-
-@pytest.fixture
-def compiled(work: Path) -> Compiled:
-    return ensure_compiled([AGILO])
 
 
 @pytest.fixture

@@ -30,12 +30,6 @@ SPECS = {"spin_skill": REPO / "tests/data/spin_skill", "agilo": REPO / "specs/ag
 runner = CliRunner()
 
 
-@pytest.fixture
-def work(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
-    monkeypatch.chdir(tmp_path)
-    return tmp_path
-
-
 def _spec_copy(work: Path, project: str, version: str = "") -> Path:
     """A copy of `project`'s specs under `work`, made unique to this test (and `version`)."""
     dest = work / "specs" / (f"{project}_{version}" if version else project) / project

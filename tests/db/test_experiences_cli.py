@@ -28,12 +28,6 @@ TABLES = (
 
 
 @pytest.fixture
-def work(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
-    monkeypatch.chdir(tmp_path)
-    return tmp_path
-
-
-@pytest.fixture
 def mixed(work: Path) -> tuple[Path, Path]:
     """A copy of agilo whose time-out (3 s) aborts the slow curves; collected into a DB."""
     spec = work / "agilo_3s"

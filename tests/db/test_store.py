@@ -23,12 +23,6 @@ AGILO = REPO / "specs" / "agilo"
 SPIN = REPO / "tests" / "data" / "spin_skill"
 
 
-@pytest.fixture
-def work(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
-    monkeypatch.chdir(tmp_path)
-    return tmp_path
-
-
 def cli(work: Path, *args: str) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
         [sys.executable, "-m", "rpllearn.cli", *args],

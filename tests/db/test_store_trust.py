@@ -29,12 +29,6 @@ SPIN = REPO / "tests" / "data" / "spin_skill"
 SPIN_RUN = "active:spin_experience/paired_spins/seed=0"
 
 
-@pytest.fixture
-def work(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
-    monkeypatch.chdir(tmp_path)
-    return tmp_path
-
-
 @pytest.fixture(scope="module")
 def spin() -> Compiled:
     return ensure_compiled([SPIN])

@@ -8,7 +8,6 @@ works in a temporary directory of its own (commands compile into `build/<project
 from __future__ import annotations
 
 import os
-import shutil
 import subprocess
 import sys
 import zipfile
@@ -28,25 +27,6 @@ from rpllearn.learn.problem import LearnedRoutine, learn_problem, load_routine, 
 REPO = Path(__file__).resolve().parents[2]
 AGILO = REPO / "specs" / "agilo"
 VENV_BIN = Path(sys.executable).parent
-
-
-@pytest.fixture
-def work(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
-    monkeypatch.chdir(tmp_path)
-    return tmp_path
-
-
-@pytest.fixture
-def compiled(work: Path) -> Compiled:
-    return ensure_compiled([AGILO])
-
-
-@pytest.fixture
-def models(work: Path, agilo_models: Path) -> Path:
-    """A private copy of the learned models (tests may damage it)."""
-    out = work / "models"
-    shutil.copytree(agilo_models, out)
-    return out
 
 
 @pytest.fixture

@@ -10,37 +10,17 @@ from __future__ import annotations
 import importlib.machinery
 import importlib.util
 import marshal
-import shutil
 import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from rpllearn.compiler.pipeline import Compiled, ensure_compiled
+from rpllearn.compiler.pipeline import Compiled
 from rpllearn.learn.problem import LearnedRoutine, load_routine, routine_source
 
 REPO = Path(__file__).resolve().parents[2]
 AGILO = REPO / "specs" / "agilo"
-
-
-@pytest.fixture
-def work(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
-    monkeypatch.chdir(tmp_path)
-    return tmp_path
-
-
-@pytest.fixture
-def compiled(work: Path) -> Compiled:
-    return ensure_compiled([AGILO])
-
-
-@pytest.fixture
-def models(work: Path, agilo_models: Path) -> Path:
-    """A private copy of the learned models (tests plant files in it)."""
-    out = work / "models"
-    shutil.copytree(agilo_models, out)
-    return out
 
 
 def _plant_pyc(source: Path, planted: str) -> Path:

@@ -14,7 +14,6 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import duckdb
-import pytest
 
 from rpllearn.compiler.pipeline import Compiled, ensure_compiled
 from rpllearn.runtime.collect import CollectOptions
@@ -45,13 +44,6 @@ SLIPPED = """\
       when: "t - t_start > 1 s"
       handler: restart
 """
-
-
-@pytest.fixture
-def work(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
-    """A fresh working directory for the test (compiled packages land under it)."""
-    monkeypatch.chdir(tmp_path)
-    return tmp_path
 
 
 def run(

@@ -20,12 +20,6 @@ RAW_COLS = "t, x, y, theta, v_trans, v_rot, c_trans, c_rot"
 TABLES = ("abstract_nav_experience__plain", "abstract_nav_experience__reflected")
 
 
-@pytest.fixture
-def work(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
-    monkeypatch.chdir(tmp_path)
-    return tmp_path
-
-
 def cli(work: Path, *args: str) -> subprocess.CompletedProcess[str]:
     proc = subprocess.run(
         [sys.executable, "-m", "rpllearn.cli", *args],
