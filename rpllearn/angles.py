@@ -1,8 +1,9 @@
 """Angles wrapped into ``[-pi, pi)``: the one arithmetic every part of rpllearn uses.
 
-``theta - 2 pi floor((theta + pi) / (2 pi))``, in place over arrays (:func:`wrap_angle`) and
-for one float (:func:`wrap_angle_scalar`), bit for bit the same, with fix-ups at the
-interval ends so that the result always lies in ``[-pi, pi)``.
+``theta - 2 pi floor((theta + pi) / (2 pi))``, in place over arrays (:func:`wrap_angle`), into
+a new array (:func:`wrapped`, what the expression language's ``wrap_angle`` and ``angle_diff``
+compute) and for one float (:func:`wrap_angle_scalar`), bit for bit the same, with fix-ups
+at the interval ends so that the result always lies in ``[-pi, pi)``.
 """
 
 from __future__ import annotations
@@ -10,9 +11,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["wrap_angle", "wrap_angle_scalar"]
+__all__ = ["wrap_angle", "wrap_angle_scalar", "wrapped"]
 
 _PI = math.pi
 _TWO_PI = 2.0 * math.pi
@@ -49,3 +50,10 @@ def wrap_angle_scalar(theta: float) -> float:
     if th >= _PI:
         th -= _TWO_PI
     return th
+
+
+def wrapped(theta: ArrayLike) -> NDArray[np.float64]:
+    """A new float array of ``theta`` wrapped into ``[-pi, pi)`` (see :func:`wrap_angle`)."""
+    out = np.array(theta, dtype=np.float64)
+    wrap_angle(out)
+    return out

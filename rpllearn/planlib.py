@@ -2,8 +2,10 @@
 
 A generated `tasks` module holds only what its spec determines (goal classes, condition,
 routine and metric functions, the robot's limits) and builds its `TASKS` from the record
-types here; the runtime reads them by attribute, typed. numpy is the only dependency, so a
-generated package stays cheap to import.
+types here; the runtime reads them by attribute, typed. The expression language's functions
+that are more than one numpy call (`wrap_angle`, `angle_diff`, `min_travel_time`) are
+computed here, by the generated code and by the expression interpreter alike. numpy is the
+only dependency, so a generated package stays cheap to import.
 """
 
 from __future__ import annotations
@@ -12,9 +14,21 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["MetricSpec", "RobotLimits", "RoutineSpec", "Step", "TaskSpec", "mask", "values"]
+from rpllearn.angles import wrapped
+
+__all__ = [
+    "MetricSpec",
+    "RobotLimits",
+    "RoutineSpec",
+    "Step",
+    "TaskSpec",
+    "mask",
+    "min_travel_time",
+    "values",
+    "wrap_angle",
+]
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
@@ -28,6 +42,43 @@ def mask(value: BoolArray | bool, t: FloatArray) -> BoolArray:
 def values(value: FloatArray | float, t: FloatArray) -> FloatArray:
     """A quantity's value as a float array over the lanes of `t`."""
     return np.broadcast_to(np.asarray(value, dtype=np.float64), t.shape)
+
+
+def wrap_angle(a: ArrayLike) -> FloatArray:
+    """``a`` wrapped into ``[-pi, pi)``: the expression language's ``wrap_angle(a)`` (and
+    ``angle_diff(a, b)``, which is ``wrap_angle(a - b)``)."""
+    return wrapped(a)
+
+
+def min_travel_time(d: ArrayLike, v0: ArrayLike, v_max: ArrayLike, a_max: ArrayLike) -> FloatArray:
+    """``min_travel_time(distance, v0, v_max, a_max)`` over SI arrays.
+
+    The least time to cover ``distance`` starting at speed ``v0`` along it, with top speed
+    ``v_max`` and acceleration limit ``a_max``, without having to stop at the end: accelerate
+    to ``v_max``, then cruise. ``v0`` is clipped into ``[0, v_max]`` (moving away, or faster
+    than allowed, is treated as the bounding case) and a negative ``distance`` counts as 0, so
+    the result is a lower bound, never below ``distance / v_max`` and never negative. With
+    ``u`` the clipped speed and ``x`` the distance, reaching ``v_max`` takes
+    ``r = (v_max - u) / a_max`` and the distance ``e = (v_max**2 - u**2) / (2 a_max)``; the
+    time is ``r + (x - e) / v_max`` if ``x >= e``, else ``(sqrt(u**2 + 2 a_max x) - u) / a_max``,
+    computed as ``2 x / (sqrt(u**2 + 2 a_max x) + u)`` so that short distances keep their
+    precision (the subtraction would cancel) and ``x = u = 0`` gives 0.
+
+    Limits must be positive: ``v_max <= 0``, ``a_max <= 0`` or a nan argument give nan, never
+    an error. An infinite ``a_max`` or ``v_max`` means no such limit. Quiet for finite
+    arguments and finite positive limits; otherwise it may warn (as ``x / 0`` does).
+    """
+    dist, speed, top, acc = (np.asarray(a, np.float64) for a in (d, v0, v_max, a_max))
+    x = np.maximum(dist, 0.0)
+    u = np.minimum(np.maximum(speed, 0.0), top)
+    r = (top - u) / acc
+    e = (top - u) * (top + u) / (2.0 * acc)
+    # u**2 + 2 a x >= 0 for valid limits; the max only keeps masked lanes (a < 0) quiet.
+    w = np.sqrt(np.maximum(u * u + 2.0 * acc * x, 0.0)) + u
+    # w is 0 only for x = u = 0, where the time is 0; a nan w stays nan.
+    t = np.where(x >= e, r + (x - e) / top, 2.0 * x / np.where(w == 0.0, 1.0, w))
+    out: FloatArray = np.where((top > 0.0) & (acc > 0.0), t, np.nan)
+    return out
 
 
 @dataclass(frozen=True, slots=True)

@@ -78,11 +78,6 @@ def test_generated_code_passes_the_project_rules_at_its_line_length(written: Pat
     assert proc.returncode == 0, proc.stdout + proc.stderr
 
 
-@pytest.mark.xfail(
-    reason="the expression kernels (rpllearn/spec/expr/kernels.py) lower angle_diff and "
-    "min_travel_time to directly called lambdas, which ruff's default rules flag (PLC3002)",
-    strict=True,
-)
 def test_generated_code_passes_ruff_defaults(written: Path) -> None:
     proc = _ruff("check", "--isolated", "--no-cache", ".", cwd=written)
     assert proc.returncode == 0, proc.stdout + proc.stderr

@@ -12,6 +12,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
+from rpllearn import planlib
 from rpllearn.errors import ExprError
 from rpllearn.spec.expr import (
     FUNCTIONS,
@@ -452,7 +453,9 @@ def emitted_names(expr: Expr) -> dict[str, str]:
 def compile_emitted(source: str) -> Callable[[Mapping[str, Any], Mapping[str, Any]], Any]:
     """Turn emitted source into a function; only a test may do this."""
     code = compile(f"lambda v, v0: {source}", "<emitted>", "eval")
-    fn: Callable[[Mapping[str, Any], Mapping[str, Any]], Any] = eval(code, {"np": np})
+    fn: Callable[[Mapping[str, Any], Mapping[str, Any]], Any] = eval(
+        code, {"np": np, "planlib": planlib}
+    )
     return fn
 
 
@@ -510,8 +513,7 @@ def test_emit_exact_text() -> None:
         "np.logical_or((np.abs(s.x) > 6.0), (np.abs(s.y) > 4.0))"
     )
     assert emit("angle_diff(theta, theta_end) >= 0 deg") == (
-        "((lambda _a: _a - 6.283185307179586 * np.floor((_a + 3.141592653589793)"
-        " * 0.15915494309189535))(s.theta - p.theta_end) >= 0.0)"
+        "(planlib.wrap_angle(s.theta - p.theta_end) >= 0.0)"
     )
     assert emit("0 m < x <= 50 cm") == "((0.0 < s.x) & (s.x <= 0.5))"
     assert emit("min(x, y, 1 m)") == "np.minimum(np.minimum(s.x, s.y), 1.0)"

@@ -12,6 +12,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
+from rpllearn import planlib
 from rpllearn.errors import ExprError
 from rpllearn.spec.expr import (
     FUNCTIONS,
@@ -53,7 +54,7 @@ def pointed(source: str, exc: ExprError) -> str:
 def compile_emitted(source: str) -> Callable[[Mapping[str, Any]], Any]:
     """Turn emitted source into a function of the value mapping ``v``; only tests do this."""
     code = compile(f"lambda v: {source}", "<emitted>", "eval")
-    fn: Callable[[Mapping[str, Any]], Any] = eval(code, {"np": np})
+    fn: Callable[[Mapping[str, Any]], Any] = eval(code, {"np": np, "planlib": planlib})
     return fn
 
 
@@ -246,7 +247,10 @@ def test_emitted_names_cannot_clash_with_the_lambda_parameters() -> None:
     # Generated names that look like the lambda's parameters are read outside the lambda.
     names = {"dist": "_a", "v": "_m", "vmax": "_v", "amax": "_d"}
     src = emit_numpy(parse_expr(CALL), ENV, names)
-    fn = eval(compile(f"lambda _a, _m, _v, _d: {src}", "<emitted>", "eval"), {"np": np})
+    fn = eval(
+        compile(f"lambda _a, _m, _v, _d: {src}", "<emitted>", "eval"),
+        {"np": np, "planlib": planlib},
+    )
     assert float(fn(10.0, 0.0, 1.0, 0.5)) == 11.0
 
 

@@ -23,7 +23,7 @@ stopping at the end. It is a lower bound usable in conditions such as
 ``min_travel_time(hypot(x_goal - x, y_goal - y), v_trans, 0.6 m/s, 0.5 m/s**2) > t_max - t``,
 works for any dimension of ``distance`` (metres with m/s and m/s**2, or degrees with deg/s and
 deg/s**2 for turning) and gives a time in seconds; see
-:func:`rpllearn.spec.expr.kernels.travel_time` for the formula.
+:func:`rpllearn.planlib.min_travel_time` for the formula.
 
 Error codes: E101 too long, E102 too many nodes or too deeply nested, E103 syntax error,
 E104 construct not allowed, E105 unknown function, E106 wrong number of arguments,

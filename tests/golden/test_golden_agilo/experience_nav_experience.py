@@ -15,6 +15,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+from rpllearn import planlib
 from rpllearn.planlib import Step
 
 from .features import NavFeatures, nav_features
@@ -119,18 +120,7 @@ def start(s: State, p: Params, t: FloatArray, t_start: FloatArray) -> BoolArray:
     return _mask(
         np.logical_and(
             (np.hypot((s.x - p.x_s), (s.y - p.y_s)) < 0.05),
-            (
-                np.abs(
-                    (
-                        lambda _a: (
-                            _a
-                            - 6.283185307179586
-                            * np.floor((_a + 3.141592653589793) * 0.15915494309189535)
-                        )
-                    )(s.theta - p.theta_s)
-                )
-                < 0.03490658503988659
-            ),
+            (np.abs(planlib.wrap_angle(s.theta - p.theta_s)) < 0.03490658503988659),
         ),
         t,
     )
@@ -140,17 +130,7 @@ def end(s: State, p: Params, t: FloatArray, t_start: FloatArray) -> BoolArray:
     """End condition. specs/agilo/experience.yaml:25: angle_diff(theta, theta_end) >= 0
     deg
     """
-    return _mask(
-        (
-            lambda _a: (
-                _a
-                - 6.283185307179586
-                * np.floor((_a + 3.141592653589793) * 0.15915494309189535)
-            )
-        )(s.theta - p.theta_end)
-        >= 0.0,
-        t,
-    )
+    return _mask(planlib.wrap_angle(s.theta - p.theta_end) >= 0.0, t)
 
 
 def informative(s: State, p: Params, t: FloatArray, t_start: FloatArray) -> BoolArray:

@@ -11,6 +11,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+from rpllearn import planlib
 
 from .state import FloatArray, State
 
@@ -45,26 +46,12 @@ def nav_features(
     # specs/agilo/features.yaml:13: angle_diff(atan2(y - initial(y), x - initial(x)),
     # initial(theta))
     f_phi = np.broadcast_to(
-        (
-            lambda _a: (
-                _a
-                - 6.283185307179586
-                * np.floor((_a + 3.141592653589793) * 0.15915494309189535)
-            )
-        )(np.arctan2((s.y - s0.y), (s.x - s0.x)) - s0.theta),
-        t.shape,
+        planlib.wrap_angle(np.arctan2((s.y - s0.y), (s.x - s0.x)) - s0.theta), t.shape
     ).astype(np.float64)
     # specs/agilo/features.yaml:17: angle_diff(theta, initial(theta))
-    f_dtheta = np.broadcast_to(
-        (
-            lambda _a: (
-                _a
-                - 6.283185307179586
-                * np.floor((_a + 3.141592653589793) * 0.15915494309189535)
-            )
-        )(s.theta - s0.theta),
-        t.shape,
-    ).astype(np.float64)
+    f_dtheta = np.broadcast_to(planlib.wrap_angle(s.theta - s0.theta), t.shape).astype(
+        np.float64
+    )
     # specs/agilo/features.yaml:21: t - t_start
     f_elapsed = np.broadcast_to(t - t_start, t.shape).astype(np.float64)
     return NavFeatures(

@@ -10,6 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from rpllearn import planlib
 from rpllearn.planlib import MetricSpec, RobotLimits, RoutineSpec, TaskSpec
 from rpllearn.planlib import mask as _mask
 from rpllearn.planlib import values as _values
@@ -77,18 +78,7 @@ def navigate_with_orientation__success_reached(
     return _mask(
         np.logical_and(
             (np.hypot((s.x - g.x_goal), (s.y - g.y_goal)) < 0.2),
-            (
-                np.abs(
-                    (
-                        lambda _a: (
-                            _a
-                            - 6.283185307179586
-                            * np.floor((_a + 3.141592653589793) * 0.15915494309189535)
-                        )
-                    )(s.theta - g.theta_goal)
-                )
-                < 0.08726646259971647
-            ),
+            (np.abs(planlib.wrap_angle(s.theta - g.theta_goal)) < 0.08726646259971647),
         ),
         t,
     )
@@ -143,18 +133,7 @@ def navigate_with_orientation__metric_angle_deviation__value(
     time_limit: float,
 ) -> FloatArray:
     """specs/agilo/tasks.yaml:85: abs(angle_diff(theta, theta_goal))"""
-    return _values(
-        np.abs(
-            (
-                lambda _a: (
-                    _a
-                    - 6.283185307179586
-                    * np.floor((_a + 3.141592653589793) * 0.15915494309189535)
-                )
-            )(s.theta - g.theta_goal)
-        ),
-        t,
-    )
+    return _values(np.abs(planlib.wrap_angle(s.theta - g.theta_goal)), t)
 
 
 def navigate_with_orientation__metric_time__value(
@@ -196,56 +175,14 @@ def navigate_with_orientation__metric_time__lower_bound(
     """
     return _values(
         np.maximum(
-            (
-                lambda _d, _v, _m, _a: np.where(
-                    (_m > 0.0) & (_a > 0.0),
-                    (
-                        lambda _x, _u: (
-                            lambda _r, _e: np.where(
-                                _x >= _e,
-                                _r + (_x - _e) / _m,
-                                (lambda _w: 2.0 * _x / np.where(_w == 0.0, 1.0, _w))(
-                                    np.sqrt(np.maximum(_u * _u + 2.0 * _a * _x, 0.0))
-                                    + _u
-                                ),
-                            )
-                        )((_m - _u) / _a, (_m - _u) * (_m + _u) / (2.0 * _a))
-                    )(np.maximum(_d, 0.0), np.minimum(np.maximum(_v, 0.0), _m)),
-                    np.nan,
-                )
-            )(
+            planlib.min_travel_time(
                 np.hypot((g.x_goal - s0.x), (g.y_goal - s0.y)),
                 0.0,
                 LIMITS.max_speed,
                 LIMITS.max_accel,
             ),
-            (
-                lambda _d, _v, _m, _a: np.where(
-                    (_m > 0.0) & (_a > 0.0),
-                    (
-                        lambda _x, _u: (
-                            lambda _r, _e: np.where(
-                                _x >= _e,
-                                _r + (_x - _e) / _m,
-                                (lambda _w: 2.0 * _x / np.where(_w == 0.0, 1.0, _w))(
-                                    np.sqrt(np.maximum(_u * _u + 2.0 * _a * _x, 0.0))
-                                    + _u
-                                ),
-                            )
-                        )((_m - _u) / _a, (_m - _u) * (_m + _u) / (2.0 * _a))
-                    )(np.maximum(_d, 0.0), np.minimum(np.maximum(_v, 0.0), _m)),
-                    np.nan,
-                )
-            )(
-                np.abs(
-                    (
-                        lambda _a: (
-                            _a
-                            - 6.283185307179586
-                            * np.floor((_a + 3.141592653589793) * 0.15915494309189535)
-                        )
-                    )(g.theta_goal - s0.theta)
-                ),
+            planlib.min_travel_time(
+                np.abs(planlib.wrap_angle(g.theta_goal - s0.theta)),
                 0.0,
                 LIMITS.max_turn_rate,
                 LIMITS.max_turn_accel,

@@ -14,6 +14,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+from rpllearn import planlib
 from rpllearn.planlib import Step
 
 from .features import SinkFeatures, sink_features
@@ -111,18 +112,7 @@ def start(s: State, p: Params, t: FloatArray, t_start: FloatArray) -> BoolArray:
     return _mask(
         np.logical_and(
             (np.hypot((s.x - p.x0), (s.y - p.y0)) < 0.05),
-            (
-                np.abs(
-                    (
-                        lambda _a: (
-                            _a
-                            - 6.283185307179586
-                            * np.floor((_a + 3.141592653589793) * 0.15915494309189535)
-                        )
-                    )(s.yaw - p.yaw0)
-                )
-                < 0.05235987755982989
-            ),
+            (np.abs(planlib.wrap_angle(s.yaw - p.yaw0)) < 0.05235987755982989),
         ),
         t,
     )

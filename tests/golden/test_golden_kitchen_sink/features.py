@@ -10,6 +10,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+from rpllearn import planlib
 
 from .state import FloatArray, State
 
@@ -53,14 +54,7 @@ def sink_features(
     # tests/compiler/data/kitchen_sink/state.yaml:21: wrap_angle(atan2(y - initial(y), x
     # - initial(x)) - initial(yaw))
     f_bearing = np.broadcast_to(
-        (
-            lambda _a: (
-                _a
-                - 6.283185307179586
-                * np.floor((_a + 3.141592653589793) * 0.15915494309189535)
-            )
-        )((np.arctan2((s.y - s0.y), (s.x - s0.x)) - s0.yaw)),
-        t.shape,
+        planlib.wrap_angle(np.arctan2((s.y - s0.y), (s.x - s0.x)) - s0.yaw), t.shape
     ).astype(np.float64)
     # tests/compiler/data/kitchen_sink/state.yaml:22: clip(v / 1 m/s, 0, 2)
     f_speed_ratio = np.broadcast_to(np.clip((s.v / 1.0), 0.0, 2.0), t.shape).astype(
@@ -78,14 +72,7 @@ def sink_features(
     ).astype(np.float64)
     # tests/compiler/data/kitchen_sink/state.yaml:24: angle_diff(yaw, initial(yaw))
     f_heading_change = np.broadcast_to(
-        (
-            lambda _a: (
-                _a
-                - 6.283185307179586
-                * np.floor((_a + 3.141592653589793) * 0.15915494309189535)
-            )
-        )(s.yaw - s0.yaw),
-        t.shape,
+        planlib.wrap_angle(s.yaw - s0.yaw), t.shape
     ).astype(np.float64)
     # tests/compiler/data/kitchen_sink/state.yaml:25: min(dist, 3 m) if dist > 0.5 m
     # else 0 m

@@ -9,6 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from rpllearn import planlib
 from rpllearn.planlib import MetricSpec, RobotLimits, RoutineSpec, TaskSpec
 from rpllearn.planlib import mask as _mask
 from rpllearn.planlib import values as _values
@@ -92,13 +93,7 @@ def reach__r2__out_cw(
     return _values(
         (
             3.0
-            * (
-                lambda _a: (
-                    _a
-                    - 6.283185307179586
-                    * np.floor((_a + 3.141592653589793) * 0.15915494309189535)
-                )
-            )(np.arctan2((g.y_goal - s.y), (g.x_goal - s.x)) - s.yaw)
+            * planlib.wrap_angle(np.arctan2((g.y_goal - s.y), (g.x_goal - s.x)) - s.yaw)
         )
         / 1.0,
         t,
@@ -114,18 +109,7 @@ def reach__r3_s0__until(
     return _mask(
         np.logical_or(
             ((t - t_start) > 2.0),
-            (
-                np.abs(
-                    (
-                        lambda _a: (
-                            _a
-                            - 6.283185307179586
-                            * np.floor((_a + 3.141592653589793) * 0.15915494309189535)
-                        )
-                    )(s.yaw - 0.0)
-                )
-                > 1.3962634015954636
-            ),
+            (np.abs(planlib.wrap_angle(s.yaw - 0.0)) > 1.3962634015954636),
         ),
         t,
     )
@@ -179,23 +163,7 @@ def reach__metric_time__lower_bound(
     initial(x), y_goal - initial(y)), initial(v), max_speed, max_accel)
     """
     return _values(
-        (
-            lambda _d, _v, _m, _a: np.where(
-                (_m > 0.0) & (_a > 0.0),
-                (
-                    lambda _x, _u: (
-                        lambda _r, _e: np.where(
-                            _x >= _e,
-                            _r + (_x - _e) / _m,
-                            (lambda _w: 2.0 * _x / np.where(_w == 0.0, 1.0, _w))(
-                                np.sqrt(np.maximum(_u * _u + 2.0 * _a * _x, 0.0)) + _u
-                            ),
-                        )
-                    )((_m - _u) / _a, (_m - _u) * (_m + _u) / (2.0 * _a))
-                )(np.maximum(_d, 0.0), np.minimum(np.maximum(_v, 0.0), _m)),
-                np.nan,
-            )
-        )(
+        planlib.min_travel_time(
             np.hypot((g.x_goal - s0.x), (g.y_goal - s0.y)),
             s0.v,
             LIMITS.max_speed,

@@ -9,6 +9,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+from rpllearn import planlib
 
 from .state import FloatArray, State
 
@@ -37,14 +38,7 @@ def spin_features(
     """
     # tests/data/spin_skill/model.yaml:18: angle_diff(heading, initial(heading))
     f_turned = np.broadcast_to(
-        (
-            lambda _a: (
-                _a
-                - 6.283185307179586
-                * np.floor((_a + 3.141592653589793) * 0.15915494309189535)
-            )
-        )(s.heading - s0.heading),
-        t.shape,
+        planlib.wrap_angle(s.heading - s0.heading), t.shape
     ).astype(np.float64)
     # tests/data/spin_skill/model.yaml:19: hypot(px - initial(px), py - initial(py))
     f_drift = np.broadcast_to(np.hypot((s.px - s0.px), (s.py - s0.py)), t.shape).astype(

@@ -8,6 +8,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from rpllearn import planlib
 from rpllearn.planlib import MetricSpec, RobotLimits, RoutineSpec, TaskSpec
 from rpllearn.planlib import mask as _mask
 from rpllearn.planlib import values as _values
@@ -40,19 +41,7 @@ def face_heading__success_facing(
     """tests/data/spin_skill/spin.yaml:63: abs(angle_diff(heading, heading_goal)) < 0.05
     rad
     """
-    return _mask(
-        np.abs(
-            (
-                lambda _a: (
-                    _a
-                    - 6.283185307179586
-                    * np.floor((_a + 3.141592653589793) * 0.15915494309189535)
-                )
-            )(s.heading - g.heading_goal)
-        )
-        < 0.05,
-        t,
-    )
+    return _mask(np.abs(planlib.wrap_angle(s.heading - g.heading_goal)) < 0.05, t)
 
 
 def face_heading__failure_too_slow(
@@ -71,18 +60,7 @@ def face_heading__metric_heading_error__value(
     time_limit: float,
 ) -> FloatArray:
     """tests/data/spin_skill/spin.yaml:83: abs(angle_diff(heading, heading_goal))"""
-    return _values(
-        np.abs(
-            (
-                lambda _a: (
-                    _a
-                    - 6.283185307179586
-                    * np.floor((_a + 3.141592653589793) * 0.15915494309189535)
-                )
-            )(s.heading - g.heading_goal)
-        ),
-        t,
-    )
+    return _values(np.abs(planlib.wrap_angle(s.heading - g.heading_goal)), t)
 
 
 def face_heading__metric_time__value(
@@ -122,44 +100,9 @@ def face_heading__metric_time__lower_bound(
     initial(turn_rate), max_turn_rate, max_turn_accel)
     """
     return _values(
-        (
-            lambda _d, _v, _m, _a: np.where(
-                (_m > 0.0) & (_a > 0.0),
-                (
-                    lambda _x, _u: (
-                        lambda _r, _e: np.where(
-                            _x >= _e,
-                            _r + (_x - _e) / _m,
-                            (lambda _w: 2.0 * _x / np.where(_w == 0.0, 1.0, _w))(
-                                np.sqrt(np.maximum(_u * _u + 2.0 * _a * _x, 0.0)) + _u
-                            ),
-                        )
-                    )((_m - _u) / _a, (_m - _u) * (_m + _u) / (2.0 * _a))
-                )(np.maximum(_d, 0.0), np.minimum(np.maximum(_v, 0.0), _m)),
-                np.nan,
-            )
-        )(
-            np.abs(
-                (
-                    lambda _a: (
-                        _a
-                        - 6.283185307179586
-                        * np.floor((_a + 3.141592653589793) * 0.15915494309189535)
-                    )
-                )(g.heading_goal - s0.heading)
-            ),
-            (
-                np.sign(
-                    (
-                        lambda _a: (
-                            _a
-                            - 6.283185307179586
-                            * np.floor((_a + 3.141592653589793) * 0.15915494309189535)
-                        )
-                    )(g.heading_goal - s0.heading)
-                )
-                * s0.turn_rate
-            ),
+        planlib.min_travel_time(
+            np.abs(planlib.wrap_angle(g.heading_goal - s0.heading)),
+            (np.sign(planlib.wrap_angle(g.heading_goal - s0.heading)) * s0.turn_rate),
             LIMITS.max_turn_rate,
             LIMITS.max_turn_accel,
         ),
