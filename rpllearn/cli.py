@@ -430,7 +430,6 @@ def collect(
                     options=CollectOptions(lanes=lanes),
                     executor=executor,
                     ray_address=address,
-                    spec_paths=paths,
                     progress=progress,
                 )
             )
@@ -743,7 +742,6 @@ def run_(
                 target,
                 n_tasks=tasks,
                 seed=seed,
-                spec_paths=paths,
                 on_collect=on_collect,
                 on_stage=lambda msg: typer.echo(f"== {msg}"),
             )

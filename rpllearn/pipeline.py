@@ -66,7 +66,6 @@ def run_all(
     *,
     n_tasks: int | None = None,
     seed: int = 0,
-    spec_paths: Sequence[Path] = (),
     on_collect: Callable[[CollectReport], None] | None = None,
     on_stage: Callable[[str], None] | None = None,
 ) -> RunResult:
@@ -79,9 +78,7 @@ def run_all(
     needed = list(dict.fromkeys((p.experience_class, p.distribution) for p in ir.problems))
     for cls, dist in needed:
         say(f"collect {cls} / {dist}")
-        result.collected.append(
-            collect(compiled, db, cls, dist, seed=seed, spec_paths=spec_paths, progress=on_collect)
-        )
+        result.collected.append(collect(compiled, db, cls, dist, seed=seed, progress=on_collect))
     models = out / "models"
     for p in ir.problems:
         say(f"learn {p.name}")

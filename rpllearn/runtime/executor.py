@@ -5,7 +5,7 @@ from __future__ import annotations
 import contextlib
 import time
 from collections import Counter
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable
 from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -95,7 +95,6 @@ def collect(
     options: CollectOptions | None = None,
     executor: str = "local",
     ray_address: str | None = None,
-    spec_paths: Sequence[Path] = (),
     progress: Progress | None = None,
 ) -> CollectReport:
     """Collect the distribution's experiences into `db`, resuming a previous run."""
@@ -124,9 +123,7 @@ def collect(
             from rpllearn.runtime.ray_executor import ray_batches
 
             batches = ray_batches(
-                compiled.ir.sha256,
-                spec_paths,
-                compiled.out,
+                compiled,
                 experience_class,
                 distribution,
                 todo,

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -65,7 +66,6 @@ def test_ray_equals_local_and_survives_a_dead_worker(
         "medium_curves",
         shard_size=SHARD,
         executor="ray",
-        spec_paths=[AGILO],
     )
     assert local.stored == remote.stored == 861
     # The worker of shard 1 was killed once, and Ray ran the task again.
@@ -89,7 +89,7 @@ DRIVER = textwrap.dedent(
         print(f"stored {report.stored + report.skipped}", flush=True)
 
     collect(compiled, db, "nav_experience", "medium_curves_fast", shard_size=10,
-            executor="ray", spec_paths=[spec], progress=progress)
+            executor="ray", progress=progress)
     print("finished", flush=True)
     """
 )
@@ -132,10 +132,39 @@ def test_killed_ray_driver_resumes_to_the_local_result(
         "medium_curves_fast",
         shard_size=10,
         executor="ray",
-        spec_paths=[AGILO],
     )
     assert resumed.skipped == row[0] and resumed.stored == 533 - row[0]
     collect(
         compiled, tmp_path / "whole.duckdb", "nav_experience", "medium_curves_fast", shard_size=10
     )
     assert dump(killed) == dump(tmp_path / "whole.duckdb")
+
+
+def test_ray_workers_run_the_drivers_package_without_specs_or_build_on_disk(
+    local_ray: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.chdir(tmp_path)
+    specs = tmp_path / "specs"
+    shutil.copytree(AGILO, specs)
+    compiled = ensure_compiled([specs], tmp_path / "build")
+    # The workers get the compiled package: neither the specs nor the build need exist.
+    shutil.rmtree(specs)
+    shutil.rmtree(tmp_path / "build")
+    remote = collect(
+        compiled,
+        tmp_path / "ray.duckdb",
+        "nav_experience",
+        "medium_curves_fast",
+        shard_size=SHARD,
+        executor="ray",
+    )
+    assert remote.stored == 533
+    local = collect(
+        compiled,
+        tmp_path / "local.duckdb",
+        "nav_experience",
+        "medium_curves_fast",
+        shard_size=SHARD,
+    )
+    assert local.stored == 533
+    assert dump(tmp_path / "ray.duckdb") == dump(tmp_path / "local.duckdb")
