@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING, Annotated, TypeVar
 import typer
 
 from rpllearn import __version__
+from rpllearn.defaults import DEFAULT_DB, LANES, SHARD_SIZE
 from rpllearn.errors import RpllearnError, SpecError
 
 if TYPE_CHECKING:
@@ -362,7 +363,7 @@ def collect(
         str | None,
         typer.Option("--distribution", "-d", help="[default: the class's default distribution]"),
     ] = None,
-    db: DbOpt = Path("experiences.duckdb"),
+    db: DbOpt = DEFAULT_DB,
     seed: SeedOpt = 0,
     passive: Annotated[
         Path | None,
@@ -388,12 +389,12 @@ def collect(
             min=1,
             help="Parameterizations per shard: the unit of storage and of resuming.",
         ),
-    ] = 16384,
+    ] = SHARD_SIZE,
     shard_steps: Annotated[
         int | None,
         typer.Option("--shard-steps", help="Ray: about this many robot-steps per shard."),
     ] = None,
-    lanes: Annotated[int, typer.Option("--lanes", min=1, help="Robots simulated at once.")] = 4096,
+    lanes: Annotated[int, typer.Option("--lanes", min=1, help="Robots simulated at once.")] = LANES,
 ) -> None:
     """Collect experiences into the episode database (active or passive), resumably.
 
@@ -454,7 +455,7 @@ def _store(paths: list[Path], db: Path, read_only: bool = True) -> tuple[Compile
 
 
 @experiences_app.command("list")
-def experiences_list(paths: SpecsArg, db: DbOpt = Path("experiences.duckdb")) -> None:
+def experiences_list(paths: SpecsArg, db: DbOpt = DEFAULT_DB) -> None:
     """List collection runs with their episode counts by status."""
     from rich.console import Console
     from rich.table import Table
@@ -475,7 +476,7 @@ def experiences_list(paths: SpecsArg, db: DbOpt = Path("experiences.duckdb")) ->
 def experiences_show(
     paths: SpecsArg,
     episode: Annotated[int, typer.Option("--episode", help="Episode id.")],
-    db: DbOpt = Path("experiences.duckdb"),
+    db: DbOpt = DEFAULT_DB,
     steps: Annotated[int, typer.Option("--steps", help="Raw steps to print.")] = 10,
 ) -> None:
     """Show one episode: parameters, status and its first raw steps."""
@@ -498,7 +499,7 @@ def experiences_show(
 @experiences_app.command("delete")
 def experiences_delete(
     paths: SpecsArg,
-    db: DbOpt = Path("experiences.duckdb"),
+    db: DbOpt = DEFAULT_DB,
     run: Annotated[str | None, typer.Option("--run", help="Run key.")] = None,
     status: Annotated[
         str | None, typer.Option("--status", help="succeeded, aborted or failed.")
@@ -526,7 +527,7 @@ def experiences_export(
     fmt: Annotated[
         str, typer.Option("--format", "-f", help="parquet, jsonl or paper.")
     ] = "parquet",
-    db: DbOpt = Path("experiences.duckdb"),
+    db: DbOpt = DEFAULT_DB,
     run: Annotated[str | None, typer.Option("--run", help="Run key.")] = None,
     status: Annotated[str | None, typer.Option("--status")] = None,
     experience_class: Annotated[str | None, typer.Option("--experience-class", "-e")] = None,
@@ -559,7 +560,7 @@ def learn(
         list[str] | None,
         typer.Option("--problem", "-p", help="Learning problem (repeatable) [default: all]."),
     ] = None,
-    db: DbOpt = Path("experiences.duckdb"),
+    db: DbOpt = DEFAULT_DB,
     models: ModelsOpt = None,
 ) -> None:
     """Learn routines: select experiences, train the learning element (Rprop), export.
@@ -643,7 +644,7 @@ def evaluate_(
     db: Annotated[
         Path,
         typer.Option("--db", help="Episode database, for the plots of the selected experiences."),
-    ] = Path("experiences.duckdb"),
+    ] = DEFAULT_DB,
 ) -> None:
     """Compare the routines of control tasks on the test tasks their specs declare.
 
@@ -708,7 +709,7 @@ def _print_report(report: EvalReport) -> None:
 @app.command("run")
 def run_(
     paths: SpecsArg,
-    db: DbOpt = Path("experiences.duckdb"),
+    db: DbOpt = DEFAULT_DB,
     out: Annotated[
         Path | None, typer.Option("--out", "-o", help="Output directory [default: runs/<project>].")
     ] = None,

@@ -23,11 +23,11 @@ from rpllearn import __version__
 from rpllearn.compiler.ddl import SCHEMA_VERSION, tables
 from rpllearn.compiler.ir import ProjectIR
 from rpllearn.db.batch import EpisodeBatch
+from rpllearn.defaults import DEFAULT_DB
 from rpllearn.errors import StorageError
 
 __all__ = ["DEFAULT_DB", "EpisodeStore", "run_key"]
 
-DEFAULT_DB = Path("experiences.duckdb")
 _EPISODE_BITS = 32  # episode_id = run ordinal << 32 | parameterization index
 
 

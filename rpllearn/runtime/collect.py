@@ -17,6 +17,7 @@ import numpy as np
 
 from rpllearn.compiler.pipeline import Compiled
 from rpllearn.db.batch import EpisodeBatch
+from rpllearn.defaults import LANES, MAX_EPISODE_STEPS, MAX_SETUP_STEPS
 from rpllearn.runtime.abstraction import abstract_episodes
 from rpllearn.runtime.binding import Binding, pioneer_params
 from rpllearn.runtime.generator import Shard, parameterizations
@@ -38,9 +39,9 @@ __all__ = [
 class CollectOptions:
     """Knobs of active collection."""
 
-    lanes: int = 4096  # robots simulated at once
-    max_episode_steps: int = 2000  # cycles an episode may record before it is aborted
-    max_setup_steps: int = 2000  # cycles a lane may wait for the start condition
+    lanes: int = LANES  # robots simulated at once
+    max_episode_steps: int = MAX_EPISODE_STEPS  # cycles an episode may record (too_long)
+    max_setup_steps: int = MAX_SETUP_STEPS  # cycles it may wait to start (never_started)
 
 
 def collect_shard(

@@ -12,6 +12,7 @@ from pathlib import Path
 
 from rpllearn.compiler.pipeline import Compiled
 from rpllearn.db.store import EpisodeStore, run_key
+from rpllearn.defaults import SHARD_SIZE
 from rpllearn.errors import StorageError
 from rpllearn.runtime.collect import (
     CollectOptions,
@@ -91,7 +92,7 @@ def collect(
     distribution: str,
     *,
     seed: int = 0,
-    shard_size: int = 16384,
+    shard_size: int = SHARD_SIZE,
     options: CollectOptions | None = None,
     executor: str = "local",
     ray_address: str | None = None,

@@ -19,6 +19,7 @@ import pint
 from pydantic import BaseModel, ValidationError
 
 from rpllearn import catalog
+from rpllearn.defaults import MAX_EPISODE_STEPS
 from rpllearn.diagnostics import Diagnostic, SourcePos
 from rpllearn.errors import ExprError, SpecError
 from rpllearn.spec import models as m
@@ -55,10 +56,6 @@ MAX_VALUES = 10_000_000
 MAX_PARAMETERIZATIONS = 10_000_000
 #: The largest seed: seeds are stored as BIGINT.
 MAX_SEED = 2**63 - 1
-#: Cycles an episode records at most before it is aborted (as
-#: `rpllearn.runtime.collect.CollectOptions.max_episode_steps`, which the front end may not
-#: import); what the memory estimate of a collection assumes without a time-out.
-MAX_EPISODE_STEPS = 2000
 _DEFAULT_CONTROL_CYCLE = 0.1  # s, as `Robot.control_cycle`
 
 
