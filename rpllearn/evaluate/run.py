@@ -237,7 +237,7 @@ def run_evaluation(
     used_seed = ev.seed if seed is None else seed
     spec = compiled.tasks().TASKS[task_name]
     state_mod = compiled.state()
-    binding = Binding(ir, compiled.module("state"))
+    binding = Binding(ir, compiled.state())
     params = pioneer_params(ir)
     goal = spec.goal_type(**tasks.goal)
     result = TaskResult(

@@ -9,7 +9,6 @@ catalog's default.
 from __future__ import annotations
 
 from collections.abc import Mapping
-from types import ModuleType
 from typing import Any
 
 import numpy as np
@@ -17,6 +16,7 @@ from numpy.typing import NDArray
 
 from rpllearn import catalog
 from rpllearn.compiler.ir import ProjectIR
+from rpllearn.compiler.plan_package import StateModule
 from rpllearn.errors import SimError
 from rpllearn.sim.pioneer import BallParams, Percept, PioneerParams, PioneerSim
 
@@ -66,7 +66,7 @@ def pioneer_params(ir: ProjectIR) -> PioneerParams:
 class Binding:
     """State variable <-> simulator quantity, from each variable's meaning and dim."""
 
-    def __init__(self, ir: ProjectIR, state_module: ModuleType) -> None:
+    def __init__(self, ir: ProjectIR, state_module: StateModule) -> None:
         self.ir = ir
         self.state_module = state_module
         self.observed: dict[str, str] = {}  # variable -> percept role
@@ -89,11 +89,12 @@ class Binding:
 
     def state(self, percept: Percept, commands: Mapping[str, FloatArray]) -> Any:
         """The generated `State` of every lane: perceived values and the commands in force."""
-        values: dict[str, FloatArray | None] = {}
+        values: dict[str, FloatArray] = {}
         for var, role in self.observed.items():
-            values[var] = getattr(percept, role)
-            if values[var] is None:
+            value = getattr(percept, role)
+            if value is None:
                 raise SimError(f"the simulator perceives no {role} for '{var}' (is there a ball?)")
+            values[var] = value
         values.update({var: commands[var] for var in self.commanded})
         return self.state_module.state_from_mapping(values)
 

@@ -61,7 +61,7 @@ def collect_shard(
     """
     ir = compiled.ir
     exp = compiled.experience(experience_class)
-    binding = Binding(ir, compiled.module("state"))
+    binding = Binding(ir, compiled.state())
     all_params = parameterizations(compiled, experience_class, distribution)
     queue = range(shard.start, shard.stop)
     sim = PioneerSim(max(1, min(options.lanes, len(queue))), pioneer_params(ir), shard.rng())

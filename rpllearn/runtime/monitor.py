@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from rpllearn.compiler.plan_package import ExperienceModule
 from rpllearn.runtime.lanes import RECORDING, SETUP, LaneScheduler
 from rpllearn.runtime.plan import PlanInterpreter
 from rpllearn.runtime.recorder import (
@@ -36,7 +37,7 @@ class Monitor:
 
     def __init__(
         self,
-        exp: Any,
+        exp: ExperienceModule,
         plan: PlanInterpreter,
         out: Recorder,
         raw_cols: list[str],

@@ -14,6 +14,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rpllearn.errors import SimError
+from rpllearn.planlib import Step
 from rpllearn.runtime.binding import Binding
 from rpllearn.runtime.lanes import LaneScheduler
 from rpllearn.runtime.steering import drive_to_pose
@@ -28,7 +29,7 @@ BALL_ROLES = ("ball_x", "ball_y", "ball_vx", "ball_vy")  # a go_to may place the
 GO_TO_VIA = ("teleport", "routine")  # the ways of reaching a pose the simulator runs
 
 
-def leaves(step: Any) -> list[Any]:
+def leaves(step: Step) -> list[Step]:
     """The leaves of a plan (a generated `planlib.Step` tree), in execution order."""
     if step.op == "seq":
         return [leaf for child in step.children for leaf in leaves(child)]
@@ -38,7 +39,7 @@ def leaves(step: Any) -> list[Any]:
 class PlanInterpreter:
     """Runs a generated collect plan on the lanes of a scheduler."""
 
-    def __init__(self, plan: Any, binding: Binding) -> None:
+    def __init__(self, plan: Step, binding: Binding) -> None:
         self.leaves = leaves(plan)
         for leaf in self.leaves:
             if leaf.op == "go_to" and leaf.via not in GO_TO_VIA:
@@ -112,7 +113,7 @@ class PlanInterpreter:
 
     def _drive_to_pose(
         self,
-        leaf: Any,
+        leaf: Step,
         params: Any,
         percept: Percept,
         at: BoolArray,

@@ -54,7 +54,7 @@ def _run(
     sim = PioneerSim(n, params or pioneer_params(ir), np.random.default_rng(seed))
     return run_episodes(
         sim,
-        Binding(ir, compiled.module("state")),
+        Binding(ir, compiled.state()),
         ir.task(task),
         spec,
         routine,

@@ -37,7 +37,7 @@ class _Parts:
     def __init__(self, compiled: Compiled, n: int, queue: range, **monitor: int) -> None:
         ir = compiled.ir
         self.exp = compiled.module(f"experience_{CLASS}")
-        self.binding = Binding(ir, compiled.module("state"))
+        self.binding = Binding(ir, compiled.state())
         self.all_params = parameterizations(compiled, CLASS, "brakes")
         self.sim = PioneerSim(n, pioneer_params(ir), np.random.default_rng(0))
         self.raw_cols = list(ir.raw_columns)
@@ -151,7 +151,7 @@ def test_leaves_flatten_nested_sequences() -> None:
 
 
 def test_the_interpreter_refuses_steps_the_simulator_cannot_run(brake: Compiled) -> None:
-    binding = Binding(brake.ir, brake.module("state"))
+    binding = Binding(brake.ir, brake.state())
     with pytest.raises(SimError, match="go_to via 'planner'"):
         PlanInterpreter(Step("seq", (Step("go_to", via="planner"),)), binding)
     with pytest.raises(SimError, match="unknown plan step 'jump'"):
@@ -192,7 +192,7 @@ def test_the_plan_teleports_then_drives_until_each_condition_holds(brake: Compil
 
 
 def test_a_wait_lasts_its_duration(brake: Compiled) -> None:
-    binding = Binding(brake.ir, brake.module("state"))
+    binding = Binding(brake.ir, brake.state())
     parts = _Parts(brake, 1, range(1))
 
     def half_second(p: Any) -> np.ndarray:

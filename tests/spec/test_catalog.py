@@ -214,7 +214,7 @@ def test_binder_hands_every_command_to_its_step_argument(tmp_path: Path) -> None
     root.mkdir()
     (root / "spec.yaml").write_text(text, encoding="utf-8")
     compiled = _compile(root, tmp_path / "out")
-    b = Binding(compiled.ir, compiled.module("state"))
+    b = Binding(compiled.ir, compiled.state())
     assert b.commanded == {"cv": "cmd_v", "cw": "cmd_omega", "ck": "kick"}
     commands = {"cv": np.array([0.5]), "cw": np.array([0.25]), "ck": np.array([2.0])}
 
@@ -233,7 +233,7 @@ def test_binder_hands_every_command_to_its_step_argument(tmp_path: Path) -> None
 
 def test_a_control_vector_of_some_commands_defaults_the_others(tmp_path: Path) -> None:
     compiled = ensure_compiled([KICK], tmp_path / "kick")
-    b = Binding(compiled.ir, compiled.module("state"))
+    b = Binding(compiled.ir, compiled.state())
     assert b.commanded == {"kick": "kick"}
     assert b.has_kick
     kick = np.array([0.0, 1.5, 3.0])
