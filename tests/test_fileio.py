@@ -39,3 +39,22 @@ def test_a_missing_directory_is_an_os_error(tmp_path: Path) -> None:
     with pytest.raises(OSError):
         write_atomic(tmp_path / "missing" / "x.txt", "x")
     assert not (tmp_path / "missing").exists()
+
+
+def test_a_new_file_gets_the_umasks_permissions_and_a_replaced_one_keeps_its_own(
+    tmp_path: Path,
+) -> None:
+    import os
+    import stat
+
+    umask = os.umask(0o022)
+    try:
+        write_atomic(tmp_path / "new.npz", b"x")
+        assert stat.S_IMODE(os.stat(tmp_path / "new.npz").st_mode) == 0o644
+        kept = tmp_path / "kept.md"
+        kept.write_text("old", encoding="utf-8")
+        os.chmod(kept, 0o640)
+        write_atomic(kept, "new")
+        assert stat.S_IMODE(os.stat(kept).st_mode) == 0o640
+    finally:
+        os.umask(umask)
