@@ -328,6 +328,9 @@ def compile_(
             raise typer.Exit(ExitCode.DIFF)
         typer.echo(f"{compiled.out} is up to date")
         return
+    if not check_package(compiled):  # nothing to write (the directory may be read-only)
+        typer.echo(f"{compiled.out} is up to date")
+        return
     _run(lambda: write_package(compiled.files, compiled.out))
     typer.echo(f"wrote {len(compiled.files)} files to {compiled.out}")
 

@@ -117,8 +117,10 @@ class Diagnostic:
 
     def render_text(self) -> str:
         lines = [self.render_short()]
-        if self.pos is not None and self.source_line is not None:
-            shown = self.source_line.rstrip("\n").replace("\t", " ")
+        shown = (self.source_line or "").rstrip("\r\n").replace("\t", " ")
+        # A line with control characters is not text (a binary file given as a spec): it
+        # would garble the terminal, so only the location is shown.
+        if self.pos is not None and self.source_line is not None and shown.isprintable():
             lines.append(f"  {shown}")
             caret = " " * (self.pos.col - 1) + "^" * max(1, min(self.length, len(shown) + 1))
             lines.append(f"  {caret}")
