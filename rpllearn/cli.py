@@ -575,6 +575,12 @@ def learn(
     from rpllearn.learn.problem import learn_problem
     from rpllearn.progress import task_progress
 
+    if models is not None and not models.parent.is_dir():
+        # The directory itself is made; a missing parent is more likely a typo than a wish.
+        raise typer.BadParameter(
+            f"{models.parent} does not exist: create it, or give another directory",
+            param_hint="--models",
+        )
     compiled = _run(lambda: ensure_compiled(paths))
     names = problem or [p.name for p in compiled.ir.problems]
     for name in names:

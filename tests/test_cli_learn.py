@@ -75,6 +75,16 @@ def test_learn_without_a_database_exits_2(compiled: Compiled, work: Path) -> Non
     assert "no episode database" in result.output and "rpllearn collect" in result.output
 
 
+def test_learn_refuses_models_under_a_missing_directory(compiled: Compiled, work: Path) -> None:
+    models = work / "no" / "such" / "models"
+    result = CliRunner().invoke(
+        app, ["learn", str(AGILO), "-p", "variant_2", "--models", str(models)]
+    )
+    assert result.exit_code == 2
+    assert "does not exist" in result.output
+    assert not (work / "no").exists()
+
+
 def test_learn_unknown_problem_exits_2(compiled: Compiled, fast_only: Path) -> None:
     result = CliRunner().invoke(
         app, ["learn", str(AGILO), "-p", "variant_9", "--db", str(fast_only)]
