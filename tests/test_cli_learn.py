@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -78,10 +79,13 @@ def test_learn_without_a_database_exits_2(compiled: Compiled, work: Path) -> Non
 def test_learn_refuses_models_under_a_missing_directory(compiled: Compiled, work: Path) -> None:
     models = work / "no" / "such" / "models"
     result = CliRunner().invoke(
-        app, ["learn", str(AGILO), "-p", "variant_2", "--models", str(models)]
+        app,
+        ["learn", str(AGILO), "-p", "variant_2", "--models", str(models)],
+        env={"COLUMNS": "300"},
     )
     assert result.exit_code == 2
-    assert "does not exist" in result.output
+    text = re.sub(r"[\s\u2500-\u257f]+", " ", result.output)  # the error box unwrapped
+    assert f"{models.parent} does not exist" in text
     assert not (work / "no").exists()
 
 
