@@ -201,4 +201,19 @@ def load_artifact(path: Path) -> tuple[TrainedNet, dict[str, Any]]:
         )
     except ValueError as exc:
         raise StorageError(f"{path}: inconsistent artifact: {exc}") from exc
+    bad = [
+        name
+        for name, arr in (
+            *((f"w{i}", w) for i, w in enumerate(net.weights)),
+            *((f"b{i}", b) for i, b in enumerate(net.biases)),
+            *((n, getattr(net, n)) for n in _NORM),
+        )
+        if not np.isfinite(arr).all()
+    ]
+    if bad:
+        # A digest proves the file is what was written, not that what was written is a net.
+        raise StorageError(
+            f"{path}: the net holds non-finite values (in {', '.join(bad)}); it cannot be "
+            "run: learn the problem again"
+        )
     return net, metadata

@@ -271,6 +271,20 @@ def test_inconsistent_shapes_with_valid_digest_raise_storage_error(
         load_artifact(path)
 
 
+def test_non_finite_parameters_with_a_valid_digest_are_refused(
+    net: TrainedNet, tmp_path: Path
+) -> None:
+    path = tmp_path / "m.npz"
+    for name in ("w0", "b1", "y_std"):
+        save_artifact(path, net, METADATA)
+        with np.load(path) as arrays:
+            poisoned = np.array(arrays[name])
+        poisoned.flat[0] = np.nan if name != "y_std" else np.inf
+        _rewrite(path, **{name: poisoned})  # re-signed: the digest matches
+        with pytest.raises(StorageError, match=rf"non-finite values \(in {name}\).*learn"):
+            load_artifact(path)
+
+
 def test_object_array_is_never_unpickled(net: TrainedNet, tmp_path: Path) -> None:
     path = tmp_path / "m.npz"
     save_artifact(path, net, METADATA)
