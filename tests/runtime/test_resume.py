@@ -9,10 +9,12 @@ from __future__ import annotations
 
 import contextlib
 import os
+import random
 import signal
 import subprocess
 import sys
 import textwrap
+import time
 from pathlib import Path
 
 import duckdb
@@ -72,6 +74,7 @@ def dump(db: Path) -> dict[str, list[tuple[object, ...]]]:
         return {t: con.execute(f'SELECT * FROM "{t}" ORDER BY ALL').fetchall() for t in names}
 
 
+@pytest.mark.slow
 def test_killed_collection_keeps_whole_shards_and_resumes_to_the_uninterrupted_result(
     tmp_path: Path,
 ) -> None:
@@ -145,3 +148,43 @@ def test_killed_collection_keeps_whole_shards_and_resumes_to_the_uninterrupted_r
     # and a third run of the same command adds nothing
     out = run_to_end(tmp_path, killed)
     assert out.splitlines()[-1] == f"finished 0 {TOTAL}"
+
+
+def _kill_after(proc: subprocess.Popen[str], delay: float) -> bool:
+    """SIGKILL `proc` after `delay` seconds unless it finishes first; whether it finished."""
+    try:
+        proc.communicate(timeout=delay)
+    except subprocess.TimeoutExpired:
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.communicate(timeout=60)
+        return False
+    assert proc.returncode == 0, proc.stderr
+    return True
+
+
+@pytest.mark.slow
+def test_random_kills_during_collection_and_resume_leave_the_uninterrupted_result(
+    tmp_path: Path,
+) -> None:
+    """Stress: trials of SIGKILLs at random moments (mid-shard, mid-commit, during a resume),
+    each trial resumed to the end, then compared table by table with one uninterrupted run."""
+    whole = tmp_path / "whole.duckdb"
+    began = time.monotonic()
+    run_to_end(tmp_path, whole)
+    took = time.monotonic() - began  # start-up, compile, about 50 shards
+    reference = dump(whole)
+    rng = random.Random(14)
+    kills = 0
+    for trial in range(4):
+        db = tmp_path / f"trial{trial}.duckdb"
+        for _ in range(rng.randint(2, 4)):  # kills in this trial, the later ones in resumes
+            # after start-up (about a third of the run), before the last shard
+            if _kill_after(start(tmp_path, db), rng.uniform(0.4, 0.85) * took):
+                break
+            kills += 1
+        run_to_end(tmp_path, db)
+        resumed = dump(db)
+        assert set(resumed) == set(reference)
+        for table, rows in reference.items():
+            assert resumed[table] == rows, f"trial {trial}: table {table} differs"
+    assert kills >= 4, f"only {kills} kills landed before the runs finished"
