@@ -13,6 +13,9 @@ and the docs list it. It sits below all of them and imports nothing of rpllearn,
 - :data:`PROGRAMMED_ROUTINES`: the hand-written routines a ``ControlTask`` may name with
   ``programmed:``, with each parameter's dimension and default, the goal roles they need, and
   whether they call a routine of a subtask (and which of its goal roles they set).
+- The closed sets of the spec language, as ``Literal`` types that the spec models, the IR and
+  the trainer share (so the JSON Schema lists them): learning systems, activations, learning
+  functions, failure handlers, the ways of a ``go_to`` and the command modes.
 """
 
 from __future__ import annotations
@@ -21,16 +24,25 @@ import re
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from types import MappingProxyType
-from typing import Final
+from typing import Final, Literal, get_args
 
 __all__ = [
+    "ACTIVATIONS",
     "BY_ROLE",
     "COMMAND_MODES",
     "ENTITIES",
+    "LEARNING_FUNCTIONS",
+    "LEARNING_SYSTEMS",
     "MEANING_HINTS",
     "PROGRAMMED_ROUTINES",
     "QUANTITIES",
     "ROBOT_LIMITS",
+    "Activation",
+    "CommandMode",
+    "FailureHandler",
+    "GoToVia",
+    "LearningFunctionName",
+    "LearningSystem",
     "Quantity",
     "RobotLimit",
     "RoutineDecl",
@@ -38,6 +50,27 @@ __all__ = [
     "parse_meaning",
     "role_of",
 ]
+
+
+# --- closed sets of the spec language ---------------------------------------------------
+
+#: The learning systems a learning element may name; both train the net with torch (SNNS
+#: names the paper's system, whose Rprop is reproduced).
+LearningSystem = Literal["torch", "SNNS"]
+#: The activations of a learned net's hidden layers.
+Activation = Literal["logistic", "tanh", "relu"]
+#: The learning functions: SNNS Rprop, Adam and plain gradient descent.
+LearningFunctionName = Literal["rprop", "adam", "sgd"]
+#: What a failure of the detect method does: retry the lane (bounded) or end the episode.
+FailureHandler = Literal["restart", "abort"]
+#: How a collect plan's `go_to` reaches its pose: set in the simulator, or driven to.
+GoToVia = Literal["teleport", "routine"]
+#: A command of the robot is a velocity set-point or an acceleration.
+CommandMode = Literal["velocity", "acceleration"]
+
+LEARNING_SYSTEMS: Final[tuple[LearningSystem, ...]] = get_args(LearningSystem)
+ACTIVATIONS: Final[tuple[Activation, ...]] = get_args(Activation)
+LEARNING_FUNCTIONS: Final[tuple[LearningFunctionName, ...]] = get_args(LearningFunctionName)
 
 
 @dataclass(frozen=True)

@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING, Annotated, TypeVar
 import typer
 
 from rpllearn import __version__
-from rpllearn.defaults import DEFAULT_DB, LANES, SHARD_SIZE
+from rpllearn.defaults import DEFAULT_DB, LANES, SHARD_SIZE, Executor, ExportFormat
 from rpllearn.errors import RpllearnError, SpecError
 
 if TYPE_CHECKING:
@@ -380,8 +380,8 @@ def collect(
         typer.Option("--param", help="Passive mode: value of a detect parameter, NAME=VALUE."),
     ] = [],  # noqa: B006 - typer reads the default
     executor: Annotated[
-        str, typer.Option("--executor", help="local, or ray (needs rpllearn[ray]).")
-    ] = "local",
+        Executor, typer.Option("--executor", help="local, or ray (needs rpllearn[ray]).")
+    ] = Executor.local,
     address: Annotated[
         str | None, typer.Option("--address", help="Ray cluster address [default: start one].")
     ] = None,
@@ -412,8 +412,19 @@ def collect(
     compiled = _run(lambda: ensure_compiled(paths))
     overrides = _parse_params(param)  # a usage error, reported by typer (exit 2)
     if passive is not None:
+        from rpllearn.runtime.executor import CollectReport
+
         log = passive
-        report = _run(lambda: collect_passive(compiled, db, experience_class, log, overrides))
+        found = _run(lambda: collect_passive(compiled, db, experience_class, log, overrides))
+        why = found.detection.explain() if found.detection is not None else None
+        if why is not None:  # not an error: a stream may hold no experience
+            typer.echo(f"warning: {log}: nothing stored; {why}", err=True)
+        elif found.detection is not None:  # None: the log was stored before
+            typer.echo(f"detect parameters: {found.detection.parameters()}")
+            remark = found.detection.remark()
+            if remark is not None:
+                typer.echo(f"note: {remark}")
+        report: CollectReport = found
     else:
         dist = distribution or _run(
             lambda: compiled.ir.experience_class(experience_class).distribution
@@ -528,8 +539,8 @@ def experiences_export(
         Path, typer.Option("--out", "-o", callback=_output_dir, help="Output directory.")
     ],
     fmt: Annotated[
-        str, typer.Option("--format", "-f", help="parquet, jsonl or paper.")
-    ] = "parquet",
+        ExportFormat, typer.Option("--format", "-f", help="parquet, jsonl or paper.")
+    ] = ExportFormat.parquet,
     db: DbOpt = DEFAULT_DB,
     run: Annotated[str | None, typer.Option("--run", help="Run key.")] = None,
     status: Annotated[str | None, typer.Option("--status")] = None,

@@ -1,11 +1,21 @@
-"""Defaults that several stages (and the command line) share, each written once."""
+"""Defaults and choices that several stages (and the command line) share, each written once."""
 
 from __future__ import annotations
 
+import enum
 from pathlib import Path
 from typing import Final
 
-__all__ = ["DEFAULT_DB", "LANES", "MAX_EPISODE_STEPS", "MAX_SETUP_STEPS", "SHARD_SIZE"]
+__all__ = [
+    "DEFAULT_DB",
+    "LANES",
+    "MAX_EPISODE_STEPS",
+    "MAX_SETUP_STEPS",
+    "SHARD_SIZE",
+    "Executor",
+    "ExportFormat",
+    "one_of",
+]
 
 #: The episode database of a project, in the working directory.
 DEFAULT_DB: Final = Path("experiences.duckdb")
@@ -17,3 +27,24 @@ LANES: Final = 4096
 MAX_EPISODE_STEPS: Final = 2000
 #: Cycles a lane may wait for its start condition before it is aborted as never started.
 MAX_SETUP_STEPS: Final = 2000
+
+
+class Executor(enum.StrEnum):
+    """Where a collection's shards are simulated: in this process, or on a Ray cluster."""
+
+    local = "local"
+    ray = "ray"
+
+
+class ExportFormat(enum.StrEnum):
+    """What stored episodes are exported as: Parquet tables, JSON Lines or the paper's log."""
+
+    parquet = "parquet"
+    jsonl = "jsonl"
+    paper = "paper"
+
+
+def one_of(choices: type[enum.StrEnum]) -> str:
+    """The values of a choice as a message lists them: `parquet, jsonl or paper`."""
+    values = [str(c) for c in choices]
+    return ", ".join(values[:-1]) + " or " + values[-1] if len(values) > 1 else "".join(values)

@@ -1,31 +1,50 @@
 """Raw experience logs, in the paper's format and as JSON Lines: reading and writing.
 
-The paper's format, values in declared units::
+The paper's format is a stream of s-expressions, values in declared units::
 
     (start-raw-exp :EXP-CLASS nav-experience :EXP-ID 5)
     (Percept :T 1 :X -4.3 :Y -2.4 ...)
     (Command :TRANSLATION 0.75 :ROTATION 17.0)
+    ...
+    (Percept :T 8 :X -3.83 :Y -2.48 ...)
     (end-raw-exp :SUCCEEDED)
 
-Lines outside start/end markers are a passive stream (a RawExperience with no class). Which
+Any layout reads: several forms on a line, one form over several lines, `;` comments to the
+end of a line. Every Percept is followed by its Command, except the last Percept of an
+experience, right before its `end-raw-exp`, as the paper prints it: that step has no command
+(an empty `command`; the cycle ended the experience before a command was given). Form names
+and keys read in any case, as a Lisp reader reads them. A start marker may carry the
+experience's parameters in their declared units, `:PARAMS (:X-S -5.0 :THETA-END 170.0)`, read
+back as lower-case names (`x_s`); in JSON Lines `"params": {"x_s": -5.0}` in the start record.
+
+Forms outside start/end markers are a passive stream (a RawExperience with no class). Which
 variables a log holds, and under which keys, is a project's (:class:`LogKeys`); a generated
 plan package's `log` module binds them. No rpllearn dependency: the spec checker reads logs
 (distributions from logs) and generated packages import this module.
+
+Numbers are written rounded to 12 significant digits, in the shortest form that reads back
+as that rounding (:func:`log_number`): a time accumulated by repeated addition is written
+`0.3`, not `0.30000000000000004`. A value read back from a written log differs from the one
+written by at most 5e-12 of its magnitude; an hour of 10 Hz time stamps summed cycle by
+cycle still reads as the multiples of the cycle.
 """
 
 from __future__ import annotations
 
+import bisect
 import json
 import re
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 
 __all__ = [
+    "SIGNIFICANT_DIGITS",
     "LogFormatError",
     "LogKeys",
     "RawExperience",
     "RawStep",
     "lisp_key",
+    "log_number",
     "parse_jsonl",
     "parse_log",
     "parse_paper",
@@ -33,10 +52,23 @@ __all__ = [
     "write_paper",
 ]
 
+SIGNIFICANT_DIGITS = 12  # of every number written (see the module docstring)
+
 
 def lisp_key(name: str) -> str:
     """A variable's key in the paper's format: `c_trans` -> `C-TRANS`."""
     return name.upper().replace("_", "-")
+
+
+def _param_name(key: str) -> str:
+    """A parameter's name from its key in the paper's format: `X-S` -> `x_s`."""
+    return key.lower().replace("-", "_")
+
+
+def log_number(value: float) -> float:
+    """The value a written log holds for `value`: rounded to 12 significant digits, which
+    drops the round-off of sums (`0.1 + 0.2`) and keeps every digit a sensor gives."""
+    return float(f"{float(value):.{SIGNIFICANT_DIGITS}g}")
 
 
 @dataclass(frozen=True)
@@ -56,7 +88,7 @@ class LogKeys:
 
 
 class LogFormatError(ValueError):
-    """A log line that does not parse; names the line."""
+    """A log that does not parse; names the line (and, where it helps, the column)."""
 
     def __init__(self, line: int, message: str) -> None:
         super().__init__(f"line {line}: {message}")
@@ -65,182 +97,414 @@ class LogFormatError(ValueError):
 
 @dataclass
 class RawStep:
-    """One interpretation cycle: time, percept and the command in force (declared units)."""
+    """One interpretation cycle: time, percept and the command given (declared units).
+
+    An empty `command` is a step whose cycle ended the experience before a command was
+    given (the paper's last Percept). `line` is where the step was read (0: not read).
+    """
 
     t: float
     percept: dict[str, float]
     command: dict[str, float]
+    line: int = field(default=0, compare=False)
 
 
 @dataclass
 class RawExperience:
-    """A raw experience, or (passively recorded) a stream of steps with no markers."""
+    """A raw experience, or (passively recorded) a stream of steps with no markers.
+
+    `params` are the experience's parameters (declared units) its start marker records.
+    """
 
     exp_class: str | None = None
     exp_id: int | None = None
     status: str | None = None
     steps: list[RawStep] = field(default_factory=list)
+    params: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def marked(self) -> bool:
+        """Written between start and end markers (else a passive stream)."""
+        return not (self.exp_class is None and self.exp_id is None and self.status is None) or bool(
+            self.params
+        )
+
+
+def _commandless(step: RawStep, keys: LogKeys) -> bool:
+    return not step.command and bool(keys.command)
+
+
+def _check_commands(exp: RawExperience, keys: LogKeys) -> None:
+    """Only a marked experience's last step may lack its command: elsewhere the log could
+    not be read back."""
+    for k, step in enumerate(exp.steps):
+        if _commandless(step, keys) and (k != len(exp.steps) - 1 or not exp.marked):
+            raise ValueError(
+                f"step {k} of {len(exp.steps)} (t = {step.t!r}) has no command: only the "
+                "last step of an experience between start and end markers may have none"
+            )
+
+
+# --- writing the paper's format ------------------------------------------------------------
+
+_PLAIN_SYMBOL = re.compile(r'[^\s()";:|#\'`,][^\s()";]*')
 
 
 def _num(value: float) -> str:
-    return repr(float(value))
+    return repr(log_number(value))
+
+
+def _symbol(text: str) -> str:
+    """A name as a bare symbol where it reads back as one, else as a string."""
+    if _PLAIN_SYMBOL.fullmatch(text) and not _NUMBER.fullmatch(text):
+        return text
+    return json.dumps(text)
+
+
+def _plist(values: dict[str, float]) -> str:
+    return " ".join(f":{lisp_key(k)} {_num(v)}" for k, v in values.items())
 
 
 def write_paper(exp: RawExperience, keys: LogKeys) -> str:
-    """One raw experience in the paper's log format.
+    """One raw experience in the paper's log format, one form a line.
 
-    A passive stream (no class, id or status) is written as bare Percept/Command lines.
+    A passive stream (no class, id, status or parameters) is written as bare Percept and
+    Command forms. Numbers are rounded as :func:`log_number` does.
     """
-    passive = exp.exp_class is None and exp.exp_id is None and exp.status is None
+    _check_commands(exp, keys)
     lines = []
-    if not passive:
+    if exp.marked:
         marks = "".join(
-            f" :{key} {value}"
-            for key, value in (("EXP-CLASS", exp.exp_class), ("EXP-ID", exp.exp_id))
-            if value is not None
+            [
+                f" :EXP-CLASS {_symbol(exp.exp_class)}" if exp.exp_class is not None else "",
+                f" :EXP-ID {exp.exp_id}" if exp.exp_id is not None else "",
+                f" :PARAMS ({_plist(exp.params)})" if exp.params else "",
+            ]
         )
         lines.append(f"(start-raw-exp{marks})")
     for step in exp.steps:
         percept = "".join(f" :{k} {_num(step.percept[n])}" for n, k in keys.percept)
-        command = "".join(f" :{k} {_num(step.command[n])}" for n, k in keys.command)
         lines.append(f"(Percept :T {_num(step.t)}{percept})")
-        lines.append(f"(Command{command})")
-    if not passive:
+        if not _commandless(step, keys):
+            command = "".join(f" :{k} {_num(step.command[n])}" for n, k in keys.command)
+            lines.append(f"(Command{command})")
+    if exp.marked:
         lines.append(f"(end-raw-exp{f' :{exp.status.upper()}' if exp.status else ''})")
     return "\n".join(lines) + "\n"
 
 
-_PAIR = re.compile(r":(\S+)\s+([^\s:][^\s]*)")
-_FLAG = re.compile(r":(\S+)")
+# --- reading the paper's format: s-expressions ---------------------------------------------
+
+# Whitespace matches no alternative, so `finditer` skips it; every other character starts a
+# token. A number is a whole token (else the token is a symbol).
+_DELIM = r"""(?=[\s()";]|\Z)"""
+_TOKEN = re.compile(
+    rf"""(?P<comment>;[^\n]*)|(?P<open>\()|(?P<close>\))
+    |(?P<string>"(?:[^"\\]|\\.)*")|(?P<quote>")
+    |(?P<key>:[^\s()";]*)
+    |(?P<number>[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?{_DELIM}
+        |(?i:[+-]?(?:inf|infinity|nan)){_DELIM})
+    |(?P<symbol>[^\s()";]+)""",
+    re.VERBOSE,
+)
+_NUMBER = re.compile(
+    r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?|[+-]?(?:inf|infinity|nan)", re.I
+)
+_INTEGER = re.compile(r"[+-]?[0-9]+")
+_FORMS = ("start-raw-exp", "end-raw-exp", "percept", "command")
+
+# An atom: (kind, text, position): a `key` (its name in upper case), a `number`, a `symbol`
+# or a `string` (its contents). Tuples, as a log has millions of them.
+_Atom = tuple[str, str, int]
 
 
-def _pairs(body: str, line: int) -> dict[str, str]:
-    """`:KEY value` pairs of a form's body; anything else is an error."""
-    pairs: dict[str, str] = {}
-    rest = body.strip()
-    while rest:
-        match = _PAIR.match(rest)
-        if match is None:
-            raise LogFormatError(line, f"expected ':KEY value', got {rest!r}")
-        key, value = match.groups()
-        if key in pairs:
-            raise LogFormatError(line, f":{key} given twice")
-        pairs[key] = value
-        rest = rest[match.end() :].lstrip()
+@dataclass(slots=True)
+class _Form:
+    """A parenthesised list, with its extent in the text."""
+
+    items: list[_Atom | _Form]
+    start: int
+    end: int = -1
+
+
+_Item = _Atom | _Form
+
+
+class _Error(Exception):
+    """A format error at a position of the text, located (line, column) when reported."""
+
+    def __init__(self, pos: int, message: str, *, column: bool = True) -> None:
+        super().__init__(message)
+        self.pos = pos
+        self.message = message
+        self.column = column
+
+
+class _Locator:
+    """Line and column (from 1) of a position in a text."""
+
+    def __init__(self, text: str) -> None:
+        self._newlines = [m.start() for m in re.finditer("\n", text)]
+
+    def line(self, pos: int) -> int:
+        return bisect.bisect_left(self._newlines, pos) + 1  # 1 + the newlines before `pos`
+
+    def error(self, err: _Error) -> LogFormatError:
+        line = self.line(err.pos)
+        column = err.pos - (self._newlines[line - 2] + 1 if line > 1 else 0) + 1
+        where = f" (column {column})" if err.column else ""
+        return LogFormatError(line, f"{err.message}{where}")
+
+
+def _pos(item: _Item) -> int:
+    return item.start if isinstance(item, _Form) else item[2]
+
+
+def _string(raw: str, pos: int) -> str:
+    try:
+        text: str = json.loads(raw, strict=False)
+    except json.JSONDecodeError:
+        raise _Error(pos, "a bad escape in this string") from None
+    return text
+
+
+def _forms(text: str) -> Iterator[_Form]:
+    """The top-level forms of a text, in order, whatever its layout; anything at the top
+    level but a form is an error at its place."""
+    stack: list[_Form] = []
+    for m in _TOKEN.finditer(text):
+        kind, pos = m.lastgroup, m.start()
+        if kind == "comment":
+            continue
+        if kind == "open":
+            stack.append(_Form([], pos))
+        elif kind == "close":
+            if not stack:
+                raise _Error(pos, "a ')' that closes nothing")
+            form = stack.pop()
+            form.end = m.end()
+            if stack:
+                stack[-1].items.append(form)
+            else:
+                yield form
+        elif kind == "quote":
+            raise _Error(pos, "a string that never ends")
+        elif not stack:
+            raise _Error(pos, f"not a log form (outside parentheses): {m.group()!r}")
+        elif kind == "key":
+            if len(m.group()) == 1:
+                raise _Error(pos, "a ':' without a keyword name")
+            stack[-1].items.append(("key", m.group()[1:].upper(), pos))
+        elif kind == "string":
+            stack[-1].items.append(("string", _string(m.group(), pos), pos))
+        else:
+            stack[-1].items.append((kind or "symbol", m.group(), pos))
+    if stack:
+        raise _Error(stack[-1].start, "a '(' that is never closed")
+
+
+def _show(item: _Item) -> str:
+    if isinstance(item, _Form):
+        return "a list"
+    kind, text, _ = item
+    return repr(f":{text}" if kind == "key" else text)
+
+
+def _is_key(item: _Item | None) -> bool:
+    return isinstance(item, tuple) and item[0] == "key"
+
+
+def _pairs(items: Sequence[_Item]) -> dict[str, tuple[int, _Item]]:
+    """`:KEY value` pairs, each value with its key's position; anything else is an error."""
+    pairs: dict[str, tuple[int, _Item]] = {}
+    for k in range(0, len(items), 2):
+        key = items[k]
+        if not isinstance(key, tuple) or key[0] != "key":
+            raise _Error(_pos(key), f"expected ':KEY value', got {_show(key)}")
+        value = items[k + 1] if k + 1 < len(items) else None
+        if value is None or _is_key(value):
+            raise _Error(key[2], f":{key[1]} has no value")
+        if key[1] in pairs:
+            raise _Error(key[2], f":{key[1]} given twice")
+        pairs[key[1]] = (key[2], value)
     return pairs
 
 
+def _number(key: str, value: _Item) -> float:
+    if not isinstance(value, tuple) or value[0] != "number":
+        raise _Error(_pos(value), f":{key} is not a number: {_show(value)}")
+    return float(value[1])
+
+
 def _floats(
-    pairs: dict[str, str], keys: tuple[tuple[str, str], ...], line: int, extra: tuple[str, ...] = ()
-) -> dict[str, float]:
-    known = {key for _, key in keys} | set(extra)
-    unknown = sorted(set(pairs) - known)
-    if unknown:
-        raise LogFormatError(line, f"unknown key :{unknown[0]}")
+    form: _Form, keys: tuple[tuple[str, str], ...], extra: tuple[str, ...] = ()
+) -> tuple[dict[str, float], dict[str, float]]:
+    """A Percept's or a Command's values by variable, and the `extra` keys' values."""
+    pairs = _pairs(form.items[1:])
+    if len(pairs) != len(keys) + len(extra):
+        known = {key for _, key in keys}
+        for name, (pos, _) in pairs.items():
+            if name not in known and name not in extra:
+                raise _Error(pos, f"unknown key :{name}")
     out: dict[str, float] = {}
     for name, key in keys:
         if key not in pairs:
-            raise LogFormatError(line, f"missing :{key}")
-        out[name] = _float(pairs[key], key, line)
-    return out
+            raise _Error(form.start, f"missing :{key}", column=False)
+        out[name] = _number(key, pairs[key][1])
+    return out, {k: _number(k, pairs[k][1]) for k in extra if k in pairs}
 
 
-def _float(text: str, key: str, line: int) -> float:
-    try:
-        return float(text)
-    except ValueError:
-        raise LogFormatError(line, f":{key} is not a number: {text!r}") from None
+def _start(form: _Form) -> RawExperience:
+    """A start marker: class, id and parameters, each optional."""
+    pairs = _pairs(form.items[1:])
+    for name, (pos, _) in pairs.items():
+        if name not in ("EXP-CLASS", "EXP-ID", "PARAMS"):
+            raise _Error(pos, f"unknown key :{name}")
+    exp = RawExperience()
+    if "EXP-CLASS" in pairs:
+        value = pairs["EXP-CLASS"][1]
+        if not isinstance(value, tuple):
+            raise _Error(_pos(value), ":EXP-CLASS is not a name")
+        exp.exp_class = value[1]
+    if "EXP-ID" in pairs:
+        value = pairs["EXP-ID"][1]
+        if not isinstance(value, tuple) or not _INTEGER.fullmatch(value[1]):
+            raise _Error(_pos(value), f":EXP-ID is not an integer: {_show(value)}")
+        exp.exp_id = int(value[1])
+    if "PARAMS" in pairs:
+        value = pairs["PARAMS"][1]
+        if not isinstance(value, _Form):
+            raise _Error(_pos(value), ":PARAMS is not a list (:NAME value ...)")
+        exp.params = {_param_name(k): _number(k, v) for k, (_, v) in _pairs(value.items).items()}
+    return exp
 
 
-def _start(body: str, line: int) -> RawExperience:
-    pairs = _pairs(body, line)
-    unknown = sorted(set(pairs) - {"EXP-CLASS", "EXP-ID"})
-    if unknown:
-        raise LogFormatError(line, f"unknown key :{unknown[0]}")
-    exp_id = pairs.get("EXP-ID")
-    try:
-        number = int(exp_id) if exp_id is not None else None
-    except ValueError:
-        raise LogFormatError(line, f":EXP-ID is not an integer: {exp_id!r}") from None
-    return RawExperience(pairs.get("EXP-CLASS"), number)
-
-
-def _status(body: str, line: int) -> str | None:
-    words = body.split()
-    if not words:
+def _status(form: _Form, text: str) -> str | None:
+    rest = form.items[1:]
+    if not rest:
         return None
-    match = _FLAG.fullmatch(words[0])
-    if len(words) > 1 or match is None:
-        raise LogFormatError(line, f"expected '(end-raw-exp :STATUS)', got {body.strip()!r}")
-    return match.group(1).lower()
+    first = rest[0]
+    if len(rest) > 1 or not isinstance(first, tuple) or first[0] != "key":
+        source = " ".join(text[form.start : form.end].split())
+        raise _Error(form.start, f"expected '(end-raw-exp :STATUS)', got {source!r}", column=False)
+    return first[1].lower()
+
+
+def _head(form: _Form) -> str:
+    head = form.items[0] if form.items else None
+    if not isinstance(head, tuple) or head[0] != "symbol":
+        shown = _show(head) if head is not None else "nothing"
+        raise _Error(form.start, f"a log form starts with its name, got {shown}")
+    if head[1].lower() not in _FORMS:
+        raise _Error(form.start, f"unknown form '{head[1]}'", column=False)
+    return head[1].lower()
+
+
+class _PaperReader:
+    """The experiences of a stream of forms: markers, Percepts and their Commands."""
+
+    def __init__(self, text: str, keys: LogKeys) -> None:
+        self.text = text
+        self.keys = keys
+        self.where = _Locator(text)
+        self.out: list[RawExperience] = []
+        self.current: RawExperience | None = None
+        self.explicit = False  # `current` was opened by a start-raw-exp marker
+        self.pending: RawStep | None = None  # a Percept waiting for its Command
+        self.pending_pos = 0
+
+    def no_pending(self) -> None:
+        if self.pending is not None:
+            raise _Error(
+                self.pending_pos,
+                "a Percept without its Command (only the last Percept of an experience, "
+                "right before its end-raw-exp, may have none)",
+                column=False,
+            )
+
+    def form(self, form: _Form) -> None:
+        head = _head(form)
+        if head == "percept":
+            self.percept(form)
+        elif head == "command":
+            if self.pending is None or self.current is None:
+                raise _Error(form.start, "Command without a Percept before it", column=False)
+            self.pending.command = _floats(form, self.keys.command)[0]
+            self.current.steps.append(self.pending)
+            self.pending = None
+        elif head == "start-raw-exp":
+            self.no_pending()
+            if self.explicit:
+                raise _Error(
+                    form.start,
+                    "start-raw-exp inside an experience that has not ended",
+                    column=False,
+                )
+            self.current, self.explicit = _start(form), True
+            self.out.append(self.current)
+        else:
+            if not self.explicit or self.current is None:
+                raise _Error(form.start, "end-raw-exp without start-raw-exp", column=False)
+            if self.pending is not None:  # the experience's last Percept: no command
+                self.current.steps.append(self.pending)
+                self.pending = None
+            self.current.status = _status(form, self.text)
+            self.current, self.explicit = None, False
+
+    def percept(self, form: _Form) -> None:
+        self.no_pending()
+        percept, extra = _floats(form, self.keys.percept, extra=("T",))
+        if "T" not in extra:
+            raise _Error(form.start, "missing :T", column=False)
+        if self.current is None:
+            self.current = RawExperience()
+            self.out.append(self.current)
+        self.pending = RawStep(extra["T"], percept, {}, self.where.line(form.start))
+        self.pending_pos = form.start
 
 
 def parse_paper(text: str, keys: LogKeys) -> list[RawExperience]:
-    """Parse the paper's format; steps outside start/end markers form a passive stream."""
-    out: list[RawExperience] = []
-    current: RawExperience | None = None
-    explicit = False  # `current` was opened by a start-raw-exp marker
-    pending: RawStep | None = None
-    pending_line = 0
-    for i, raw in enumerate(text.splitlines(), start=1):
-        line = raw.strip()
-        if not line or line.startswith(";"):
-            continue
-        if not (line.startswith("(") and line.endswith(")")) or len(line) < 3:
-            raise LogFormatError(i, f"not a log form: {raw!r}")
-        head, _, body = line[1:-1].strip().partition(" ")
-        if head not in ("start-raw-exp", "end-raw-exp", "Percept", "Command"):
-            raise LogFormatError(i, f"unknown form '{head}'")
-        if head != "Command" and pending is not None:
-            raise LogFormatError(pending_line, "a Percept without its Command")
-        if head == "start-raw-exp":
-            if explicit:
-                raise LogFormatError(i, "start-raw-exp inside an experience that has not ended")
-            current = _start(body, i)
-            explicit = True
-            out.append(current)
-        elif head == "end-raw-exp":
-            if not explicit or current is None:
-                raise LogFormatError(i, "end-raw-exp without start-raw-exp")
-            current.status = _status(body, i)
-            current, explicit = None, False
-        elif head == "Percept":
-            pairs = _pairs(body, i)
-            if "T" not in pairs:
-                raise LogFormatError(i, "missing :T")
-            if current is None:
-                current = RawExperience()
-                out.append(current)
-            percept = _floats(pairs, keys.percept, i, extra=("T",))
-            pending = RawStep(_float(pairs["T"], "T", i), percept, {})
-            pending_line = i
-        else:
-            if pending is None or current is None:
-                raise LogFormatError(i, "Command without a Percept before it")
-            pending.command = _floats(_pairs(body, i), keys.command, i)
-            current.steps.append(pending)
-            pending = None
-    if pending is not None:
-        raise LogFormatError(pending_line, "a Percept without its Command")
-    return out
+    """Parse the paper's format; steps outside start/end markers form a passive stream.
+
+    An error names the line (and the column where it helps) of what does not parse.
+    """
+    reader = _PaperReader(text, keys)
+    try:
+        for form in _forms(text):
+            reader.form(form)
+        reader.no_pending()
+    except _Error as err:
+        raise reader.where.error(err) from None
+    return reader.out
+
+
+# --- JSON Lines --------------------------------------------------------------------------
 
 
 def write_jsonl(exp: RawExperience, keys: LogKeys) -> str:
     """One raw experience as JSON Lines: a start record, one per step, an end record.
 
-    A passive stream (no class, id or status) is written as step records only.
+    A passive stream (no class, id, status or parameters) is written as step records only;
+    a step without a command has no command keys. Numbers are rounded as :func:`log_number`.
     """
-    passive = exp.exp_class is None and exp.exp_id is None and exp.status is None
+    _check_commands(exp, keys)
     lines = []
-    if not passive:
-        start = {"record": "start", "exp_class": exp.exp_class, "exp_id": exp.exp_id}
+    if exp.marked:
+        start: dict[str, object] = {
+            "record": "start",
+            "exp_class": exp.exp_class,
+            "exp_id": exp.exp_id,
+        }
+        if exp.params:
+            start["params"] = {k: log_number(v) for k, v in exp.params.items()}
         lines.append(json.dumps(start))
     for step in exp.steps:
-        rec: dict[str, object] = {"record": "step", "t": step.t}
-        rec.update({n: step.percept[n] for n, _ in keys.percept})
-        rec.update({n: step.command[n] for n, _ in keys.command})
+        rec: dict[str, object] = {"record": "step", "t": log_number(step.t)}
+        rec.update({n: log_number(step.percept[n]) for n, _ in keys.percept})
+        if not _commandless(step, keys):
+            rec.update({n: log_number(step.command[n]) for n, _ in keys.command})
         lines.append(json.dumps(rec))
-    if not passive:
+    if exp.marked:
         lines.append(json.dumps({"record": "end", "status": exp.status}))
     return "\n".join(lines) + "\n"
 
@@ -264,6 +528,46 @@ def _value(rec: dict[str, object], name: str, line: int) -> float:
     return float(value)
 
 
+def _jsonl_start(rec: dict[str, object], line: int) -> RawExperience:
+    exp_id = rec.get("exp_id")
+    exp_class = rec.get("exp_class")
+    if exp_id is not None and (not isinstance(exp_id, int) or isinstance(exp_id, bool)):
+        raise LogFormatError(line, "'exp_id' must be an integer")
+    if exp_class is not None and not isinstance(exp_class, str):
+        raise LogFormatError(line, "'exp_class' must be a string")
+    params = rec.get("params", {})
+    if not isinstance(params, dict):
+        raise LogFormatError(line, "'params' must be an object of numbers by name")
+    return RawExperience(
+        exp_class, exp_id, params={str(k): _value(params, k, line) for k in params}
+    )
+
+
+def _jsonl_step(rec: dict[str, object], line: int, keys: LogKeys, step_keys: set[str]) -> RawStep:
+    unknown = sorted(set(rec) - step_keys)
+    if unknown:
+        raise LogFormatError(line, f"unknown key '{unknown[0]}'")
+    commandless = not any(n in rec for n, _ in keys.command)
+    return RawStep(
+        _value(rec, "t", line),
+        {n: _value(rec, n, line) for n, _ in keys.percept},
+        {} if commandless else {n: _value(rec, n, line) for n, _ in keys.command},
+        line,
+    )
+
+
+def _no_commandless_last(current: RawExperience | None, keys: LogKeys) -> None:
+    """A step without command keys must be its experience's last, before the end record."""
+    last = current.steps[-1] if current is not None and current.steps else None
+    if last is not None and _commandless(last, keys):
+        names = ", ".join(f"'{n}'" for n, _ in keys.command)
+        raise LogFormatError(
+            last.line,
+            f"a step without its command ({names}): only an experience's last step, right "
+            "before its end record, may have none",
+        )
+
+
 def parse_jsonl(text: str, keys: LogKeys) -> list[RawExperience]:
     """Parse JSON Lines; step records outside start/end records form a passive stream."""
     out: list[RawExperience] = []
@@ -272,17 +576,12 @@ def parse_jsonl(text: str, keys: LogKeys) -> list[RawExperience]:
     step_keys = {"record", "t"} | {n for n, _ in keys.percept} | {n for n, _ in keys.command}
     for i, rec in _records(text):
         kind = rec.get("record", "step")
+        if kind != "end":
+            _no_commandless_last(current, keys)
         if kind == "start":
             if explicit:
                 raise LogFormatError(i, "start record inside an experience that has not ended")
-            exp_id = rec.get("exp_id")
-            exp_class = rec.get("exp_class")
-            if exp_id is not None and (not isinstance(exp_id, int) or isinstance(exp_id, bool)):
-                raise LogFormatError(i, "'exp_id' must be an integer")
-            if exp_class is not None and not isinstance(exp_class, str):
-                raise LogFormatError(i, "'exp_class' must be a string")
-            current = RawExperience(exp_class, exp_id)
-            explicit = True
+            current, explicit = _jsonl_start(rec, i), True
             out.append(current)
         elif kind == "end":
             if not explicit or current is None:
@@ -293,21 +592,13 @@ def parse_jsonl(text: str, keys: LogKeys) -> list[RawExperience]:
             current.status = status
             current, explicit = None, False
         elif kind == "step":
-            unknown = sorted(set(rec) - step_keys)
-            if unknown:
-                raise LogFormatError(i, f"unknown key '{unknown[0]}'")
             if current is None:
                 current = RawExperience()
                 out.append(current)
-            current.steps.append(
-                RawStep(
-                    _value(rec, "t", i),
-                    {n: _value(rec, n, i) for n, _ in keys.percept},
-                    {n: _value(rec, n, i) for n, _ in keys.command},
-                )
-            )
+            current.steps.append(_jsonl_step(rec, i, keys, step_keys))
         else:
             raise LogFormatError(i, f"unknown record {kind!r}")
+    _no_commandless_last(current, keys)
     return out
 
 

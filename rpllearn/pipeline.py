@@ -29,7 +29,7 @@ def plot_training_sets(
     compiled: Compiled, db: Path, problems: Sequence[str], out: Path
 ) -> list[Path]:
     """Fig. 6: the selected abstract experiences of each problem (first two inputs)."""
-    from rpllearn.evaluate.plots import plot_distribution
+    from rpllearn.evaluate.plots import distribution_figure, save_figure
 
     ir = compiled.ir
     files = []
@@ -40,16 +40,17 @@ def plot_training_sets(
         cols = np.column_stack([x, y])
         labels = [*ab.inputs, *ab.outputs]
         units = {e.name: e.unit for e in ab.elements}
-        files.append(
-            plot_distribution(
-                cols[:, 0],
-                cols[:, 1],
-                out / f"distribution_{name}.png",
-                f"{labels[0]} [{units[labels[0]] or '1'}]",
-                f"{labels[1]} [{units[labels[1]] or '1'}]",
-                f"{name}: {len(x)} selected experiences\n{lp.abstraction}, {lp.distribution}",
-            )
+        fig = distribution_figure(
+            cols[:, 0],
+            cols[:, 1],
+            f"{labels[0]} [{units[labels[0]] or '1'}]",
+            f"{labels[1]} [{units[labels[1]] or '1'}]",
+            f"{name}: the experiences selected for learning\n"
+            f"class {lp.experience_class}, abstraction {lp.abstraction}\n"
+            f"distribution {lp.distribution}",
+            label="one selected abstract experience",
         )
+        files.append(save_figure(fig, out / f"distribution_{name}.png"))
     report = out / "report.md"
     if report.exists():
         links = "".join(

@@ -17,14 +17,16 @@ AGILO = Path(__file__).resolve().parent.parent / "specs" / "agilo"
     [
         (["-e", "nav_experience", "-d", "nope"], "no distribution named 'nope'"),
         (["-e", "nope"], "no experience class named 'nope'"),
-        (["-e", "nav_experience", "--executor", "nope"], "unknown executor 'nope'"),
+        (["-e", "nav_experience", "--executor", "nope"], "'nope' is not one of 'local', 'ray'"),
     ],
 )
 def test_unknown_names_are_errors(
     args: list[str], message: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     monkeypatch.chdir(tmp_path)
-    result = CliRunner().invoke(app, ["collect", str(AGILO), *args, "--db", "e.duckdb"])
+    result = CliRunner().invoke(
+        app, ["collect", str(AGILO), *args, "--db", "e.duckdb"], env={"COLUMNS": "300"}
+    )
     assert result.exit_code == 2, result.output
     assert message in result.output
     assert "Traceback" not in result.output

@@ -6,6 +6,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 REPO = Path(__file__).resolve().parents[1]
 RPLLEARN = Path(sys.executable).parent / "rpllearn"
 
@@ -19,6 +21,7 @@ def _compile(cwd: Path) -> subprocess.CompletedProcess[str]:
     )
 
 
+@pytest.mark.slow
 def test_an_up_to_date_package_is_left_alone(tmp_path: Path) -> None:
     first = _compile(tmp_path)
     assert first.returncode == 0 and first.stdout.startswith("wrote ")

@@ -100,6 +100,7 @@ def _episodes(db: Path) -> list[tuple[Any, ...]]:
         con.close()
 
 
+@pytest.mark.slow
 def test_a_run_is_resumed_only_from_the_specs_it_was_made_from(work: Path) -> None:
     spec = work / "agilo"
     shutil.copytree(AGILO, spec)
@@ -138,6 +139,7 @@ def _export(db: Path, out: Path, fmt: str = "jsonl") -> Result:
     return _invoke("experiences", "export", str(AGILO), "--db", str(db), "-o", str(out), "-f", fmt)
 
 
+@pytest.mark.slow
 def test_a_full_output_directory_is_refused_before_writing(
     agilo_db: Path, work: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
@@ -148,6 +150,7 @@ def test_a_full_output_directory_is_refused_before_writing(
     assert not (work / "out").exists()
 
 
+@pytest.mark.slow
 def test_a_read_only_output_directory_is_refused_before_writing(
     agilo_db: Path, work: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
@@ -164,6 +167,7 @@ def test_a_read_only_output_directory_is_refused_before_writing(
     assert not (work / "out").exists()
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(os.name != "posix" or os.geteuid() == 0, reason="root writes anywhere")
 def test_an_output_directory_without_write_permission_is_refused(
     agilo_db: Path, work: Path
@@ -212,6 +216,7 @@ def disk_fills_up(work: Path, monkeypatch: pytest.MonkeyPatch) -> Iterator[None]
     yield
 
 
+@pytest.mark.slow
 def test_an_export_that_fills_the_disk_leaves_nothing_behind(
     agilo_db: Path, work: Path, disk_fills_up: None
 ) -> None:
@@ -226,6 +231,7 @@ def test_an_export_that_fills_the_disk_leaves_nothing_behind(
     assert sorted(p.name for p in out.rglob("*")) == ["mine.txt"]
 
 
+@pytest.mark.slow
 def test_an_io_error_of_duckdb_is_an_error_and_removes_the_partial_export(
     agilo_db: Path, work: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
@@ -245,6 +251,7 @@ def test_an_io_error_of_duckdb_is_an_error_and_removes_the_partial_export(
     assert not (work / "out").exists()
 
 
+@pytest.mark.slow
 def test_a_report_that_fills_the_disk_leaves_nothing_behind(
     agilo_models: Path, work: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
@@ -268,6 +275,7 @@ def test_a_report_that_fills_the_disk_leaves_nothing_behind(
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_the_output_directory_must_be_a_directory(agilo_db: Path, work: Path) -> None:
     (work / "file").write_text("")
     result = _export(agilo_db, work / "file")
@@ -275,6 +283,7 @@ def test_the_output_directory_must_be_a_directory(agilo_db: Path, work: Path) ->
     assert "is not a directory; choose another --out" in _text(result)
 
 
+@pytest.mark.slow
 def test_a_successful_export_keeps_its_files(agilo_db: Path, work: Path) -> None:
     result = _export(agilo_db, work / "out")
     assert result.exit_code == 0, result.output

@@ -30,6 +30,7 @@ def fast_only(compiled: Compiled, work: Path) -> Path:
     return db
 
 
+@pytest.mark.slow
 def test_no_selected_experiences_is_a_train_error_naming_the_collect_command(
     compiled: Compiled, fast_only: Path
 ) -> None:
@@ -41,6 +42,7 @@ def test_no_selected_experiences_is_a_train_error_naming_the_collect_command(
     assert not message.endswith("medium_curves_fast")
 
 
+@pytest.mark.slow
 def test_learn_exits_2_without_a_traceback_when_nothing_is_selected(
     compiled: Compiled, fast_only: Path, work: Path
 ) -> None:
@@ -89,6 +91,7 @@ def test_learn_refuses_models_under_a_missing_directory(compiled: Compiled, work
     assert not (work / "no").exists()
 
 
+@pytest.mark.slow
 def test_learn_unknown_problem_exits_2(compiled: Compiled, fast_only: Path) -> None:
     result = CliRunner().invoke(
         app, ["learn", str(AGILO), "-p", "variant_9", "--db", str(fast_only)]
@@ -98,6 +101,7 @@ def test_learn_unknown_problem_exits_2(compiled: Compiled, fast_only: Path) -> N
     assert "Traceback" not in result.output
 
 
+@pytest.mark.slow
 def test_learn_writes_the_artifact_and_the_routine_module(
     compiled: Compiled, fast_only: Path, work: Path
 ) -> None:

@@ -147,6 +147,7 @@ def test_validate_help_shows_the_example() -> None:
     assert "rpllearn validate specs/agilo --format github" in out
 
 
+@pytest.mark.slow
 def test_validate_imports_no_heavy_dependencies() -> None:
     script = (
         "import sys\n"

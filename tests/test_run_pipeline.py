@@ -16,6 +16,8 @@ from typer.testing import CliRunner
 
 from rpllearn.cli import app
 
+pytestmark = pytest.mark.slow
+
 REPO = Path(__file__).resolve().parents[1]
 AGILO = REPO / "specs" / "agilo"
 SPIN = REPO / "tests" / "data" / "spin_skill"

@@ -11,6 +11,14 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Literal, Protocol, TypeVar
 
+from rpllearn.catalog import (
+    Activation,
+    CommandMode,
+    FailureHandler,
+    GoToVia,
+    LearningFunctionName,
+    LearningSystem,
+)
 from rpllearn.diagnostics import SourcePos
 from rpllearn.errors import CompileError
 from rpllearn.spec.expr import Expr
@@ -24,6 +32,7 @@ __all__ = [
     "DetectIR",
     "DistributionIR",
     "ElementIR",
+    "ElementSource",
     "EvaluationIR",
     "ExperienceClassIR",
     "ExprIR",
@@ -36,14 +45,23 @@ __all__ = [
     "MetricIR",
     "ParameterIR",
     "PlanIR",
+    "PlanOp",
     "ProjectIR",
     "RobotIR",
     "RoutineIR",
     "RoutineKind",
     "SelectionIR",
     "ValuesIR",
+    "ValuesKind",
     "VariableIR",
 ]
+
+#: What an abstraction's element is: a state variable or a feature of the language.
+ElementSource = Literal["state", "feature"]
+#: How a distribution's parameter takes its values.
+ValuesKind = Literal["systematic", "random", "list"]
+#: The steps of a collect plan.
+PlanOp = Literal["seq", "go_to", "drive", "wait"]
 
 
 @dataclass(frozen=True)
@@ -99,7 +117,7 @@ class ElementIR:
     name: str
     unit: str
     si_factor: float
-    source: str  # "state" or "feature"
+    source: ElementSource
 
 
 @dataclass(frozen=True)
@@ -130,7 +148,7 @@ class ValuesIR:
     """How one varied parameter takes its values (all SI)."""
 
     param: str
-    kind: str  # systematic | random | list
+    kind: ValuesKind
     lo: float = 0.0
     hi: float = 0.0
     step: float = 0.0
@@ -179,7 +197,7 @@ class DistributionIR:
 class FailureIR:
     name: str
     when: ExprIR
-    handler: str  # restart | abort
+    handler: FailureHandler
 
 
 @dataclass(frozen=True)
@@ -197,11 +215,11 @@ class DetectIR:
 class PlanIR:
     """A collect plan node: seq, go_to, drive or wait (a wait may have only `until`)."""
 
-    op: str
+    op: PlanOp
     children: tuple[PlanIR, ...] = ()
     bindings: tuple[tuple[str, ExprIR], ...] = ()  # variable -> value (go_to, drive)
     duration: ExprIR | None = None  # wait
-    via: str = "teleport"
+    via: GoToVia = "teleport"
     tolerance_si: float = 0.0
     until: ExprIR | None = None  # drive, wait: a condition over the state, parameters and t
 
@@ -304,11 +322,11 @@ class ControlTaskIR:
 @dataclass(frozen=True)
 class LearningElementIR:
     name: str
-    system: str
+    system: LearningSystem
     hidden_units: tuple[int, ...]
     cycles: int
-    activation: str
-    function: str
+    activation: Activation
+    function: LearningFunctionName
     delta0: float
     delta_max: float
     delta_min: float
@@ -346,9 +364,6 @@ class BallIR:
     rolling_friction: float
     wall_restitution: float
     perception_noise: float
-
-
-CommandMode = Literal["velocity", "acceleration"]
 
 
 @dataclass(frozen=True)

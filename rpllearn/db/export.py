@@ -14,6 +14,7 @@ from rpllearn.compiler.ddl import tables
 from rpllearn.compiler.pipeline import Compiled
 from rpllearn.db.batch import STATUSES
 from rpllearn.db.store import EpisodeStore
+from rpllearn.defaults import ExportFormat, one_of
 from rpllearn.errors import StorageError
 
 __all__ = ["Deleted", "delete_episodes", "export", "list_runs", "show_episode"]
@@ -126,22 +127,29 @@ def delete_episodes(
     return Deleted(int(n), emptied)
 
 
+def _export_format(name: ExportFormat | str) -> ExportFormat:
+    """The export format of a name, as callers outside the command line give it."""
+    try:
+        return ExportFormat(name)
+    except ValueError:
+        raise StorageError(f"unknown export format '{name}' ({one_of(ExportFormat)})") from None
+
+
 def export(
     compiled: Compiled,
     store: EpisodeStore,
     out: Path,
-    fmt: str,
+    fmt: ExportFormat | str,
     *,
     run: str | None = None,
     status: str | None = None,
     experience_class: str | None = None,
 ) -> list[Path]:
     """Export episodes: Parquet (one file per table), JSON Lines or the paper's log format."""
-    if fmt not in ("parquet", "jsonl", "paper"):
-        raise StorageError(f"unknown export format '{fmt}' (parquet, jsonl or paper)")
+    fmt = _export_format(fmt)
     where, params = _where(run, status, experience_class)
     out.mkdir(parents=True, exist_ok=True)
-    if fmt == "parquet":
+    if fmt is ExportFormat.parquet:
         written = []
         for t in tables(store.ir):
             if t.name in ("schema_version", "runs"):
@@ -172,8 +180,9 @@ def export(
     percept = [n for n, _ in log.PERCEPT_KEYS]
     command = [n for n, _ in log.COMMAND_KEYS]
     bounds: NDArray[np.intp] = np.searchsorted(steps["episode_id"], episodes["episode_id"])
-    path = out / f"experiences.{'jsonl' if fmt == 'jsonl' else 'log'}"
-    write = log.write_jsonl if fmt == "jsonl" else log.write_paper
+    jsonl = fmt is ExportFormat.jsonl
+    path = out / f"experiences.{'jsonl' if jsonl else 'log'}"
+    write = log.write_jsonl if jsonl else log.write_paper
     with path.open("w", encoding="utf-8") as fh:
         for k, eid in enumerate(episodes.get("episode_id", [])):
             lo = int(bounds[k])

@@ -14,9 +14,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
-import duckdb
 import numpy as np
-import pyarrow as pa
 from numpy.typing import NDArray
 
 from rpllearn import __version__
@@ -25,6 +23,24 @@ from rpllearn.compiler.ir import ProjectIR
 from rpllearn.db.batch import EpisodeBatch
 from rpllearn.defaults import DEFAULT_DB
 from rpllearn.errors import StorageError
+
+
+class _NoDatabase:
+    """Stands for duckdb and pyarrow in the core install, which lacks them: the commands
+    import this module before they run, so the import succeeds and the first use raises
+    an error that names the extra to install."""
+
+    def __getattr__(self, name: str) -> Any:
+        raise StorageError(
+            "the episode database needs duckdb and pyarrow: pip install 'rpllearn[db]'"
+        )
+
+
+try:
+    import duckdb
+    import pyarrow as pa
+except ImportError:
+    duckdb = pa = _NoDatabase()  # type: ignore[assignment]
 
 __all__ = ["DEFAULT_DB", "EpisodeStore", "run_key"]
 

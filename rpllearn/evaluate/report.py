@@ -167,65 +167,32 @@ def write_report(
 
 
 def _plots(ir: ProjectIR, result: TaskResult, out_dir: Path) -> list[Path]:
-    from rpllearn.evaluate.plots import plot_courses, plot_metrics, plot_trajectories
+    from rpllearn.evaluate.plots import evaluation_figures, save_figure
 
-    files = [
-        plot_metrics(
-            {n: s.values for n, s in result.scores.items()}, result.metrics, out_dir / "metrics.png"
-        )
-    ]
-    recorded = set(ir.raw_columns)
-    by_role = {v.role: v.name for v in ir.variables if v.role and v.name in recorded}
-    task = ir.task(result.task)
-    goal_by_var = {g.binds: result.tasks.goal[g.name] for g in task.goal}
-    if "x" in by_role and "y" in by_role:
-        xs, ys = by_role["x"], by_role["y"]
-        th = by_role.get("theta")
-        gx, gy = goal_by_var.get(xs), goal_by_var.get(ys)
-        gth = goal_by_var.get(th) if th else None
-        if gx is not None and gy is not None:
-            goals = [
-                (float(gx[i]), float(gy[i]), None if gth is None else float(gth[i]))
-                for i in range(len(gx))
-            ]
-        else:
-            goals = []
-        vel = (by_role["v"], by_role["omega"]) if "v" in by_role and "omega" in by_role else None
-        files.append(
-            plot_trajectories(
-                result.episodes,
-                out_dir / "trajectories.png",
-                xy=(xs, ys),
-                heading=th,
-                velocity=vel,
-                goals=goals,
-            )
-        )
-    shown = [v for v in ir.variables if v.name in goal_by_var and v.name in recorded]
-    shown += [v for v in ir.variables if v.controllable and v.name in recorded]
-    if shown:
-        files.append(
-            plot_courses(
-                result.episodes,
-                out_dir / "courses.png",
-                variables=[(v.name, v.unit, v.si_factor) for v in shown],
-                goals=goal_by_var,
-            )
-        )
-    return files
+    # Each figure is written (and closed) before the next is built.
+    figures = evaluation_figures(ir, result)
+    return [save_figure(fig, out_dir / f"{stem}.png") for stem, fig in figures]
 
 
 def _write_logs(compiled: Compiled, result: TaskResult, out_dir: Path, k: int) -> list[Path]:
-    """The first `k` tasks' courses as JSON Lines streams, usable for passive collection."""
+    """The first `k` tasks' courses as JSON Lines, usable for passive collection.
+
+    Each course is one experience (`exp_id`: its task's number) whose start record holds
+    the detect parameters its start state gives (the start pose an experience class's
+    collect plan drives to), so that the critic looks for episodes where the course began.
+    """
+    from rpllearn.runtime.passive import start_state_parameters
+
     ir = compiled.ir
     log = compiled.log()
     factor = {v.name: v.si_factor for v in ir.variables}
+    starts = start_state_parameters(ir)
     written = []
     for name, ep in result.episodes.items():
         path = out_dir / f"log_{name}.jsonl"
         with path.open("w", encoding="utf-8") as fh:
             for lane in range(min(k, ep.n_recorded)):
-                exp = log.RawExperience()
+                exp = log.RawExperience(exp_id=lane)
                 arrays = {var: ep.trace[var][:, lane] / factor[var] for var in ir.raw_columns}
                 first = ir.raw_columns[0]
                 for step in range(arrays[first].shape[0]):
@@ -238,6 +205,8 @@ def _write_logs(compiled: Compiled, result: TaskResult, out_dir: Path, k: int) -
                             {n: float(arrays[n][step]) for n, _ in log.COMMAND_KEYS},
                         )
                     )
+                if exp.steps:
+                    exp.params = {p: float(arrays[v][0]) * f for p, (v, f) in starts.items()}
                 fh.write(log.write_jsonl(exp))
         written.append(path)
     return written

@@ -5,6 +5,8 @@
   scored), and, labelled, over the successful ones.
 - :func:`paired_difference`: routine a minus routine b on the same tasks, the mean
   difference with a 95% Student-t interval.
+- :func:`bounded_mean_interval`: a mean's 95% interval kept inside the range the values
+  can take (a distance, an angle deviation or a time is never negative).
 """
 
 from __future__ import annotations
@@ -15,7 +17,15 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["Interval", "paired_difference", "summary", "t_quantile", "wilson_interval"]
+__all__ = [
+    "Interval",
+    "bounded_mean_interval",
+    "mean_interval",
+    "paired_difference",
+    "summary",
+    "t_quantile",
+    "wilson_interval",
+]
 
 # Two-sided 95% quantiles t_{0.975} of Student's t for 1..30 degrees of freedom.
 _T975 = (
@@ -101,6 +111,27 @@ def mean_interval(values: ArrayLike) -> Interval:
         return Interval(mean, math.nan, math.nan, n)
     half = t_quantile(n - 1) * float(v.std(ddof=1)) / math.sqrt(n)
     return Interval(mean, mean - half, mean + half, n)
+
+
+def bounded_mean_interval(
+    values: ArrayLike, lower: float = -math.inf, upper: float = math.inf
+) -> Interval:
+    """The mean of the finite values with its 95% Student-t interval clipped to the range
+    ``[lower, upper]`` the values can take.
+
+    The mean of values in a range lies in it, so the clipped interval holds the true mean
+    whenever the unclipped one does (its coverage is no lower) and, unlike the symmetric
+    one, never claims impossible values: a small mean of a non-negative metric gets an
+    asymmetric interval ending at 0.
+    """
+    if lower > upper:
+        raise ValueError(f"need lower <= upper, got [{lower}, {upper}]")
+    iv = mean_interval(values)
+    if iv.n < 2:
+        return iv
+    lo = min(max(iv.lo, lower), upper)
+    hi = max(min(iv.hi, upper), lower)
+    return Interval(iv.mean, lo, hi, iv.n)
 
 
 def paired_difference(a: ArrayLike, b: ArrayLike) -> Interval:

@@ -14,8 +14,8 @@ cycle earlier (how ``rpllearn collect`` records experiences); it is shifted back
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
-import json
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -151,10 +151,9 @@ def read_logs(
         except LogFormatError as exc:
             message = str(exc).partition(": ")[2]
             raise FitLogError(path, exc.line, message) from None
-        lines = iter(_step_lines(text, paper))
         mine: list[Episode] = []
-        for whole in raws:
-            whole_lines = [next(lines) for _ in whole.steps]
+        for whole in map(_commanded, raws):
+            whole_lines = [st.line for st in whole.steps]
             for raw, step_lines in _courses(whole, whole_lines):
                 ep = _episode(path, raw, step_lines, roles, command_timing)
                 if ep.n < MIN_EPISODE_STEPS:
@@ -195,17 +194,12 @@ def _read_text(path: Path) -> str:
         raise FitError(f"cannot read log {path}: {exc}") from None
 
 
-def _step_lines(text: str, paper: bool) -> list[int]:
-    """The line number of every step of a log that parsed, in order."""
-    out = []
-    for i, line in enumerate(text.splitlines(), start=1):
-        s = line.strip()
-        if paper:
-            if s.startswith("(Percept"):
-                out.append(i)
-        elif s and json.loads(s).get("record", "step") == "step":
-            out.append(i)
-    return out
+def _commanded(raw: RawExperience) -> RawExperience:
+    """The experience without its steps that have no command (the paper's last Percept of
+    an experience): a step of the fit pairs a percept with its command."""
+    if all(st.command for st in raw.steps):
+        return raw
+    return dataclasses.replace(raw, steps=[st for st in raw.steps if st.command])
 
 
 def _episode(

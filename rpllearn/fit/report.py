@@ -23,6 +23,7 @@ import numpy as np
 import yaml
 from numpy.typing import NDArray
 
+from rpllearn.errors import RpllearnError
 from rpllearn.fit.logs import Episode
 from rpllearn.fit.run import FitResult, ParameterFit, fitted_params
 from rpllearn.sim.pioneer import PioneerParams, PioneerSim
@@ -325,7 +326,10 @@ def replay(params: PioneerParams, ep: Episode, steps: int) -> tuple[FloatArray, 
 
 
 def _plot(result: FitResult, current: PioneerParams, path: Path) -> Path:
-    import matplotlib
+    try:
+        import matplotlib
+    except ImportError as exc:  # the core install has no matplotlib
+        raise RpllearnError("plots need matplotlib: pip install 'rpllearn[plots]'") from exc
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt

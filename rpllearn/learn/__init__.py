@@ -14,9 +14,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["ACTIVATIONS", "TrainedNet", "apply_activation"]
+from rpllearn.catalog import ACTIVATIONS
 
-ACTIVATIONS: tuple[str, ...] = ("logistic", "tanh", "relu")
+__all__ = ["ACTIVATIONS", "TrainedNet", "apply_activation"]
 
 
 def _frozen_copy(a: Any, name: str, ndim: int) -> NDArray[np.float64]:

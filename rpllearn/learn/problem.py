@@ -158,8 +158,8 @@ def learn_problem(
     config = TrainConfig(
         hidden_units=le.hidden_units,
         cycles=le.cycles,
-        activation=le.activation,  # type: ignore[arg-type]
-        learning_function=le.function,  # type: ignore[arg-type]
+        activation=le.activation,
+        learning_function=le.function,
         rprop=RpropParams(
             delta0=le.delta0,
             delta_max=le.delta_max,

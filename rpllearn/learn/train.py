@@ -15,14 +15,19 @@ from __future__ import annotations
 import itertools
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from typing import Any
 
 import numpy as np
-import torch
 from numpy.typing import NDArray
 
+from rpllearn.catalog import LEARNING_FUNCTIONS, Activation, LearningFunctionName
 from rpllearn.errors import TrainError
 from rpllearn.learn import ACTIVATIONS, TrainedNet
+
+try:
+    import torch
+except ImportError as exc:  # the core install has no torch: say which extra adds it
+    raise TrainError("learning needs torch: pip install 'rpllearn[learn]'") from exc
 
 __all__ = [
     "RpropParams",
@@ -31,11 +36,6 @@ __all__ = [
     "TrainedNet",  # re-exported: it is defined torch-free in rpllearn.learn
     "train",
 ]
-
-Activation = Literal["logistic", "tanh", "relu"]
-LearningFunction = Literal["rprop", "adam", "sgd"]
-
-_LEARNING_FUNCTIONS: tuple[str, ...] = ("rprop", "adam", "sgd")
 
 # A column whose standard deviation is below this is treated as constant and scaled by 1.
 _STD_FLOOR = 1e-12
@@ -69,7 +69,7 @@ class TrainConfig:
     hidden_units: tuple[int, ...] = (5,)
     cycles: int = 50
     activation: Activation = "logistic"
-    learning_function: LearningFunction = "rprop"
+    learning_function: LearningFunctionName = "rprop"
     rprop: RpropParams = field(default_factory=RpropParams)
     learning_rate: float = 0.01
     validation_fraction: float = 0.2
@@ -151,10 +151,10 @@ def _check_config(config: TrainConfig) -> None:
         raise TrainError(
             f"unknown activation {config.activation!r}; expected one of {', '.join(ACTIVATIONS)}"
         )
-    if config.learning_function not in _LEARNING_FUNCTIONS:
+    if config.learning_function not in LEARNING_FUNCTIONS:
         raise TrainError(
             f"unknown learning function {config.learning_function!r}; expected one of "
-            f"{', '.join(_LEARNING_FUNCTIONS)}"
+            f"{', '.join(LEARNING_FUNCTIONS)}"
         )
     if any(int(h) < 1 for h in config.hidden_units):
         raise TrainError(f"hidden_units must all be >= 1, got {config.hidden_units}")

@@ -9,10 +9,11 @@ from collections.abc import Callable, Iterable
 from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from rpllearn.compiler.pipeline import Compiled
 from rpllearn.db.store import EpisodeStore, run_key
-from rpllearn.defaults import SHARD_SIZE
+from rpllearn.defaults import SHARD_SIZE, Executor, one_of
 from rpllearn.errors import StorageError
 from rpllearn.runtime.collect import (
     CollectOptions,
@@ -21,6 +22,9 @@ from rpllearn.runtime.collect import (
     collect_shard,
 )
 from rpllearn.runtime.generator import Shard, shards
+
+if TYPE_CHECKING:
+    from rpllearn.runtime.passive import Detection
 
 __all__ = ["CollectReport", "Progress", "collect", "pending_shards"]
 
@@ -85,6 +89,14 @@ def _same_specs(store: EpisodeStore, key: str, compiled: Compiled, db: Path) -> 
         )
 
 
+def _executor(name: Executor | str) -> Executor:
+    """The executor of a name, as callers outside the command line give it."""
+    try:
+        return Executor(name)
+    except ValueError:
+        raise StorageError(f"unknown executor '{name}' ({one_of(Executor)})") from None
+
+
 def collect(
     compiled: Compiled,
     db: Path,
@@ -94,11 +106,12 @@ def collect(
     seed: int = 0,
     shard_size: int = SHARD_SIZE,
     options: CollectOptions | None = None,
-    executor: str = "local",
+    executor: Executor | str = Executor.local,
     ray_address: str | None = None,
     progress: Progress | None = None,
 ) -> CollectReport:
     """Collect the distribution's experiences into `db`, resuming a previous run."""
+    executor = _executor(executor)
     options = options or CollectOptions()
     size = compiled.ir.distribution(distribution).size
     compiled.ir.experience_class(experience_class)  # a clear error for an unknown class
@@ -115,12 +128,12 @@ def collect(
         report = CollectReport(key, size, skipped=done)
         start = time.perf_counter()
         batches: Iterable[EpisodeBatch]
-        if executor == "local":
+        if executor is Executor.local:
             batches = (
                 collect_shard(compiled, experience_class, distribution, sh, options, abstract=False)
                 for sh in todo
             )
-        elif executor == "ray":
+        else:
             from rpllearn.runtime.ray_executor import ray_batches
 
             batches = ray_batches(
@@ -131,8 +144,6 @@ def collect(
                 options,
                 ray_address,
             )
-        else:
-            raise StorageError(f"unknown executor '{executor}' (local or ray)")
         if progress is not None:
             progress(report)
         # One writer thread: shard k is stored while shard k+1 is simulated, and a local
@@ -156,7 +167,7 @@ def collect(
             for batch in batches:
                 settle()
                 begun = writer.submit(store.begin_batch, key, ordinal, batch)
-                if executor == "local":
+                if executor is Executor.local:
                     try:
                         abstract_episodes(compiled, batch)
                     except BaseException:
@@ -172,14 +183,26 @@ def collect(
     return report
 
 
+@dataclass
+class PassiveReport(CollectReport):
+    """What a passive run did, with what the critic found in the log and the parameter
+    values it used (`detection`; None when the log was stored before)."""
+
+    detection: Detection | None = None
+
+
 def collect_passive(
     compiled: Compiled,
     db: Path,
     experience_class: str,
     log: Path,
     overrides: dict[str, float] | None = None,
-) -> CollectReport:
-    """Run the critic over a recorded log and store the recognised episodes (once per log)."""
+) -> PassiveReport:
+    """Run the critic over a recorded log and store the recognised episodes (once per log).
+
+    A log in which the critic recognises no episode leaves the database as it was (no
+    empty run): the report's `detection` says why.
+    """
     import hashlib
 
     from rpllearn.runtime.passive import detect_episodes, read_log
@@ -192,15 +215,15 @@ def collect_passive(
     start = time.perf_counter()
     with EpisodeStore(db, compiled.ir) as store:
         _same_specs(store, key, compiled, db)
-        ordinal = store.run_ordinal(key, experience_class, "-", 0, "passive", str(log))
         done = store.stored_indices(key)
-        report = CollectReport(key, 0, skipped=len(done))
         if done:
-            return report
-        batch = detect_episodes(compiled, experience_class, read_log(compiled, log), overrides)
-        report.total = batch.n_episodes
-        stored = store.write_batch(key, ordinal, batch)
-        _account(report, batch, stored)
+            return PassiveReport(key, 0, skipped=len(done))
+        found = detect_episodes(compiled, experience_class, read_log(compiled, log), overrides)
+        report = PassiveReport(key, found.n_episodes, detection=found)
+        if found.batch is not None and found.n_episodes:
+            ordinal = store.run_ordinal(key, experience_class, "-", 0, "passive", str(log))
+            stored = store.write_batch(key, ordinal, found.batch)
+            _account(report, found.batch, stored)
     report.seconds = time.perf_counter() - start
     return report
 

@@ -3,52 +3,136 @@
 :class:`PioneerEnv` is a single-robot ``gymnasium.Env``; :class:`PioneerVectorEnv` is a
 ``gymnasium.vector.VectorEnv`` over one :class:`~rpllearn.sim.pioneer.PioneerSim` whose
 lanes are the sub-environments, with next-step autoreset (like Gymnasium's
-``CartPoleVectorEnv``). Nothing is registered with Gymnasium at import.
+``CartPoleVectorEnv``). Importing this module registers nothing with Gymnasium:
+:mod:`rpllearn.gym` registers both, and builds them from a spec project's control task.
+
+**Units.** Every observation and action is SI (m, rad, s): the simulator's own units, not
+a spec's declared ones. ``env.metadata["units"]`` holds, for ``"observation"`` and
+``"action"``, each component's name and unit in the order of the box, e.g.
+``{"x": "m", "y": "m", "theta": "rad", "v": "m/s", "omega": "rad/s"}``.
 
 Observation and action are the simulator's percepts and commands as
-:data:`rpllearn.catalog.QUANTITIES` declares them, in its order and SI units
-(:func:`observed_roles`, :func:`commanded_roles`): the perceived ``(x, y, theta, v,
-omega)`` as ``float64``, followed, when the params have a ball, by the perceived
-``(ball_x, ball_y, ball_vx, ball_vy, ball_distance, ball_bearing)``. The perceived values
-are clipped into the observation box, which extends the field by
-:data:`OBSERVATION_MARGIN` metres and allows twice the reachable speeds; the clip only
-matters for a robot stepped long after leaving the field. Action: ``(translational m/s,
-rotational rad/s)`` within ``±max_wheel_speed`` and ``±2 max_wheel_speed / wheel_base``
-(in ``"acceleration"`` mode: m/s^2 within ``±max_trans_accel``, rad/s^2 within
-``±max_rot_accel``), followed, with a ball, by the kick (m/s) within
-``[0, max_kick_speed]``. With a ball, a reset puts it at rest at ``options["ball"] =
-(x, y)`` or at a uniformly random position on the field (drawn after the robot's pose).
+:data:`rpllearn.catalog.QUANTITIES` declares them, in its order (:func:`observed_roles`,
+:func:`commanded_roles`): the perceived ``(x, y, theta, v, omega)`` as ``float64``,
+followed, when the params have a ball, by the perceived ``(ball_x, ball_y, ball_vx,
+ball_vy, ball_distance, ball_bearing)``, and, with a ``task`` (:class:`EpisodeTask`), by
+the episode's goal (its components in the task's order, in the box of the quantity each
+one is a value of). The values are clipped into the observation box, which extends the
+field by :data:`OBSERVATION_MARGIN` metres and allows twice the reachable speeds; the clip
+only matters for a robot stepped long after leaving the field. Action: ``(translational
+m/s, rotational rad/s)`` within ``±max_wheel_speed`` and ``±2 max_wheel_speed /
+wheel_base`` (in ``"acceleration"`` mode: m/s**2 within ``±max_trans_accel``, rad/s**2
+within ``±max_rot_accel``), followed, with a ball, by the kick (m/s) within ``[0,
+max_kick_speed]``.
+
+**Episodes.** Without a task, a reset puts the robot at ``options["pose"] = (x, y,
+theta)`` or a uniformly random field pose, and a ball at rest at ``options["ball"] = (x,
+y)`` or a uniformly random position on the field (drawn after the robot's pose); the reward
+is ``0.0``, or the negative true distance to a fixed ``goal``, reached (``terminated``)
+closer than ``goal_radius``. With a task, the task draws each episode's start and goal and
+judges, every step, whether one of its conditions ends the episode (reward ``1.0`` on the
+step it succeeds, else ``0.0``; ``info["outcome"]`` names the condition, ``info["is_success"]``
+says whether it was a success). Either way ``truncated`` comes after ``max_episode_steps``
+steps, on leaving the field, or when the simulated robot fails (``info["failure"]`` names
+the reason).
 """
 
 from __future__ import annotations
 
 import math
-from typing import Any
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any, Final, Protocol
 
-import gymnasium
 import numpy as np
-from gymnasium import spaces
-from gymnasium.vector import AutoresetMode, VectorEnv
-from gymnasium.vector.utils import batch_space
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from rpllearn import catalog
 from rpllearn.errors import SimError
-from rpllearn.sim.pioneer import FAILURE_REASONS, PioneerParams, PioneerSim
+from rpllearn.sim.pioneer import FAILURE_REASONS, Percept, PioneerParams, PioneerSim
+
+try:
+    import gymnasium
+    from gymnasium import spaces
+    from gymnasium.vector import AutoresetMode, VectorEnv
+    from gymnasium.vector.utils import batch_space
+except ModuleNotFoundError as exc:  # the core install has no gymnasium
+    raise ModuleNotFoundError(
+        "the Gymnasium environments need gymnasium: pip install 'rpllearn[gym]'", name=exc.name
+    ) from exc
 
 __all__ = [
     "GOAL_RADIUS",
     "OBSERVATION_MARGIN",
+    "SI_UNITS",
+    "EpisodeTask",
     "PioneerEnv",
     "PioneerVectorEnv",
+    "Starts",
     "commanded_roles",
     "observed_roles",
 ]
 
-#: A goal counts as reached closer than this (m).
+FloatArray = NDArray[np.float64]
+BoolArray = NDArray[np.bool_]
+
+#: Without a task, a fixed goal counts as reached closer than this by default (m).
 GOAL_RADIUS = 0.1
 #: How far beyond the field the observation box reaches (m).
 OBSERVATION_MARGIN = 1.0
+#: The SI unit of every dimension of :data:`rpllearn.catalog.QUANTITIES`.
+SI_UNITS: Final[Mapping[str, str]] = {
+    "length": "m",
+    "angle": "rad",
+    "length/time": "m/s",
+    "angle/time": "rad/s",
+    "length/time**2": "m/s**2",
+    "angle/time**2": "rad/s**2",
+}
+
+
+@dataclass(frozen=True)
+class Starts:
+    """How ``k`` episodes start, SI.
+
+    ``initial`` maps simulator roles (``x``, ``y``, ``theta``, ``v``, ``omega``, ``ball_x``,
+    ...) to a scalar or an array of shape ``(k,)``; a robot quantity left out starts at 0, a
+    ball left out lies at rest at a random place. ``goal`` has shape ``(k, g)``: the goal
+    components of :attr:`EpisodeTask.goal_roles`, in order.
+    """
+
+    initial: Mapping[str, ArrayLike]
+    goal: FloatArray
+
+
+class EpisodeTask(Protocol):
+    """What the environments' episodes are about: their starts, goals and endings.
+
+    The simulator knows nothing of specs; :mod:`rpllearn.gym` implements this for a
+    control task of a spec project.
+    """
+
+    @property
+    def goal_roles(self) -> Mapping[str, str]:
+        """Each goal component's name and the simulator role it is a value of, in order."""
+        ...
+
+    @property
+    def outcome_names(self) -> tuple[str, ...]:
+        """The names of the conditions that end an episode; code ``c`` is ``[c - 1]``."""
+        ...
+
+    def draw(self, rng: np.random.Generator, k: int, options: Mapping[str, Any]) -> Starts:
+        """The starts of ``k`` episodes, from ``rng`` (and the reset ``options``)."""
+        ...
+
+    def judge(
+        self, percept: Percept, action: FloatArray, goal: FloatArray, t: FloatArray
+    ) -> tuple[BoolArray, NDArray[np.int8]]:
+        """Per lane: whether the task succeeded, and the code of the condition that ends
+        the episode (0 while none holds), given the percept, the action in force ``(n, a)``,
+        the goal ``(n, g)`` and the time since the reset ``(n,)``."""
+        ...
 
 
 def observed_roles(params: PioneerParams) -> tuple[str, ...]:
@@ -63,6 +147,21 @@ def commanded_roles(params: PioneerParams) -> tuple[str, ...]:
     """The action's quantities: every command of the catalog, the kick with a ball."""
     ball = params.ball is not None
     return tuple(q.role for q in catalog.QUANTITIES if q.command and (q.role != "kick" or ball))
+
+
+def _accelerated(role: str, params: PioneerParams) -> bool:
+    """Whether the command ``role`` is an acceleration under ``params``."""
+    mode = catalog.COMMAND_MODES.get(role)
+    return mode is not None and getattr(params, mode) == "acceleration"
+
+
+def _unit(role: str, params: PioneerParams) -> str:
+    """The SI unit of one quantity (a command's depends on its mode)."""
+    q = catalog.BY_ROLE[role]
+    dimension = q.dimension
+    if _accelerated(role, params) and q.accel_dimension is not None:
+        dimension = q.accel_dimension
+    return SI_UNITS[dimension]
 
 
 def _bounds(role: str, params: PioneerParams) -> tuple[float, float]:
@@ -82,8 +181,7 @@ def _bounds(role: str, params: PioneerParams) -> tuple[float, float]:
         assert params.ball is not None
         return 0.0, params.ball.max_kick_speed
     if q.command:
-        mode = getattr(params, catalog.COMMAND_MODES[role])
-        if mode == "acceleration":
+        if _accelerated(role, params):
             a = params.max_trans_accel if q.dims[0] == "translational" else params.max_rot_accel
             return -a, a
         top = vmax if q.dims[0] == "translational" else wmax
@@ -95,14 +193,42 @@ def _bounds(role: str, params: PioneerParams) -> tuple[float, float]:
     return -2.0 * top, 2.0 * top
 
 
-def _spaces(params: PioneerParams) -> tuple[spaces.Box, spaces.Box]:
-    """The single-robot observation and action boxes for ``params``."""
-    obs = [_bounds(r, params) for r in observed_roles(params)]
-    act = [_bounds(r, params) for r in commanded_roles(params)]
-    return (
-        spaces.Box(np.array([b[0] for b in obs]), np.array([b[1] for b in obs]), dtype=np.float64),
-        spaces.Box(np.array([b[0] for b in act]), np.array([b[1] for b in act]), dtype=np.float64),
+@dataclass(frozen=True)
+class _Layout:
+    """The single-robot boxes, and each component's name and unit (in box order)."""
+
+    observation: spaces.Box
+    action: spaces.Box
+    units: dict[str, dict[str, str]]
+
+
+def _box(bounds: list[tuple[float, float]]) -> spaces.Box:
+    low = np.array([b[0] for b in bounds], dtype=np.float64)
+    return spaces.Box(low, np.array([b[1] for b in bounds]), dtype=np.float64)
+
+
+def _layout(params: PioneerParams, task: EpisodeTask | None) -> _Layout:
+    """Observation (percepts, then the task's goal) and action, with their SI units."""
+    obs = [(r, r) for r in observed_roles(params)]
+    if task is not None:
+        obs += list(task.goal_roles.items())
+        if len({name for name, _ in obs}) < len(obs):
+            raise SimError(f"a goal component is named like a percept: {[n for n, _ in obs]}")
+    act = commanded_roles(params)
+    units = {
+        "observation": {name: _unit(role, params) for name, role in obs},
+        "action": {role: _unit(role, params) for role in act},
+    }
+    return _Layout(
+        _box([_bounds(role, params) for _, role in obs]),
+        _box([_bounds(role, params) for role in act]),
+        units,
     )
+
+
+def _metadata(base: Mapping[str, Any], layout: _Layout) -> dict[str, Any]:
+    """An instance's metadata: the class's, and the units of its spaces."""
+    return {**base, "units": layout.units}
 
 
 def _ball_field(params: PioneerParams) -> tuple[list[float], list[float]]:
@@ -111,15 +237,6 @@ def _ball_field(params: PioneerParams) -> tuple[list[float], list[float]]:
     r = params.ball.radius
     (x0, x1), (y0, y1) = params.field_x, params.field_y
     return [x0 + r, y0 + r], [x1 - r, y1 - r]
-
-
-def _check_ball(params: PioneerParams, ball: Any) -> tuple[float, float] | None:
-    if ball is None:
-        return None
-    if params.ball is None:
-        raise SimError("options['ball'] given, but the params have no ball")
-    bx, by = (float(b) for b in ball)
-    return bx, by
 
 
 def _check_goal(goal: tuple[float, float] | None) -> tuple[float, float] | None:
@@ -137,13 +254,96 @@ def _check_max_steps(max_episode_steps: int) -> int:
     return int(max_episode_steps)
 
 
-class PioneerEnv(gymnasium.Env[NDArray[Any], NDArray[Any]]):
-    """One Pioneer I robot as a Gymnasium environment.
+def _check_task(
+    task: EpisodeTask | None, goal: tuple[float, float] | None, goal_radius: float
+) -> float:
+    """A task brings its own goals; a fixed goal's radius must be positive."""
+    if task is not None and goal is not None:
+        raise SimError("give a task or a fixed goal, not both")
+    radius = float(goal_radius)
+    if not (math.isfinite(radius) and radius > 0.0):
+        raise SimError(f"goal_radius must be a positive number of metres, got {goal_radius!r}")
+    return radius
 
-    Reward is ``0.0``, or the negative true distance to ``goal`` when one is given;
-    ``terminated`` once the goal is closer than :data:`GOAL_RADIUS`; ``truncated`` after
-    ``max_episode_steps`` steps, on leaving the field, or when the simulated robot fails
-    (``info["failure"]`` then names the reason).
+
+def _random_starts(
+    params: PioneerParams, rng: np.random.Generator, k: int, options: Mapping[str, Any]
+) -> Starts:
+    """Without a task: ``options["pose"]`` and ``["ball"]``, else uniform field poses."""
+    ball = options.get("ball")
+    if ball is not None and params.ball is None:
+        raise SimError("options['ball'] given, but the params have no ball")
+    pose = options.get("pose")
+    if pose is None:
+        (x0, x1), (y0, y1) = params.field_x, params.field_y
+        pose = rng.uniform(low=[[x0], [y0], [-math.pi]], high=[[x1], [y1], [math.pi]], size=(3, k))
+    initial: dict[str, ArrayLike] = dict(zip(("x", "y", "theta"), pose, strict=True))
+    if ball is not None:
+        initial["ball_x"], initial["ball_y"] = ball
+    return Starts(initial, np.zeros((k, 0)))
+
+
+def _lane_values(mask: BoolArray, value: ArrayLike) -> FloatArray:
+    """A scalar or ``(k,)`` value for the ``k`` masked lanes spread over all lanes."""
+    full = np.zeros(mask.shape[0], dtype=np.float64)
+    full[mask] = np.broadcast_to(np.asarray(value, dtype=np.float64), (int(mask.sum()),))
+    return full
+
+
+def _place(
+    sim: PioneerSim, rng: np.random.Generator, mask: BoolArray, initial: Mapping[str, ArrayLike]
+) -> None:
+    """Reset the masked lanes to ``initial`` (see :class:`Starts`); a ball without a given
+    position lies at rest at a uniformly random place on the field (drawn last)."""
+    unknown = set(initial) - {q.role for q in catalog.QUANTITIES if q.settable}
+    if unknown:
+        raise SimError(f"cannot start an episode with {sorted(unknown)} set")
+    values = {role: _lane_values(mask, v) for role, v in initial.items()}
+    zero = np.zeros(mask.shape[0])
+
+    def get(role: str) -> FloatArray:
+        return values.get(role, zero)
+
+    if sim.params.ball is None:
+        if any(r.startswith("ball_") for r in values):
+            raise SimError("a ball's start given, but the params have no ball")
+        sim.reset(mask, get("x"), get("y"), get("theta"), v=get("v"), omega=get("omega"))
+        return
+    if "ball_x" not in values or "ball_y" not in values:
+        low, high = _ball_field(sim.params)
+        k = int(mask.sum())
+        draws = rng.uniform(low=np.array(low)[:, None], high=np.array(high)[:, None], size=(2, k))
+        values["ball_x"], values["ball_y"] = (_lane_values(mask, d) for d in draws)
+    sim.reset(
+        mask, get("x"), get("y"), get("theta"), v=get("v"), omega=get("omega"),
+        ball_x=get("ball_x"), ball_y=get("ball_y"), ball_vx=get("ball_vx"), ball_vy=get("ball_vy"),
+    )  # fmt: skip
+
+
+def _observe(
+    percept: Percept, roles: tuple[str, ...], goal: FloatArray, box: spaces.Box
+) -> FloatArray:
+    """The observations ``(n, d)``: the percepts by role, then the goal, clipped to the box."""
+    perceived = np.stack([np.asarray(getattr(percept, role)) for role in roles], axis=1)
+    obs = np.concatenate([perceived, goal], axis=1)
+    np.clip(obs, box.low, box.high, out=obs)
+    return obs
+
+
+def _goal_distance(sim: PioneerSim, goal: tuple[float, float]) -> FloatArray:
+    """The true distance of every lane to a fixed goal (m)."""
+    out: FloatArray = np.hypot(sim.x - goal[0], sim.y - goal[1])
+    return out
+
+
+class PioneerEnv(gymnasium.Env[NDArray[Any], NDArray[Any]]):
+    """One Pioneer I robot as a Gymnasium environment; spaces SI (see the module doc).
+
+    Without a task, the reward is ``0.0``, or the negative true distance (m) to ``goal``
+    when one is given, ``terminated`` once it is closer than ``goal_radius`` (m). With a
+    ``task``, its conditions end the episode (reward ``1.0`` on success; ``info["outcome"]``
+    and ``info["is_success"]``). ``truncated`` after ``max_episode_steps`` steps, on leaving
+    the field, or when the simulated robot fails (``info["failure"]`` names the reason).
     """
 
     metadata: dict[str, Any] = {"render_modes": []}  # noqa: RUF012 - Gymnasium convention
@@ -153,20 +353,27 @@ class PioneerEnv(gymnasium.Env[NDArray[Any], NDArray[Any]]):
         params: PioneerParams | None = None,
         goal: tuple[float, float] | None = None,
         max_episode_steps: int = 600,
+        *,
+        goal_radius: float = GOAL_RADIUS,
+        task: EpisodeTask | None = None,
     ) -> None:
         """Create the environment; call :meth:`reset` before :meth:`step`."""
         self.params = params if params is not None else PioneerParams()
         self.params.validate()
         self.goal = _check_goal(goal)
+        self.goal_radius = _check_task(task, goal, goal_radius)
+        self.task = task
         self.max_episode_steps = _check_max_steps(max_episode_steps)
-        self._obs_box, self._act_box = _spaces(self.params)
-        self.observation_space = self._obs_box
-        self.action_space = self._act_box
+        layout = _layout(self.params, task)
+        self.metadata = _metadata(type(self).metadata, layout)
+        self._obs_box = self.observation_space = layout.observation
+        self.action_space = layout.action
         self._sim: PioneerSim | None = None
         self._steps = 0
         self._all = np.ones(1, dtype=np.bool_)
-        self._ball = self.params.ball is not None
         self._roles = observed_roles(self.params)
+        self._n_act = len(commanded_roles(self.params))
+        self._goal = np.zeros((1, len(task.goal_roles) if task else 0))  # (1, g)
 
     @property
     def sim(self) -> PioneerSim:
@@ -175,78 +382,67 @@ class PioneerEnv(gymnasium.Env[NDArray[Any], NDArray[Any]]):
             raise SimError("call reset() before using the environment")
         return self._sim
 
-    def _observation(self) -> NDArray[np.float64]:
-        p = self.sim.observe()
-        obs = np.array([getattr(p, role)[0] for role in self._roles], dtype=np.float64)
-        np.clip(obs, self._obs_box.low, self._obs_box.high, out=obs)
+    def _observation(self, percept: Percept) -> FloatArray:
+        obs: FloatArray = _observe(percept, self._roles, self._goal, self._obs_box)[0]
         return obs
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
-    ) -> tuple[NDArray[np.float64], dict[str, Any]]:
-        """Start an episode at ``options["pose"] = (x, y, theta)`` or a random field pose.
-
-        With a ball, it lies at rest at ``options["ball"] = (x, y)`` or a random position.
-        """
+    ) -> tuple[FloatArray, dict[str, Any]]:
+        """Start an episode: the task's next start and goal, or, without a task, at
+        ``options["pose"] = (x, y, theta)`` or a random field pose (with a ball, at rest at
+        ``options["ball"] = (x, y)`` or a random position)."""
         super().reset(seed=seed)
         rng = self.np_random
         if self._sim is None or self._sim.rng is not rng:
             self._sim = PioneerSim(1, self.params, rng)
-        ball = _check_ball(self.params, (options or {}).get("ball"))
-        pose = (options or {}).get("pose")
-        if pose is None:
-            (x0, x1), (y0, y1) = self.params.field_x, self.params.field_y
-            pose = (
-                rng.uniform(x0, x1),
-                rng.uniform(y0, y1),
-                rng.uniform(-math.pi, math.pi),
-            )
-        x, y, theta = pose
-        if not self._ball:
-            self._sim.reset(self._all, x, y, theta)
+        opts = options or {}
+        if self.task is None:
+            starts = _random_starts(self.params, rng, 1, opts)
         else:
-            if ball is None:
-                low, high = _ball_field(self.params)
-                ball = (rng.uniform(low[0], high[0]), rng.uniform(low[1], high[1]))
-            self._sim.reset(
-                self._all, x, y, theta, ball_x=ball[0], ball_y=ball[1], ball_vx=0.0, ball_vy=0.0
-            )
+            starts = self.task.draw(rng, 1, opts)
+        _place(self._sim, rng, self._all, starts.initial)
+        self._goal = np.asarray(starts.goal, dtype=np.float64).reshape(self._goal.shape)
         self._steps = 0
-        return self._observation(), {}
+        return self._observation(self._sim.observe()), {}
 
     def step(
         self, action: NDArray[np.float64]
-    ) -> tuple[NDArray[np.float64], float, bool, bool, dict[str, Any]]:
+    ) -> tuple[FloatArray, float, bool, bool, dict[str, Any]]:
         """Apply ``action = (translational, rotational[, kick])`` for one control cycle."""
         sim = self.sim
-        if self._ball:
-            a = np.asarray(action, dtype=np.float64).reshape(3)
-            sim.step(a[0:1], a[1:2], a[2:3])
-        else:
-            a = np.asarray(action, dtype=np.float64).reshape(2)
-            sim.step(a[0:1], a[1:2])
+        a = np.asarray(action, dtype=np.float64).reshape(1, self._n_act)
+        sim.step(a[:, 0], a[:, 1], a[:, 2] if self._n_act == 3 else None)
         self._steps += 1
-        reward = 0.0
-        terminated = False
-        if self.goal is not None:
-            dist = math.hypot(float(sim.x[0]) - self.goal[0], float(sim.y[0]) - self.goal[1])
-            reward = -dist
-            terminated = dist < GOAL_RADIUS
+        percept = sim.observe()
+        reward, terminated = 0.0, False
         info: dict[str, Any] = {}
         failed = bool(sim.failed[0])
+        if self.task is not None:
+            ok, code = self.task.judge(percept, a, self._goal, sim.t)
+            success = bool(ok[0]) and not failed
+            terminated = bool(code[0]) and not failed
+            reward = 1.0 if success else 0.0
+            info["is_success"] = success
+            if terminated:
+                info["outcome"] = self.task.outcome_names[int(code[0]) - 1]
+        elif self.goal is not None:
+            dist = float(_goal_distance(sim, self.goal)[0])
+            reward, terminated = -dist, dist < self.goal_radius
         if failed:
             info["failure"] = FAILURE_REASONS[int(sim.failure[0])]
         truncated = self._steps >= self.max_episode_steps or bool(sim.outside_field()[0]) or failed
-        return self._observation(), reward, terminated, truncated, info
+        return self._observation(percept), reward, terminated, truncated, info
 
 
 class PioneerVectorEnv(VectorEnv[NDArray[np.float64], NDArray[np.float64], NDArray[Any]]):
-    """``num_envs`` Pioneer I robots in one vectorized :class:`PioneerSim`.
+    """``num_envs`` Pioneer I robots in one vectorized :class:`PioneerSim`; spaces SI.
 
-    Same rewards, terminations and truncations per lane as :class:`PioneerEnv`. Autoreset
-    is :attr:`AutoresetMode.NEXT_STEP`: the step after a lane terminates or truncates resets
-    that lane to a random field pose (its action is ignored) and reports reward 0 and no
-    termination or truncation for it.
+    Same rewards, terminations and truncations per lane as :class:`PioneerEnv` (its info
+    keys as arrays with their ``_key`` masks). Autoreset is :attr:`AutoresetMode.NEXT_STEP`:
+    the step after a lane terminates or truncates resets that lane (its action is ignored)
+    to the task's next start, or without a task to a random field pose, and reports reward
+    0 and no termination or truncation for it.
     """
 
     metadata: dict[str, Any] = {  # noqa: RUF012 - Gymnasium convention
@@ -260,6 +456,9 @@ class PioneerVectorEnv(VectorEnv[NDArray[np.float64], NDArray[np.float64], NDArr
         params: PioneerParams | None = None,
         goal: tuple[float, float] | None = None,
         max_episode_steps: int = 600,
+        *,
+        goal_radius: float = GOAL_RADIUS,
+        task: EpisodeTask | None = None,
     ) -> None:
         """Create the vector environment; call :meth:`reset` before :meth:`step`."""
         if isinstance(num_envs, bool) or int(num_envs) < 1:
@@ -268,18 +467,21 @@ class PioneerVectorEnv(VectorEnv[NDArray[np.float64], NDArray[np.float64], NDArr
         self.params = params if params is not None else PioneerParams()
         self.params.validate()
         self.goal = _check_goal(goal)
+        self.goal_radius = _check_task(task, goal, goal_radius)
+        self.task = task
         self.max_episode_steps = _check_max_steps(max_episode_steps)
-        self._obs_box, self._act_box = _spaces(self.params)
-        self.single_observation_space = self._obs_box
-        self.single_action_space = self._act_box
+        layout = _layout(self.params, task)
+        self.metadata = _metadata(type(self).metadata, layout)
+        self._obs_box = self.single_observation_space = layout.observation
+        self.single_action_space = layout.action
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self._sim: PioneerSim | None = None
         self._steps = np.zeros(self.num_envs, dtype=np.int64)  # (n,)
         self._prev_done = np.zeros(self.num_envs, dtype=np.bool_)  # (n,)
-        self._ball = self.params.ball is not None
         self._roles = observed_roles(self.params)
         self._n_act = len(commanded_roles(self.params))
+        self._goal = np.zeros((self.num_envs, len(task.goal_roles) if task else 0))  # (n, g)
 
     @property
     def sim(self) -> PioneerSim:
@@ -288,113 +490,82 @@ class PioneerVectorEnv(VectorEnv[NDArray[np.float64], NDArray[np.float64], NDArr
             raise SimError("call reset() before using the environment")
         return self._sim
 
-    def _random_poses(
-        self, mask: NDArray[np.bool_]
-    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-        """Uniform field poses for every lane (shape ``(n,)``; only masked ones drawn)."""
+    def _start(self, mask: BoolArray, options: Mapping[str, Any]) -> None:
+        """Start new episodes on the masked lanes: their starts and goals."""
         k = int(mask.sum())
-        (x0, x1), (y0, y1) = self.params.field_x, self.params.field_y
         rng = self.np_random
-        draws = rng.uniform(
-            low=[[x0], [y0], [-math.pi]], high=[[x1], [y1], [math.pi]], size=(3, k)
-        )  # (3, k)
-        full = np.zeros((3, self.num_envs), dtype=np.float64)
-        full[:, mask] = draws
-        return full[0], full[1], full[2]
-
-    def _reset_lanes(
-        self,
-        mask: NDArray[np.bool_],
-        pose: Any,
-        ball: Any = None,
-    ) -> None:
-        """Reset the masked lanes to ``pose``; with a ball, it lies at rest at ``ball`` (or
-        at uniform random field positions, drawn after the poses)."""
-        sim = self.sim
-        x, y, theta = pose
-        if not self._ball:
-            sim.reset(mask, x, y, theta)
-            return
-        if ball is None:
-            low, high = _ball_field(self.params)
-            k = int(mask.sum())
-            draws = self.np_random.uniform(
-                low=np.array(low)[:, None], high=np.array(high)[:, None], size=(2, k)
-            )  # (2, k)
-            full = np.zeros((2, self.num_envs), dtype=np.float64)
-            full[:, mask] = draws
-            ball = (full[0], full[1])
-        bx, by = ball
-        sim.reset(mask, x, y, theta, ball_x=bx, ball_y=by, ball_vx=0.0, ball_vy=0.0)
-
-    def _observation(self) -> NDArray[np.float64]:
-        p = self.sim.observe()
-        obs = np.stack([getattr(p, role) for role in self._roles], axis=1)  # (n, 5) or (n, 11)
-        np.clip(obs, self._obs_box.low, self._obs_box.high, out=obs)
-        return obs
+        if self.task is None:
+            starts = _random_starts(self.params, rng, k, options)
+        else:
+            starts = self.task.draw(rng, k, options)
+        _place(self.sim, rng, mask, starts.initial)
+        self._goal[mask] = np.asarray(starts.goal, dtype=np.float64).reshape(k, -1)
+        self._steps[mask] = 0
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
-    ) -> tuple[NDArray[np.float64], dict[str, Any]]:
-        """Reset all lanes, to ``options["pose"] = (x, y, theta)`` (scalars or ``(n,)``).
-
-        With a ball, it lies at rest at ``options["ball"] = (x, y)`` (scalars or ``(n,)``)
-        or at random positions.
-        """
+    ) -> tuple[FloatArray, dict[str, Any]]:
+        """Reset all lanes: to the task's next starts, or without a task to ``options["pose"]
+        = (x, y, theta)`` (scalars or ``(n,)``) or random field poses, with a ball at rest
+        at ``options["ball"] = (x, y)`` (scalars or ``(n,)``) or at random positions."""
         super().reset(seed=seed)
         rng = self.np_random
         if self._sim is None or self._sim.rng is not rng:
             self._sim = PioneerSim(self.num_envs, self.params, rng)
-        ball = (options or {}).get("ball")
-        if ball is not None and not self._ball:
-            raise SimError("options['ball'] given, but the params have no ball")
-        all_lanes = np.ones(self.num_envs, dtype=np.bool_)
-        pose = (options or {}).get("pose")
-        if pose is None:
-            pose = self._random_poses(all_lanes)
-        self._reset_lanes(all_lanes, pose, ball)
-        self._steps[:] = 0
+        self._start(np.ones(self.num_envs, dtype=np.bool_), options or {})
         self._prev_done[:] = False
-        return self._observation(), {}
+        return _observe(self._sim.observe(), self._roles, self._goal, self._obs_box), {}
+
+    def _judge(
+        self, percept: Percept, actions: FloatArray, info: dict[str, Any]
+    ) -> tuple[FloatArray, BoolArray]:
+        """Every lane's reward and termination (the task's, or the fixed goal's)."""
+        sim, n = self.sim, self.num_envs
+        if self.task is not None:
+            ok, code = self.task.judge(percept, actions, self._goal, sim.t)
+            success = ok & ~sim.failed
+            terminated: BoolArray = (code != 0) & ~sim.failed
+            names = np.array(("", *self.task.outcome_names), dtype=object)
+            info["outcome"], info["_outcome"] = names[code], terminated.copy()
+            info["is_success"], info["_is_success"] = success, np.ones(n, dtype=np.bool_)
+            return success.astype(np.float64), terminated
+        if self.goal is not None:
+            dist = _goal_distance(sim, self.goal)  # (n,)
+            return -dist, dist < self.goal_radius
+        return np.zeros(n, dtype=np.float64), np.zeros(n, dtype=np.bool_)
 
     def step(
         self, actions: NDArray[np.float64]
-    ) -> tuple[
-        NDArray[np.float64],
-        NDArray[np.float64],
-        NDArray[np.bool_],
-        NDArray[np.bool_],
-        dict[str, Any],
-    ]:
+    ) -> tuple[FloatArray, FloatArray, BoolArray, BoolArray, dict[str, Any]]:
         """Apply ``actions`` of shape ``(n, 2)`` (with a ball ``(n, 3)``) for one cycle."""
         sim = self.sim
         a = np.asarray(actions, dtype=np.float64).reshape(self.num_envs, self._n_act)
-        if self._ball:
-            sim.step(a[:, 0], a[:, 1], a[:, 2])
-        else:
-            sim.step(a[:, 0], a[:, 1])
+        sim.step(a[:, 0], a[:, 1], a[:, 2] if self._n_act == 3 else None)
         self._steps += 1
 
         # Next-step autoreset: the lanes that finished last step start over now.
         done_before = self._prev_done
         if done_before.any():
-            self._reset_lanes(done_before, self._random_poses(done_before))
-            self._steps[done_before] = 0
+            self._start(done_before, {})
 
-        if self.goal is not None:
-            dist = np.hypot(sim.x - self.goal[0], sim.y - self.goal[1])  # (n,)
-            rewards = -dist
-            terminated = dist < GOAL_RADIUS
-        else:
-            rewards = np.zeros(self.num_envs, dtype=np.float64)
-            terminated = np.zeros(self.num_envs, dtype=np.bool_)
+        percept = sim.observe()
+        info: dict[str, Any] = {}
+        rewards, terminated = self._judge(percept, a, info)
         truncated = (self._steps >= self.max_episode_steps) | sim.outside_field() | sim.failed
         rewards[done_before] = 0.0
         terminated[done_before] = False
         truncated[done_before] = False
-        info: dict[str, Any] = {}
+        for key in ("outcome", "is_success"):
+            if key in info:
+                info[f"_{key}"] &= ~done_before
         if sim.failed.any():
             info["failure"] = np.array([FAILURE_REASONS[int(c)] for c in sim.failure], dtype=object)
             info["_failure"] = sim.failed.copy()
         self._prev_done = terminated | truncated
-        return self._observation(), rewards, terminated, truncated, info
+        return (
+            _observe(percept, self._roles, self._goal, self._obs_box),
+            rewards,
+            terminated,
+            truncated,
+            info,
+        )

@@ -1,9 +1,12 @@
 """What the checks of every document kind share: references, units, quantities, expressions.
 
 A :class:`CheckContext` collects diagnostics instead of raising, so that a user sees every
-error at once; each kind's checks (:mod:`rpllearn.spec.check`, :mod:`rpllearn.spec.check_task`)
-use its helpers to resolve a name with did-you-mean, parse a quantity of a dimension, and parse
-and dimension-check an expression, recording its tree for the compiler.
+error at once; each kind's checker (the modules of :mod:`rpllearn.spec.check`) uses its
+helpers to resolve a name with did-you-mean, parse a quantity of a dimension, and parse and
+dimension-check an expression, recording its tree for the compiler. It also holds what one
+kind's checks learn for the kinds checked after it: the state's units, each feature
+language's and each parameter set's units, and the simulated quantities already denoted.
+References resolve through the project's indexes, so checking is linear in the documents.
 """
 
 from __future__ import annotations
@@ -29,6 +32,7 @@ T = TypeVar("T", bound=BaseModel)
 
 
 def did_you_mean(name: str, options: Iterable[str]) -> str:
+    """The closest of `options` as a hint to append to a message, or nothing."""
     close = difflib.get_close_matches(name, list(options), n=1, cutoff=0.6)
     return f"; did you mean '{close[0]}'?" if close else ""
 
@@ -58,23 +62,28 @@ class CheckContext:
     """What every check shares: the project, the diagnostics so far, the state's units and
     the helpers that resolve references and check quantities and expressions."""
 
-    def __init__(self, project: SpecProject) -> None:
+    def __init__(self, project: SpecProject, memory: int | None = None) -> None:
         self.p = project
+        self.memory = memory  # this machine's physical memory in bytes, if known
         self.diags: list[Diagnostic] = []
         self.units: dict[str, pint.Unit] = {}  # state variable -> unit
         self.state: dict[str, m.StateVariable] = {}
         self.features: dict[str, dict[str, pint.Unit]] = {}  # language -> feature -> unit
+        self.parameters: dict[str, dict[str, pint.Unit]] = {}  # parameters -> name -> unit
         self.roles: dict[str, str] = {}  # simulated quantity -> the state variable denoting it
+        self._classes: dict[str, list[Checked[m.ExperienceClass]]] | None = None
 
     def err(self, doc: Checked[Any], code: str, msg: str, path: PathT, **kw: Any) -> None:
+        """Report an error at `path` of a document (`kw`: key, offset, length)."""
         self.diags.append(doc.raw.diag(code, msg, path, **kw))
 
     def ref(self, doc: Checked[Any], path: PathT, name: str, kind: type[T]) -> Checked[T] | None:
         """Resolve a reference to a document of `kind`, with did-you-mean on failure."""
         wanted = self.p.of_kind(kind)
-        if name in wanted:
-            return wanted[name]
-        other = next((d for d in self.p.documents if d.name == name), None)
+        found = wanted.get(name)
+        if found is not None:
+            return found
+        other = self.p.named(name)
         if other is not None:
             self.err(
                 doc,
@@ -91,6 +100,7 @@ class CheckContext:
         return None
 
     def unit(self, doc: Checked[Any], text: str, path: PathT) -> pint.Unit | None:
+        """Parse a unit; None after reporting it as E036."""
         try:
             return parse_unit(text)
         except ExprError as exc:
@@ -108,7 +118,7 @@ class CheckContext:
             code = "E036" if exc.code == "E109" else exc.code
             self.err(doc, code, exc.message, path, offset=exc.offset, length=exc.length)
             return None
-        if expected is not None and not self._fits(q.unit, expected):
+        if expected is not None and not self.fits(q.unit, expected):
             want = expected if isinstance(expected, str) else dimension_name(expected)
             self.err(
                 doc,
@@ -121,7 +131,9 @@ class CheckContext:
         return q
 
     @staticmethod
-    def _fits(unit: pint.Unit, expected: str | pint.Unit) -> bool:
+    def fits(unit: pint.Unit, expected: str | pint.Unit) -> bool:
+        """Whether `unit` is of the dimension `expected` names, or convertible to the unit
+        (where an angle is expected, only an angle fits: not any dimensionless number)."""
         if isinstance(expected, str):
             return dimension_name(unit) == expected
         if dimension_name(expected) in ("angle", "angle/time", "angle/time**2"):
@@ -191,7 +203,7 @@ class CheckContext:
         if not condition and typ.is_bool:
             self.err(doc, "E110", f"expected a quantity, got a condition in '{source}'", path)
             return None
-        if unit is not None and typ.unit is not None and not self._fits(typ.unit, unit):
+        if unit is not None and typ.unit is not None and not self.fits(typ.unit, unit):
             self.err(
                 doc,
                 "E108",
@@ -205,12 +217,22 @@ class CheckContext:
         return typ.unit
 
     def base_env(self) -> dict[str, pint.Unit]:
+        """What an expression over the state reads: the state variables, t and t_start."""
         env = dict(self.units)
         env["t"] = ureg.parse_units("s")
         env["t_start"] = ureg.parse_units("s")
         return env
 
+    def classes_of(self, parameters: str) -> list[Checked[m.ExperienceClass]]:
+        """The experience classes parameterized by a DistributionParameters document."""
+        if self._classes is None:
+            self._classes = {}
+            for cls in self.p.of_kind(m.ExperienceClass).values():
+                self._classes.setdefault(cls.model.parameters, []).append(cls)
+        return self._classes.get(parameters, [])
+
     def var_ref(self, doc: Checked[Any], path: PathT, name: str) -> m.StateVariable | None:
+        """Resolve a reference to a state variable, with did-you-mean on failure."""
         var = self.state.get(name)
         if var is None:
             hint = did_you_mean(name, self.state)

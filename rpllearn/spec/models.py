@@ -2,7 +2,8 @@
 
 Every model is frozen and rejects unknown keys. Expressions, units and quantities are
 kept as strings here; `rpllearn.spec.check` parses and dimension-checks them so that
-their errors can point into the string.
+their errors can point into the string. A closed set of values (an activation, a failure
+handler, ...) is a `Literal` of :mod:`rpllearn.catalog`, so the JSON Schema lists it.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ from typing import Annotated, Literal
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from rpllearn import catalog
+from rpllearn.catalog import CommandMode
 
 __all__ = [
     "DOCUMENT_KINDS",
@@ -161,7 +163,7 @@ class Failure(_Model):
 
     name: Ident
     when: Expr
-    handler: Literal["restart", "abort"]
+    handler: catalog.FailureHandler
 
 
 class RestartPolicy(_Model):
@@ -188,7 +190,7 @@ class GoToStep(_Model):
     """Reach a pose: in the simulator by teleport, or by driving there."""
 
     pose: dict[Ident, Expr] = Field(min_length=1)
-    via: Literal["teleport", "routine"] = "teleport"
+    via: catalog.GoToVia = "teleport"
     tolerance: QuantityText = "0.05 m"
 
 
@@ -486,7 +488,7 @@ class ControlTask(_Model):
 class LearningFunction(_Model):
     """The learning function and its parameters (SNNS Rprop by default)."""
 
-    name: str = "rprop"
+    name: catalog.LearningFunctionName = "rprop"
     delta0: float = Field(0.1, gt=0)
     delta_max: float = Field(50.0, gt=0)
     delta_min: float = Field(1e-6, gt=0)
@@ -502,10 +504,10 @@ class LearningElement(_Model):
     kind: Literal["LearningElement"]
     name: Ident
     description: str | None = None
-    system: str = "torch"
+    system: catalog.LearningSystem = "torch"
     hidden_units: int | list[int] = 5
     cycles: int = Field(50, ge=1, le=1_000_000)
-    activation: str = "logistic"
+    activation: catalog.Activation = "logistic"
     learning_function: LearningFunction = LearningFunction()
     validation_fraction: float = Field(0.2, ge=0, lt=1)
     inputs: int | None = Field(None, description="if given, checked against the abstraction")
@@ -550,9 +552,6 @@ class LearningProblem(_Model):
 
 
 # --- simulator -------------------------------------------------------------------------
-
-
-CommandMode = Literal["velocity", "acceleration"]
 
 
 class Robot(_Model):

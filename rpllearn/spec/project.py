@@ -1,24 +1,42 @@
 """A loaded spec project: its documents with their positions, parsed expressions, quantities.
 
 The records every later stage reads from the front end; :mod:`rpllearn.spec.check` makes them.
+A project indexes its documents by kind and by name once, so that resolving a reference
+costs the same in a project of ten documents as in one of thousands. What the checks and the
+compiler both read of a document is here too: the dimension of each quantity of a `Robot`
+and its ball, a `Robot`'s quantities in SI, and the simulated quantity a state variable
+denotes.
 """
 
 from __future__ import annotations
 
 import re
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Generic, TypeVar
+from types import MappingProxyType
+from typing import Any, Final, Generic, TypeVar
 
 import pint
 from pydantic import BaseModel
 
+from rpllearn import catalog
 from rpllearn.errors import ExprError
+from rpllearn.spec import models as m
 from rpllearn.spec.expr import Expr
 from rpllearn.spec.loader import RawDocument
 from rpllearn.spec.units import parse_unit
 
-__all__ = ["Checked", "PathT", "Quantity", "SpecProject", "parse_quantity"]
+__all__ = [
+    "BALL_FIELDS",
+    "ROBOT_FIELDS",
+    "Checked",
+    "PathT",
+    "Quantity",
+    "SpecProject",
+    "parse_quantity",
+    "robot_si",
+    "variable_role",
+]
 
 _QUANTITY_RE = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(.*?)\s*$")
 
@@ -80,16 +98,38 @@ class SpecProject:
     log_values: dict[str, dict[str, tuple[float, ...]]] = field(default_factory=dict)
     log_files: list[tuple[str, bytes]] = field(default_factory=list)  # read while checking
 
-    def of_kind(self, model: type[T]) -> dict[str, Checked[T]]:
-        """The documents of one kind by name, in spec order."""
-        return {d.name: d for d in self.documents if isinstance(d.model, model)}
+    # Built on first use from `documents`, which are complete when the project is made;
+    # plain dicts, so that a project pickles (Ray workers receive it with the package).
+    _kinds: dict[type[BaseModel], Mapping[str, Checked[Any]]] = field(
+        default_factory=dict, init=False, repr=False, compare=False
+    )
+    _names: dict[str, Checked[Any]] | None = field(
+        default=None, init=False, repr=False, compare=False
+    )
+
+    def of_kind(self, model: type[T]) -> Mapping[str, Checked[T]]:
+        """The documents of one kind by name, in spec order (of two of the same name, the
+        later one, at the place of the first)."""
+        found = self._kinds.get(model)
+        if found is None:
+            found = {d.name: d for d in self.documents if isinstance(d.model, model)}
+            self._kinds[model] = found
+        return found
+
+    def named(self, name: str) -> Checked[Any] | None:
+        """The first document of any kind with this name."""
+        if self._names is None:
+            self._names = {}
+            for d in self.documents:
+                self._names.setdefault(d.name, d)
+        return self._names.get(name)
 
     def get(self, model: type[T], name: str) -> Checked[T]:
         return self.of_kind(model)[name]
 
     def one(self, model: type[T]) -> Checked[T] | None:
-        docs = list(self.of_kind(model).values())
-        return docs[0] if docs else None
+        """The first document of a kind there is one of (StateVariables, Robot, World)."""
+        return next(iter(self.of_kind(model).values()), None)
 
     def expr(self, doc: Checked[Any], path: Sequence[str | int]) -> Expr:
         """The parsed expression at `path` of a document."""
@@ -98,3 +138,47 @@ class SpecProject:
     @property
     def n_documents(self) -> int:
         return len(self.documents)
+
+
+#: The quantities of a `Robot` document with their dimensions.
+ROBOT_FIELDS: Final[Mapping[str, str]] = MappingProxyType(
+    {
+        "control_cycle": "time",
+        "wheel_base": "length",
+        "max_wheel_speed": "length/time",
+        "max_trans_accel": "length/time**2",
+        "max_rot_accel": "angle/time**2",
+        "command_latency": "time",
+        "perception_noise_xy": "length",
+        "perception_noise_theta": "angle",
+        "perception_noise_v": "length/time",
+        "perception_noise_omega": "angle/time",
+        "robot_radius": "length",
+        "kick_reach": "length",
+        "kick_angle": "angle",
+        "max_kick_speed": "length/time",
+    }
+)
+#: The quantities of a `World`'s ball with their dimensions.
+BALL_FIELDS: Final[Mapping[str, str]] = MappingProxyType(
+    {
+        "radius": "length",
+        "rolling_friction": "length/time**2",
+        "perception_noise": "length",
+    }
+)
+
+
+def variable_role(var: m.StateVariable) -> catalog.Quantity | None:
+    """The simulated quantity a state variable denotes, if any."""
+    parts = catalog.parse_meaning(var.meaning)
+    return catalog.role_of(parts[0], parts[1], var.dim) if parts else None
+
+
+def robot_si(robot: m.Robot | None) -> dict[str, float] | None:
+    """The `Robot` document's quantities in SI (defaults if none); None if one is malformed."""
+    r = robot or m.Robot(kind="Robot", name="pioneer_default")
+    try:
+        return {f: parse_quantity(getattr(r, f)).si for f in ROBOT_FIELDS}
+    except ExprError:
+        return None

@@ -142,6 +142,7 @@ def test_write_replaces_stale_files(repo_compile: Any, tmp_path: Path) -> None:
     assert oct(out.stat().st_mode & 0o777) == oct(0o755)
 
 
+@pytest.mark.slow
 def test_invalid_spec_exits_2_with_a_located_error(repo_compile: Any, tmp_path: Path) -> None:
     spec = tmp_path / "bad"
     shutil.copytree(repo_compile.root / "tests/data/spin_skill", spec)

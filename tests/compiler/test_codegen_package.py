@@ -104,6 +104,7 @@ def test_only_the_digest_line_exceeds_the_formatters_line_length(
         assert len(lines[0]) <= 100, name
 
 
+@pytest.mark.slow
 def test_generated_modules_implement_their_protocols(
     packages: dict[str, Compiled], written: Path, tmp_path: Path
 ) -> None:

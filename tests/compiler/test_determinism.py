@@ -35,6 +35,7 @@ def _digests(packages: dict[str, Compiled], repo_compile: Any) -> dict[str, dict
     }
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seed", ["0", "1", "12345"])
 def test_hash_seed_does_not_change_output(
     seed: str, packages: dict[str, Compiled], repo_compile: Any

@@ -33,8 +33,11 @@ DECLARED = {
 
 
 def wrap(a: Arr) -> Arr:
-    """An angle in rad wrapped into [-pi, pi) with the arithmetic `angle_diff` lowers to."""
-    return a - 2.0 * np.pi * np.floor((a + np.pi) * (1.0 / (2.0 * np.pi)))
+    """An angle in rad wrapped into [-pi, pi) with the arithmetic `angle_diff` lowers to,
+    rounding at the interval ends included (5 pi - eps wraps to -pi, not to pi)."""
+    w = a - 2.0 * np.pi * np.floor((a + np.pi) * (1.0 / (2.0 * np.pi)))
+    w = np.where(w < -np.pi, w + 2.0 * np.pi, w)
+    return np.where(w >= np.pi, w - 2.0 * np.pi, w)
 
 
 @st.composite

@@ -10,6 +10,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from rpllearn.logio import log_number
+
 SETTINGS = settings(max_examples=80, deadline=None)
 finite = st.floats(allow_nan=False, allow_infinity=False)
 
@@ -43,12 +45,30 @@ def experiences(draw: st.DrawFn, log: ModuleType, passive: bool | None = None) -
     return exp
 
 
+def written(exp: Any) -> Any:
+    """`exp` as a written log holds it: every number rounded as the writer rounds it."""
+    return type(exp)(
+        exp_class=exp.exp_class,
+        exp_id=exp.exp_id,
+        status=exp.status,
+        steps=[
+            type(s)(
+                log_number(s.t),
+                {k: log_number(v) for k, v in s.percept.items()},
+                {k: log_number(v) for k, v in s.command.items()},
+            )
+            for s in exp.steps
+        ],
+        params={k: log_number(v) for k, v in exp.params.items()},
+    )
+
+
 @SETTINGS
 @given(data=st.data())
 def test_paper_round_trip(log: ModuleType, data: st.DataObject) -> None:
     exps = data.draw(st.lists(experiences(log, passive=False), max_size=3))
     text = "".join(log.write_paper(e) for e in exps)
-    assert log.parse_paper(text) == exps
+    assert log.parse_paper(text) == [written(e) for e in exps]
 
 
 @SETTINGS
@@ -56,7 +76,7 @@ def test_paper_round_trip(log: ModuleType, data: st.DataObject) -> None:
 def test_jsonl_round_trip(log: ModuleType, data: st.DataObject) -> None:
     exps = data.draw(st.lists(experiences(log, passive=False), max_size=3))
     text = "".join(log.write_jsonl(e) for e in exps)
-    assert log.parse_jsonl(text) == exps
+    assert log.parse_jsonl(text) == [written(e) for e in exps]
 
 
 @SETTINGS
@@ -69,7 +89,7 @@ def test_passive_stream_round_trip(log: ModuleType, data: st.DataObject) -> None
         text = write(exp)
         assert "start" not in text
         (parsed,) = parse(text)
-        assert parsed == exp and parsed.exp_class is None and parsed.status is None
+        assert parsed == written(exp) and parsed.exp_class is None and parsed.status is None
 
 
 def test_paper_format_as_in_the_paper(agilo: dict[str, ModuleType]) -> None:

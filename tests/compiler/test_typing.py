@@ -7,6 +7,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 import rpllearn
 from rpllearn.compiler.codegen import write_package
 from rpllearn.compiler.pipeline import Compiled
@@ -21,6 +23,7 @@ def _copy_all(packages: dict[str, Compiled], root: Path) -> list[str]:
     return sorted(packages)
 
 
+@pytest.mark.slow
 def test_mypy_strict(packages: dict[str, Compiled], tmp_path: Path) -> None:
     names = _copy_all(packages, tmp_path)
     config = tmp_path / "mypy.ini"

@@ -14,6 +14,8 @@ import pytest
 from rpllearn.compiler.pipeline import ensure_compiled
 from rpllearn.runtime.executor import collect
 
+pytestmark = pytest.mark.slow
+
 REPO = Path(__file__).resolve().parents[2]
 AGILO = REPO / "specs" / "agilo"
 RUN = "active:nav_experience/medium_curves_fast/seed=0"

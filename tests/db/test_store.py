@@ -43,6 +43,7 @@ def assert_clear_error(proc: subprocess.CompletedProcess[str], *fragments: str) 
     return proc.stderr
 
 
+@pytest.mark.slow
 def test_collect_into_a_locked_database_names_the_holder(work: Path) -> None:
     db = work / "held.duckdb"
     with contextlib.closing(duckdb.connect(str(db))) as _held:
@@ -79,6 +80,7 @@ def test_locked_database_in_process_raises_storage_error_not_duckdb_error(
         proc.stdout.close()
 
 
+@pytest.mark.slow
 def test_corrupt_database_file_is_a_clear_error(work: Path) -> None:
     db = work / "noise.duckdb"
     db.write_bytes(random.Random(0).randbytes(64 * 1024))
@@ -90,6 +92,7 @@ def test_corrupt_database_file_is_a_clear_error(work: Path) -> None:
     assert db.read_bytes() == before  # left untouched
 
 
+@pytest.mark.slow
 def test_database_of_another_project_is_a_clear_error(work: Path) -> None:
     db = work / "spin.duckdb"
     spin = ensure_compiled([SPIN])
@@ -121,6 +124,7 @@ def test_duckdb_file_that_is_no_episode_database_is_a_clear_error(work: Path) ->
         EpisodeStore(db, agilo.ir, read_only=True)
 
 
+@pytest.mark.slow
 def test_missing_database_read_only_is_a_clear_error(work: Path) -> None:
     proc = cli(work, "experiences", "list", str(AGILO), "--db", str(work / "none.duckdb"))
     assert_clear_error(proc, "no episode database", "rpllearn collect")

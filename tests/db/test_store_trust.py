@@ -90,6 +90,7 @@ def a_view_only(db: Path, spin: Compiled) -> None:
 # --- 1. a DuckDB file that is not (only) rpllearn's is refused, byte-identical --------------
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("make", "fragments"),
     [
@@ -132,6 +133,7 @@ def test_every_command_refuses_a_database_that_is_not_rpllearns_and_leaves_it_by
     assert not (work / "shop.duckdb.wal").exists()
 
 
+@pytest.mark.slow
 def test_an_empty_duckdb_file_or_a_missing_one_becomes_an_episode_database(
     work: Path, spin: Compiled
 ) -> None:
@@ -157,6 +159,7 @@ def test_connections_never_install_or_load_an_extension(work: Path, spin: Compil
             assert settings == [(False, False)]
 
 
+@pytest.mark.slow
 def test_a_sqlite_file_is_not_a_duckdb_database_and_is_left_untouched(
     work: Path, spin: Compiled
 ) -> None:
@@ -184,6 +187,7 @@ def test_a_sqlite_file_is_not_a_duckdb_database_and_is_left_untouched(
 # --- 3. damaged files: a clear error; a 0-byte file is no database yet ---------------------
 
 
+@pytest.mark.slow
 def test_a_truncated_database_is_reported_as_damaged_and_left_as_it_is(
     work: Path, spin: Compiled
 ) -> None:
@@ -201,6 +205,7 @@ def test_a_truncated_database_is_reported_as_damaged_and_left_as_it_is(
         EpisodeStore(db, spin.ir)
 
 
+@pytest.mark.slow
 def test_a_damaged_block_is_a_clear_error_not_an_internal_one(work: Path, spin: Compiled) -> None:
     db = spin_db(spin, work / "flipped.duckdb")
     with contextlib.closing(duckdb.connect(str(db), read_only=True)) as con:
@@ -220,6 +225,7 @@ def test_a_damaged_block_is_a_clear_error_not_an_internal_one(work: Path, spin: 
     assert db.read_bytes() == before
 
 
+@pytest.mark.slow
 def test_a_zero_byte_file_is_no_database_yet(work: Path, spin: Compiled) -> None:
     db = work / "failed_first.duckdb"
     db.touch()
@@ -237,6 +243,7 @@ def test_a_zero_byte_file_is_no_database_yet(work: Path, spin: Compiled) -> None
 # --- 4. delete removes the runs it leaves empty; a filter of unknown names is an error -----
 
 
+@pytest.mark.slow
 def test_deleting_a_run_lets_the_advised_retry_collect_it_with_other_options(
     work: Path, spin: Compiled
 ) -> None:
@@ -259,6 +266,7 @@ def test_deleting_a_run_lets_the_advised_retry_collect_it_with_other_options(
         assert store.query("SELECT count(*) FROM episodes") == [(5,)]
 
 
+@pytest.mark.slow
 def test_deleting_a_run_without_episodes_removes_it(work: Path, spin: Compiled) -> None:
     """A run killed before its first shard has a runs row and no episodes."""
     db = work / "e.duckdb"
@@ -272,6 +280,7 @@ def test_deleting_a_run_without_episodes_removes_it(work: Path, spin: Compiled) 
     assert collect_spin(work, db, "--lanes", "4").returncode == 0
 
 
+@pytest.mark.slow
 def test_deleting_part_of_a_run_keeps_the_run(work: Path, spin: Compiled) -> None:
     db = spin_db(spin, work / "e.duckdb")
     with EpisodeStore(db, spin.ir) as store:
@@ -292,6 +301,7 @@ def test_deleting_part_of_a_run_keeps_the_run(work: Path, spin: Compiled) -> Non
         assert store.query("SELECT count(*) FROM runs") == [(0,)]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("option", "value", "message"),
     [

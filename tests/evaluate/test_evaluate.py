@@ -23,6 +23,8 @@ from rpllearn.evaluate import EvalReport, evaluate
 from rpllearn.evaluate.run import run_evaluation
 from rpllearn.learn.problem import load_routine
 
+pytestmark = pytest.mark.slow
+
 REPO = Path(__file__).resolve().parents[2]
 AGILO = REPO / "specs" / "agilo"
 TASK = "navigate_with_orientation"

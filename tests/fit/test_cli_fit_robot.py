@@ -18,6 +18,7 @@ from rpllearn.sim.pioneer import PioneerParams
 from .conftest import AGILO, MakeLog
 
 
+@pytest.mark.slow
 def test_fit_robot_writes_a_robot_document_in_the_projects_units(
     agilo_params: PioneerParams, make_log: MakeLog, tmp_path: Path
 ) -> None:
@@ -61,6 +62,7 @@ def test_fit_robot_writes_a_robot_document_in_the_projects_units(
     assert robot.max_trans_accel == pytest.approx(1.1, rel=0.01)
 
 
+@pytest.mark.slow
 def test_a_misfit_warns_and_says_so_in_the_document(
     agilo_params: PioneerParams, make_log: MakeLog, tmp_path: Path
 ) -> None:

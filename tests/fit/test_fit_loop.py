@@ -19,6 +19,7 @@ from .conftest import MakeLog
 SEEDS = tuple(range(12))
 
 
+@pytest.mark.slow
 def test_fitted_parameters_land_within_their_uncertainty(
     agilo_ir: ProjectIR, agilo_params: PioneerParams, make_log: MakeLog, tmp_path: Path
 ) -> None:

@@ -163,6 +163,7 @@ def test_tampered_metadata_raises_digest_mismatch(net: TrainedNet, tmp_path: Pat
         load_artifact(path)
 
 
+@pytest.mark.slow
 def test_every_flipped_byte_is_refused(net: TrainedNet, tmp_path: Path) -> None:
     path = tmp_path / "m.npz"
     save_artifact(path, net, METADATA)
@@ -296,6 +297,7 @@ def test_object_array_is_never_unpickled(net: TrainedNet, tmp_path: Path) -> Non
         load_artifact(path)
 
 
+@pytest.mark.slow
 def test_loading_and_exporting_never_import_torch(net: TrainedNet, tmp_path: Path) -> None:
     path = tmp_path / "m.npz"
     save_artifact(path, net, METADATA)

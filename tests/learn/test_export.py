@@ -142,6 +142,7 @@ def test_rendering_is_deterministic() -> None:
     assert _render(clone) == _render(net)
 
 
+@pytest.mark.slow
 def test_rendering_is_independent_of_hash_seed() -> None:
     code = (
         "import sys, numpy as np\n"
@@ -167,6 +168,7 @@ def test_rendering_is_independent_of_hash_seed() -> None:
     assert len(outputs) == 1
 
 
+@pytest.mark.slow
 def test_generated_code_passes_mypy_strict(generated: dict[str, Path]) -> None:
     files = [str(p) for p in generated.values()]
     result = subprocess.run(

@@ -65,6 +65,7 @@ def _torch_forward(net: TrainedNet, x: np.ndarray) -> np.ndarray:
 # --- the generated routine is the model -----------------------------------------------------
 
 
+@pytest.mark.slow
 def test_learning_variant_2_records_what_it_learned_from(
     compiled: Compiled, agilo_db: Path, work: Path
 ) -> None:
@@ -81,6 +82,7 @@ def test_learning_variant_2_records_what_it_learned_from(
     assert again.module_path.read_bytes() == routine.module_path.read_bytes()
 
 
+@pytest.mark.slow
 def test_generated_predict_equals_the_net_and_a_torch_forward_pass(
     variant_2: LearnedRoutine,
 ) -> None:
@@ -96,6 +98,7 @@ def test_generated_predict_equals_the_net_and_a_torch_forward_pass(
     )
 
 
+@pytest.mark.slow
 def test_command_reflects_right_turns_into_mirrored_left_turns(variant_2: LearnedRoutine) -> None:
     mod = variant_2.module()
     net = variant_2.net
@@ -120,6 +123,7 @@ def test_command_reflects_right_turns_into_mirrored_left_turns(variant_2: Learne
     np.testing.assert_array_equal(x, before)
 
 
+@pytest.mark.slow
 def test_routine_module_imports_with_numpy_only(variant_2: LearnedRoutine) -> None:
     path = str(variant_2.module_path)
     script = (
@@ -147,6 +151,7 @@ def test_routine_module_imports_with_numpy_only(variant_2: LearnedRoutine) -> No
     assert out.stdout.strip() == "heavy: []"
 
 
+@pytest.mark.slow
 def test_routine_module_passes_mypy_strict(variant_2: LearnedRoutine, tmp_path: Path) -> None:
     out = subprocess.run(
         [
@@ -164,6 +169,7 @@ def test_routine_module_passes_mypy_strict(variant_2: LearnedRoutine, tmp_path: 
     assert out.returncode == 0, out.stdout + out.stderr
 
 
+@pytest.mark.slow
 def test_routine_source_is_what_was_written(compiled: Compiled, variant_2: LearnedRoutine) -> None:
     text = routine_source(compiled.ir, "variant_2", variant_2.net)
     assert variant_2.module_path.read_text(encoding="utf-8") == text
@@ -174,6 +180,7 @@ def test_routine_source_is_what_was_written(compiled: Compiled, variant_2: Learn
 # --- damaged or foreign models are refused --------------------------------------------------
 
 
+@pytest.mark.slow
 def test_artifact_with_a_flipped_byte_is_refused(compiled: Compiled, models: Path) -> None:
     artifact = models / "variant_2.npz"
     data = bytearray(artifact.read_bytes())
@@ -192,6 +199,7 @@ def test_artifact_with_a_flipped_byte_is_refused(compiled: Compiled, models: Pat
     assert "corrupt" in str(err.value) or "modified" in str(err.value)
 
 
+@pytest.mark.slow
 def test_artifact_rewritten_with_other_weights_fails_its_digest(
     compiled: Compiled, models: Path
 ) -> None:
@@ -205,6 +213,7 @@ def test_artifact_rewritten_with_other_weights_fails_its_digest(
         load_routine(compiled, "variant_2", models)
 
 
+@pytest.mark.slow
 def test_evaluate_exits_2_on_a_tampered_artifact(compiled: Compiled, models: Path) -> None:
     artifact = models / "variant_2.npz"
     data = bytearray(artifact.read_bytes())
@@ -221,6 +230,7 @@ def test_evaluate_exits_2_on_a_tampered_artifact(compiled: Compiled, models: Pat
     assert not Path("report/report.md").exists()
 
 
+@pytest.mark.slow
 def test_edited_routine_module_is_refused_and_a_deleted_one_regenerated(
     compiled: Compiled, models: Path
 ) -> None:
@@ -234,6 +244,7 @@ def test_edited_routine_module_is_refused_and_a_deleted_one_regenerated(
     assert routine.module_path.read_text(encoding="utf-8") == original
 
 
+@pytest.mark.slow
 def test_artifact_learned_from_other_specs_is_refused(agilo_db: Path, work: Path) -> None:
     spec = work / "agilo"
     spec.mkdir()

@@ -19,6 +19,8 @@ import pytest
 from rpllearn.compiler.pipeline import Compiled
 from rpllearn.learn.problem import LearnedRoutine, load_routine, routine_source
 
+pytestmark = pytest.mark.slow
+
 REPO = Path(__file__).resolve().parents[2]
 AGILO = REPO / "specs" / "agilo"
 

@@ -14,6 +14,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import duckdb
+import pytest
 
 from rpllearn.compiler.pipeline import Compiled, ensure_compiled
 from rpllearn.runtime.collect import CollectOptions
@@ -186,6 +187,7 @@ def test_spin_skill_spins_stores_its_90_episodes(work: Path) -> None:
             assert n == con.execute("SELECT count(*) FROM raw_steps").fetchone()
 
 
+@pytest.mark.slow
 def test_same_seed_gives_the_same_database_and_another_seed_other_raw_steps(work: Path) -> None:
     a, b, c = work / "a.duckdb", work / "b.duckdb", work / "c.duckdb"
     run(SPIN, a, "spin_experience", "spins", seed=7, shard_size=32)
@@ -207,6 +209,7 @@ def test_same_seed_gives_the_same_database_and_another_seed_other_raw_steps(work
     assert [r[1:] for r in da["raw_steps"]] != [r[1:] for r in dc["raw_steps"]]
 
 
+@pytest.mark.slow
 def test_without_noise_episodes_do_not_depend_on_how_many_lanes_run_at_once(
     work: Path,
 ) -> None:

@@ -14,6 +14,8 @@ import pytest
 from rpllearn.compiler.pipeline import ensure_compiled
 from rpllearn.runtime.executor import collect, collect_passive
 
+pytestmark = pytest.mark.slow
+
 REPO = Path(__file__).resolve().parents[2]
 AGILO = REPO / "specs" / "agilo"
 RAW_COLS = "t, x, y, theta, v_trans, v_rot, c_trans, c_rot"
@@ -54,6 +56,15 @@ def abstract_by_index(db: Path, table: str) -> list[tuple[object, ...]]:
         ).fetchall()
 
 
+def assert_rows_close(
+    got: list[tuple[object, ...]], want: list[tuple[object, ...]], rel: float = 1e-11
+) -> None:
+    """Equal rows, floats up to the 12 significant digits a written log keeps."""
+    assert len(got) == len(want)
+    for g, w in zip(got, want, strict=True):
+        assert g == pytest.approx(w, rel=rel, abs=rel)
+
+
 def count(db: Path, sql: str) -> object:
     with contextlib.closing(duckdb.connect(str(db), read_only=True)) as con:
         row = con.execute(sql).fetchone()
@@ -83,11 +94,13 @@ def test_passive_mode_recovers_the_episodes_of_an_exported_log(work: Path) -> No
     assert count(passive, "SELECT count(*) FROM episodes WHERE status <> 'succeeded'") == 0
     assert count(passive, "SELECT count(*) FROM runs WHERE mode = 'passive'") == 1
     expected = raw_by_index(active)
-    assert raw_by_index(passive) == expected  # the paper's format round-trips every float
+    assert_rows_close(raw_by_index(passive), expected)  # every float to 12 digits
     for table in TABLES:
         rows = abstract_by_index(passive, table)
         assert len(rows) == len(expected)
-        assert rows == abstract_by_index(active, table)
+        # an angle between two positions a fraction of a mm apart (the first cycles of an
+        # episode) amplifies their rounding to 12 digits by 1e4 and more
+        assert_rows_close(rows, abstract_by_index(active, table), rel=1e-6)
     # parameters that a recorded stream does not tell are unknown, not invented
     assert count(passive, "SELECT count(*) FROM episodes WHERE param_rotation IS NOT NULL") == 0
     assert count(passive, "SELECT count(*) FROM episodes WHERE param_x_s = -5.0") == n
@@ -103,7 +116,7 @@ def test_passive_mode_recovers_the_episodes_of_an_exported_log(work: Path) -> No
     from_jsonl = work / "jsonl.duckdb"
     report = collect_passive(compiled, from_jsonl, "nav_experience", jsonl)
     assert report.stored == n
-    assert raw_by_index(from_jsonl) == expected
+    assert_rows_close(raw_by_index(from_jsonl), expected)
 
 
 def test_critic_segments_a_stream_without_markers_into_episodes(work: Path) -> None:
@@ -142,7 +155,7 @@ def test_critic_segments_a_stream_without_markers_into_episodes(work: Path) -> N
     assert [r[:2] for r in got] == [r[:2] for r in want]  # the same steps of each episode
     for g, w in zip(got, want, strict=True):
         assert g[2] == pytest.approx(w[2], abs=1e-9)  # t, relative to the episode's start
-        assert g[3:] == w[3:]
+        assert g[3:] == pytest.approx(w[3:], rel=1e-11, abs=1e-12)
     assert count(db, "SELECT count(*) FROM episodes WHERE status = 'succeeded'") == 2
     for table in TABLES:
         assert count(db, f'SELECT count(*) FROM "{table}"') == len(want)

@@ -20,7 +20,7 @@ from rpllearn.runtime.executor import collect
 from rpllearn.runtime.ray_executor import CHAOS_ENV
 
 ray = pytest.importorskip("ray")
-pytestmark = pytest.mark.ray
+pytestmark = [pytest.mark.ray, pytest.mark.slow]
 
 REPO = Path(__file__).resolve().parents[2]
 AGILO = REPO / "specs" / "agilo"

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import subprocess
+import sys
 import warnings
 
 import gymnasium
@@ -27,7 +29,37 @@ def test_check_env_passes(goal: tuple[float, float] | None) -> None:
 
 
 def test_nothing_registered_at_import() -> None:
-    assert not any("Pioneer" in env_id for env_id in gymnasium.registry)
+    # In a fresh interpreter: other tests import rpllearn.gym, which registers the ids.
+    code = (
+        "import gymnasium, rpllearn.sim.gym; "
+        "print([i for i in gymnasium.registry if 'rpllearn' in i or 'Pioneer' in i])"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"
+
+
+def test_spaces_are_documented_in_si_units() -> None:
+    units = PioneerEnv(BALL_PARAMS).metadata["units"]
+    assert units["observation"] == {
+        "x": "m", "y": "m", "theta": "rad", "v": "m/s", "omega": "rad/s",
+        "ball_x": "m", "ball_y": "m", "ball_vx": "m/s", "ball_vy": "m/s",
+        "ball_distance": "m", "ball_bearing": "rad",
+    }  # fmt: skip
+    assert units["action"] == {"cmd_v": "m/s", "cmd_omega": "rad/s", "kick": "m/s"}
+    accel = dataclasses.replace(PioneerParams(), trans_command="acceleration")
+    vector = PioneerVectorEnv(2, accel)
+    assert vector.metadata["units"]["action"] == {"cmd_v": "m/s**2", "cmd_omega": "rad/s"}
+    assert vector.metadata["autoreset_mode"] == AutoresetMode.NEXT_STEP
+    assert "units" not in PioneerEnv.metadata  # per instance: the spaces depend on the params
+
+
+def test_goal_radius_is_a_parameter() -> None:
+    for radius, reached in ((0.1, False), (0.3, True)):
+        env = PioneerEnv(goal=(0.2, 0.0), goal_radius=radius)
+        env.reset(seed=0, options={"pose": (0.0, 0.0, 0.0)})
+        assert env.step(np.zeros(2))[2] is reached
+    with pytest.raises(SimError, match="goal_radius"):
+        PioneerEnv(goal=(0.0, 0.0), goal_radius=0.0)
 
 
 def test_action_space_bounds_from_params() -> None:

@@ -211,12 +211,14 @@ def _load_text(files: dict[str, str]) -> None:
                 d.render_text()
 
 
+@pytest.mark.slow
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(YAMLISH)
 def test_random_text_only_raises_spec_error(text: str) -> None:
     _load_text({"random.yaml": text})
 
 
+@pytest.mark.slow
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(
     st.sampled_from(range(len(SOURCES))),

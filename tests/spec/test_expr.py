@@ -697,6 +697,7 @@ def test_fuzz_text(source: str) -> None:
     outcome(source)
 
 
+@pytest.mark.slow
 @settings(max_examples=300)
 @given(source=st.text(alphabet=st.characters(codec="ascii"), max_size=60))
 def test_fuzz_ascii(source: str) -> None:
@@ -746,6 +747,7 @@ TOKENS = [
 ]
 
 
+@pytest.mark.slow
 @settings(max_examples=300)
 @given(parts=st.lists(st.sampled_from(TOKENS), max_size=25))
 def test_fuzz_tokens(parts: list[str]) -> None:
@@ -775,6 +777,7 @@ def expression_strategy() -> st.SearchStrategy[str]:
     return st.recursive(leaves, extend, max_leaves=12)
 
 
+@pytest.mark.slow
 @settings(max_examples=150, suppress_health_check=[HealthCheck.too_slow])
 @given(source=expression_strategy(), data=state())
 def test_random_expressions_emit_agrees_with_evaluate(

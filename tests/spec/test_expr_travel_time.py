@@ -316,6 +316,7 @@ def problems(draw: st.DrawFn) -> dict[str, Any]:
     }
 
 
+@pytest.mark.slow
 @settings(max_examples=300)
 @given(values=problems())
 def test_emitted_equals_interpreted_and_bounds_hold(values: dict[str, Any]) -> None:
@@ -332,6 +333,7 @@ def test_emitted_equals_interpreted_and_bounds_hold(values: dict[str, Any]) -> N
     assert np.all(got <= rest * (1.0 + RTOL))
 
 
+@pytest.mark.slow
 @settings(max_examples=300)
 @given(
     v0=speeds,
@@ -361,6 +363,7 @@ def test_nondecreasing_in_distance(
     assert got[1] >= got[0] * (1.0 - RTOL)
 
 
+@pytest.mark.slow
 @settings(max_examples=200)
 @given(v0=st.floats(0.0, 1e3), vmax=limits, amax=limits)
 def test_continuous_where_top_speed_is_reached(v0: float, vmax: float, amax: float) -> None:

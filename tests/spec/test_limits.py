@@ -107,6 +107,7 @@ def _dense_agilo(tmp_path: Path, rotation_step: str, translation_step: str) -> P
     return spec
 
 
+@pytest.mark.slow
 def test_memory_estimate_uses_the_time_out(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     # 4001 x 2001 parameterizations, under the limit; 12 s time-out at 0.1 s: 121 steps
     spec = _dense_agilo(tmp_path, "0.04", "0.0005")
@@ -167,6 +168,7 @@ def _validate_in_subprocess(path: Path) -> subprocess.CompletedProcess[str]:
     )
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="named pipes")
 def test_a_named_pipe_is_not_read(tmp_path: Path) -> None:
     spec = tmp_path / "agilo"
@@ -181,6 +183,7 @@ def test_a_named_pipe_is_not_read(tmp_path: Path) -> None:
     assert result.stdout.endswith("0 documents, 1 error\n")
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not Path("/dev/zero").exists(), reason="no /dev/zero")
 def test_a_link_to_a_device_is_not_read(tmp_path: Path) -> None:
     spec = tmp_path / "agilo"
@@ -266,6 +269,7 @@ def test_the_cap_counts_the_documents_of_every_file(tmp_path: Path) -> None:
     assert sum("too many documents" in m for m in msg) == 1
 
 
+@pytest.mark.slow
 def test_a_project_at_the_cap_validates(tmp_path: Path) -> None:
     spec = tmp_path / "agilo"
     shutil.copytree(AGILO, spec)

@@ -13,10 +13,13 @@ the spec hash) are what the compiler lowers, a list whose entries vary together.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pint
+from numpy.typing import NDArray
 
 from rpllearn.errors import ExprError
 from rpllearn.logio import LogFormatError, LogKeys, parse_log
@@ -30,6 +33,7 @@ __all__ = ["MAX_LOG_BYTES", "check_log_distribution"]
 
 #: A log larger than this is refused (it is read whole, when the specs are checked).
 MAX_LOG_BYTES = 64 * 1024 * 1024
+_BASE: PathT = ("from_log",)
 
 
 def check_log_distribution(
@@ -39,37 +43,72 @@ def check_log_distribution(
     project."""
     assert doc.model.from_log is not None
     log = doc.model.from_log
-    base: PathT = ("from_log",)
     sv = ctx.p.one(m.StateVariables)
     if sv is None:
         return
     logged = [*sv.model.percept_vector, *sv.model.control_vector]
-    ok = True
+    units = {v: ctx.units[v] for v in logged if v in ctx.units}
+    ok = _parameters_given(ctx, doc, log, params)
+    ok = _expressions(ctx, doc, log, params, logged, units) and ok
+    episodes = _read(ctx, doc, log, LogKeys.of(sv.model.percept_vector, sv.model.control_vector))
+    if not ok or episodes is None:
+        return
+    initial, final = _ends(episodes, logged, units)
+    values: dict[str, tuple[float, ...]] = {}
     for name in log.values:
+        got = _values(ctx, doc, name, params[name], initial, final, len(episodes))
+        if got is not None:
+            values[name] = got
+    if len(values) == len(log.values):
+        ctx.p.log_values[doc.name] = values
+
+
+def _parameters_given(
+    ctx: CheckContext,
+    doc: Checked[m.Distribution],
+    log: m.FromLog,
+    params: Mapping[str, m.ParameterSpec],
+) -> bool:
+    """The log gives values to the ranged parameters of the set, and to no others."""
+    ok = True
+    of = doc.model.of
+    for name in log.values:
+        path: PathT = (*_BASE, "values", name)
         if name not in params:
             hint = did_you_mean(name, params)
-            ctx.err(doc, "E021", f"'{doc.model.of}' has no parameter '{name}'{hint}",
-                    (*base, "values", name), key=True)  # fmt: skip
+            ctx.err(doc, "E021", f"'{of}' has no parameter '{name}'{hint}", path, key=True)
             ok = False
         elif params[name].range is None:
-            ctx.err(doc, "E053", f"'{name}' is constant in '{doc.model.of}' and cannot be "
-                    "varied", (*base, "values", name), key=True)  # fmt: skip
+            msg = f"'{name}' is constant in '{of}' and cannot be varied"
+            ctx.err(doc, "E053", msg, path, key=True)
             ok = False
     for name, spec in params.items():
         if spec.range is not None and name not in log.values:
-            ctx.err(doc, "E054", f"parameter '{name}' has a range in '{doc.model.of}' but no "
-                    "value from the log", (*base, "values"), key=True)  # fmt: skip
+            msg = f"parameter '{name}' has a range in '{of}' but no value from the log"
+            ctx.err(doc, "E054", msg, (*_BASE, "values"), key=True)
             ok = False
-    units = {v: ctx.units[v] for v in logged if v in ctx.units}
+    return ok
+
+
+def _expressions(
+    ctx: CheckContext,
+    doc: Checked[m.Distribution],
+    log: m.FromLog,
+    params: Mapping[str, m.ParameterSpec],
+    logged: Sequence[str],
+    units: Mapping[str, pint.Unit],
+) -> bool:
+    """Each value is an expression in its parameter's unit over initial(x) and final(x)
+    of the logged variables only."""
+    ok = True
     for name, source in log.values.items():
-        path: PathT = (*base, "values", name)
+        path: PathT = (*_BASE, "values", name)
         before = len(ctx.diags)
         ctx.expression(doc, path, source, units, unit=_unit(params.get(name)), final=True)
         if len(ctx.diags) > before:
             ok = False
             continue
-        tree = ctx.p.expr(doc, path)
-        for node, around in name_uses(tree):
+        for node, around in name_uses(ctx.p.expr(doc, path)):
             if around is None or node.id not in logged:
                 what = "the log holds" if around is not None else "read them as"
                 ctx.err(
@@ -84,9 +123,14 @@ def check_log_distribution(
                 )
                 ok = False
                 break
-    episodes = _read(ctx, doc, log, LogKeys.of(sv.model.percept_vector, sv.model.control_vector))
-    if not ok or episodes is None:
-        return
+    return ok
+
+
+def _ends(
+    episodes: Sequence[Any], logged: Sequence[str], units: Mapping[str, pint.Unit]
+) -> tuple[dict[str, NDArray[np.float64]], dict[str, NDArray[np.float64]]]:
+    """The SI values of the logged variables at the first and the last step of each
+    episode."""
     factors = {v: si_factor(u) for v, u in units.items()}
     starts: dict[str, list[float]] = {v: [] for v in logged}
     ends: dict[str, list[float]] = {v: [] for v in logged}
@@ -97,38 +141,49 @@ def check_log_distribution(
             ends[v].append(_value(last, v) * factors[v])
     initial = {v: np.asarray(x) for v, x in starts.items()}
     final = {v: np.asarray(x) for v, x in ends.items()}
-    values: dict[str, tuple[float, ...]] = {}
-    for name in log.values:
-        path = (*base, "values", name)
-        spec = params[name]
-        assert spec.range is not None
-        factor = si_factor(parse_unit(spec.unit))
-        with np.errstate(all="ignore"):
-            got = evaluate(ctx.p.expr(doc, path), {}, initial, final)
-        declared = np.broadcast_to(np.asarray(got, np.float64) / factor, (len(episodes),))
-        lo, hi = spec.range
-        tol = 1e-9 * max(1.0, abs(lo), abs(hi))
-        bad = np.flatnonzero(~np.isfinite(declared) | (declared < lo - tol) | (declared > hi + tol))
-        if len(bad):
-            k = int(bad[0])
-            ctx.err(
-                doc,
-                "E050",
-                f"{len(bad)} of {len(episodes)} logged episodes give '{name}' outside its range "
-                f"[{lo}, {hi}] {spec.unit} (episode {k + 1}: {declared[k]:g})",
-                path,
-            )
-            continue
-        values[name] = tuple(float(x) for x in declared)
-    if len(values) == len(log.values):
-        ctx.p.log_values[doc.name] = values
+    return initial, final
+
+
+def _values(
+    ctx: CheckContext,
+    doc: Checked[m.Distribution],
+    name: str,
+    spec: m.ParameterSpec,
+    initial: Mapping[str, NDArray[np.float64]],
+    final: Mapping[str, NDArray[np.float64]],
+    n_episodes: int,
+) -> tuple[float, ...] | None:
+    """One parameter's value of every episode in its declared unit; None (reported) if
+    one is outside its range."""
+    path: PathT = (*_BASE, "values", name)
+    assert spec.range is not None
+    factor = si_factor(parse_unit(spec.unit))
+    with np.errstate(all="ignore"):
+        got = evaluate(ctx.p.expr(doc, path), {}, initial, final)
+    declared = np.broadcast_to(np.asarray(got, np.float64) / factor, (n_episodes,))
+    lo, hi = spec.range
+    tol = 1e-9 * max(1.0, abs(lo), abs(hi))
+    bad = np.flatnonzero(~np.isfinite(declared) | (declared < lo - tol) | (declared > hi + tol))
+    if len(bad):
+        k = int(bad[0])
+        ctx.err(
+            doc,
+            "E050",
+            f"{len(bad)} of {n_episodes} logged episodes give '{name}' outside its range "
+            f"[{lo}, {hi}] {spec.unit} (episode {k + 1}: {declared[k]:g})",
+            path,
+        )
+        return None
+    return tuple(float(x) for x in declared)
 
 
 def _unit(spec: m.ParameterSpec | None) -> Any:
+    """The unit of a parameter, if it is one."""
     return parse_unit(spec.unit) if spec is not None else None
 
 
 def _value(step: Any, var: str) -> float:
+    """A logged variable's value at a step (NaN if the step lacks it)."""
     value = step.percept.get(var, step.command.get(var))
     return float(value) if value is not None else math.nan
 
@@ -136,6 +191,8 @@ def _value(step: Any, var: str) -> float:
 def _read(
     ctx: CheckContext, doc: Checked[m.Distribution], log: m.FromLog, keys: LogKeys
 ) -> list[Any] | None:
+    """The episodes of the log that have steps; None after an E074. The log's bytes are
+    recorded for the spec hash."""
     path: PathT = ("from_log", "file")
     file = Path(doc.raw.file).parent / log.file
     try:

@@ -1,0 +1,84 @@
+"""Load and check a spec project: schema, names, references, units and expressions.
+
+`load_project` is the whole front end: it reads the YAML documents, validates each with
+its pydantic model (:mod:`.documents`), then checks every reference across documents and
+dimension-checks every expression and quantity, with the checker of each document kind
+(:mod:`.registry`). All errors are collected and raised together as one `SpecError`; a
+project that loads is consistent, so later stages need not re-check.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from rpllearn.defaults import MAX_EPISODE_STEPS as MAX_EPISODE_STEPS
+from rpllearn.diagnostics import Diagnostic, SourcePos
+from rpllearn.errors import SpecError
+from rpllearn.spec.check.digest import file_record, project_root, relative_to
+from rpllearn.spec.check.documents import validate_document
+from rpllearn.spec.check.memory import physical_memory
+from rpllearn.spec.check.registry import CHECKERS, DocumentChecker, check_documents
+from rpllearn.spec.context import CheckContext
+from rpllearn.spec.loader import discover, display_path, load_files, printable_path
+from rpllearn.spec.project import Checked, Quantity, SpecProject, parse_quantity
+
+__all__ = [
+    "CHECKERS",
+    "Checked",
+    "DocumentChecker",
+    "Quantity",
+    "SpecProject",
+    "load_project",
+    "parse_quantity",
+]
+
+#: This machine's memory as the checks see it (a collection must fit it); a name of this
+#: module, so that a test can stand in another machine.
+_physical_memory = physical_memory
+
+
+def load_project(paths: Sequence[Path]) -> SpecProject:
+    """Load and check the spec project in `paths`; raise SpecError with every error.
+
+    The project's hash depends only on its contents and its files' paths relative to the
+    project root (the directory given, or the common parent of what is given), not on the
+    working directory or how the paths were written.
+    """
+    bad = [name for name in map(printable_path, paths) if name is not None]
+    if bad:
+        msg = "the path is not valid UTF-8; rename it in UTF-8 (or give a UTF-8 path to it)"
+        raise SpecError([Diagnostic("E001", msg, SourcePos(name, 1, 1)) for name in bad])
+    files = discover(paths)
+    root = ", ".join(display_path(p) for p in paths)
+    if not files:
+        raise SpecError([Diagnostic("E009", f"no .yaml files in {root}", SourcePos(root, 1, 1))])
+    contents: dict[Path, bytes] = {}  # the bytes the loader read: files are read once
+    raws, diags = load_files(files, contents)
+    base = project_root(paths)
+    digest = hashlib.sha256()
+    for f in files:
+        digest.update(file_record(relative_to(f, base), contents.get(f, b"")))
+    documents: list[Checked[Any]] = []
+    well_formed = not diags  # the checks across documents need every document
+    for raw in raws:
+        validated = validate_document(raw)
+        diags.extend(validated.diags)
+        if validated.doc is not None:
+            documents.append(validated.doc)
+        else:
+            well_formed = False
+    project = SpecProject(
+        root, tuple(display_path(f) for f in files), digest.hexdigest(), documents
+    )
+    if well_formed:
+        diags.extend(check_documents(CheckContext(project, memory=_physical_memory())))
+    if diags:
+        raise SpecError(sorted(diags, key=Diagnostic.sort_key))
+    if project.log_files:  # the logs distributions are taken from are part of the specs
+        for name, data in project.log_files:
+            digest.update(file_record(relative_to(Path(name), base), data))
+        project.sha256 = digest.hexdigest()
+    return project
