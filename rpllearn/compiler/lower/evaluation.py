@@ -13,9 +13,8 @@ from rpllearn.compiler.ir import EvaluationIR, ExprIR, MetricIR
 from rpllearn.compiler.lower.context import SECOND, LowerContext, name_map
 from rpllearn.diagnostics import SourcePos
 from rpllearn.spec import models as m
-from rpllearn.spec.check_task import variable_role
 from rpllearn.spec.expr import check_expr
-from rpllearn.spec.project import Checked, PathT, SpecProject, parse_quantity
+from rpllearn.spec.project import Checked, PathT, SpecProject, parse_quantity, variable_role
 from rpllearn.spec.sampling import Draw, DrawKind, Target
 from rpllearn.spec.units import parse_unit, si_factor, ureg
 

@@ -7,8 +7,7 @@ from rpllearn import catalog
 from rpllearn.compiler.ir import BallIR, RobotIR
 from rpllearn.compiler.lower.context import LowerContext
 from rpllearn.spec import models as m
-from rpllearn.spec.check_task import robot_si
-from rpllearn.spec.project import parse_quantity
+from rpllearn.spec.project import parse_quantity, robot_si
 
 __all__ = ["lower_robot"]
 

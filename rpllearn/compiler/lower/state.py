@@ -8,7 +8,7 @@ from __future__ import annotations
 from rpllearn.compiler.ir import VariableIR
 from rpllearn.compiler.lower.context import LowerContext
 from rpllearn.spec import models as m
-from rpllearn.spec.check_task import variable_role
+from rpllearn.spec.project import variable_role
 from rpllearn.spec.units import si_factor
 
 __all__ = ["lower_variables"]
