@@ -169,9 +169,10 @@ def test_random_kills_during_collection_and_resume_leave_the_uninterrupted_resul
     """Stress: trials of SIGKILLs at random moments (mid-shard, mid-commit, during a resume),
     each trial resumed to the end, then compared table by table with one uninterrupted run."""
     whole = tmp_path / "whole.duckdb"
+    run_to_end(tmp_path, whole)  # compiles the plan package: later runs find it cached
     began = time.monotonic()
-    run_to_end(tmp_path, whole)
-    took = time.monotonic() - began  # start-up, compile, about 50 shards
+    run_to_end(tmp_path, tmp_path / "timed.duckdb")
+    took = time.monotonic() - began  # start-up and about 50 shards, as each trial's runs
     reference = dump(whole)
     rng = random.Random(14)
     kills = 0
