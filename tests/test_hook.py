@@ -114,10 +114,10 @@ def error(call):
         return str(exc)
     return None
 
-from rpllearn.evaluate import plots
+from rpllearn import figure
 from rpllearn.fit import report
 from rpllearn.runtime import ray_executor
-out["plots"] = error(plots._pyplot)
+out["plots"] = error(figure.pyplot)
 out["fit"] = error(lambda: report._plot(None, None, None))
 out["gym"] = error(lambda: __import__("rpllearn.sim.gym"))
 out["ray"] = error(lambda: next(ray_executor.ray_batches(None, "", "", [], None, None)))

@@ -16,19 +16,16 @@ from __future__ import annotations
 import math
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from rpllearn.compiler.ir import ProjectIR, VariableIR
-from rpllearn.errors import RpllearnError
 from rpllearn.evaluate.episodes import Episodes
+from rpllearn.evaluate.metric_plots import metric_floor, metrics_figure
 from rpllearn.evaluate.run import TaskResult
-from rpllearn.evaluate.stats import bounded_mean_interval, wilson_interval
-from rpllearn.fileio import write_atomic
-from rpllearn.spec.expr.tree import Binary, Call, Expr, IfExp, Name, Num
+from rpllearn.figure import figure_legend, pyplot, save_figure, share_limits
 
 __all__ = [
     "Goal",
@@ -42,11 +39,9 @@ __all__ = [
     "trajectories_figure",
 ]
 
-_DPI = 110
 _START, _END, _GOAL = "tab:green", "tab:purple", "black"
 _BALL, _COURSE, _PATH = "tab:orange", "0.2", "0.45"
 _ARROW = r"$\rightarrow$"  # a legend marker for the arrows a quiver draws
-_CI = "95% CI"
 
 #: A goal as a trajectory plot draws it: position and heading (SI), each None if unset.
 Goal = tuple[float | None, float | None, float | None]
@@ -72,61 +67,6 @@ class Variable:
         """SI values in the declared unit."""
         out: NDArray[np.float64] = np.asarray(si, np.float64) / self.si_factor
         return out
-
-
-def _pyplot() -> Any:
-    try:
-        import matplotlib
-    except ImportError as exc:  # the core install has no matplotlib
-        raise RpllearnError("plots need matplotlib: pip install 'rpllearn[plots]'") from exc
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
-def save_figure(fig: Any, path: Path) -> Path:
-    """Write a figure as a PNG at `path` (atomically: a reader never sees half a file),
-    close it and return the path."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    try:
-        write_atomic(path, lambda fh: fig.savefig(fh, dpi=_DPI, format="png"))
-    finally:
-        _pyplot().close(fig)
-    return path
-
-
-def _legend(fig: Any, handles: Sequence[Any], ncols: int, title: str | None = None) -> None:
-    """One legend for the whole figure, below its panels, so that no panel is covered."""
-    fig.legend(
-        handles=list(handles),
-        loc="outside lower center",
-        ncols=max(1, min(ncols, len(handles))),
-        fontsize="small",
-        title=title,
-        title_fontsize="small",
-        frameon=False,
-    )
-
-
-def _share_limits(axes: Sequence[Any], equal: bool) -> float:
-    """One x and one y range for every panel, the union of what they draw with a margin
-    (arrows and ticks reach past their data points), so that routines compare at a glance;
-    with `equal`, a unit is as long across as up. Returns the ranges' height / width."""
-    boxes = [ax.dataLim for ax in axes if np.isfinite(ax.dataLim.get_points()).all()]
-    if not boxes:
-        return 1.0
-    x0, x1 = min(b.x0 for b in boxes), max(b.x1 for b in boxes)
-    y0, y1 = min(b.y0 for b in boxes), max(b.y1 for b in boxes)
-    pad = 0.08 * max(x1 - x0, y1 - y0) or 0.5
-    for ax in axes:
-        ax.set_xlim(x0 - pad, x1 + pad)
-        ax.set_ylim(y0 - pad, y1 + pad)
-        if equal:
-            ax.set_aspect("equal", adjustable="box")
-    return float((y1 - y0 + 2 * pad) / (x1 - x0 + 2 * pad))
 
 
 # -- fig. 7: trajectories -------------------------------------------------------------------
@@ -171,7 +111,7 @@ def trajectories_figure(
     poses are green, end poses purple; ``goals`` (SI, one per task) are black arrows (a
     pose), crosses (a position) or arrows at the start (a heading alone).
     """
-    plt = _pyplot()
+    plt = pyplot()
     names = list(results)
     if not names:
         raise ValueError("no results to plot")
@@ -188,7 +128,7 @@ def trajectories_figure(
     for ax, name in zip(axes[0], names, strict=True):
         res = results[name]
         _trajectory_panel(ax, name, res, goals, min(n_show, res.n_recorded), how)
-    ratio = _share_limits(list(axes[0]), equal=xy[0].unit == xy[1].unit)
+    ratio = share_limits(list(axes[0]), equal=xy[0].unit == xy[1].unit)
     # Panels as tall as their equal-aspect ranges, plus room for the titles and the key.
     fig.set_size_inches(4.6 * len(names) + 1.4, 4.2 * min(max(ratio, 0.4), 2.0) + 2.0)
     axes[0][0].set_ylabel(_axis_label(xy[1], ball[1] if ball else None))
@@ -197,7 +137,7 @@ def trajectories_figure(
         label = f"rotational velocity {velocity[1].label}"
         fig.colorbar(sm, ax=axes[0].tolist(), label=label, shrink=0.85)
     curves = any(r.curves is not None for r in results.values())
-    _legend(fig, _trajectory_key(how, curves, goals), ncols=min(4, len(names) + 1))
+    figure_legend(fig, _trajectory_key(how, curves, goals), ncols=min(4, len(names) + 1))
     if title:
         fig.suptitle(title)
     return fig
@@ -225,7 +165,7 @@ def _courses(
         finite = [np.abs(o[np.isfinite(o)]) for o in omegas]
         w_max = max((float(f.max()) for f in finite if f.size), default=0.0)
         norm = Normalize(-(w_max or 1.0), w_max or 1.0)
-        cmap = _pyplot().get_cmap("coolwarm")
+        cmap = pyplot().get_cmap("coolwarm")
     else:
         velocity = None
     return _Courses(xy, heading, velocity, ball, norm, cmap, velocity_scale, every)
@@ -390,7 +330,7 @@ def courses_figure(
     declared unit, one y range per row), one column per routine (one time axis for all); a
     task has the same colour in every panel, and a goal bound to a variable is drawn dashed
     (``goals`` maps variable names to per-task goal values, SI)."""
-    plt = _pyplot()
+    plt = pyplot()
     names = list(results)
     if not names or not variables:
         raise ValueError("nothing to plot")
@@ -414,7 +354,7 @@ def courses_figure(
         axes[row][0].set_ylabel(var.label)
     shown = max(min(n_show, r.n_recorded) for r in results.values())
     with_goal = any(v.name in goals for v in variables)
-    _legend(fig, _courses_key(shown, with_goal), ncols=8, title="colour: the same test task")
+    figure_legend(fig, _courses_key(shown, with_goal), ncols=8, title="colour: the same test task")
     if title:
         fig.suptitle(title)
     return fig
@@ -424,7 +364,7 @@ def _course_panel(
     ax: Any, res: Episodes, var: Variable, goal: NDArray[np.float64] | None, k: int
 ) -> None:
     """One variable of one routine over time, for each of the first k tasks."""
-    colors = _pyplot().get_cmap("tab10")
+    colors = pyplot().get_cmap("tab10")
     trace = res.trace[var.name][:, :k]
     t: NDArray[np.float64] = np.arange(trace.shape[0], dtype=np.float64) * res.dt
     for lane in range(k):
@@ -448,7 +388,7 @@ def _courses_key(k: int, with_goal: bool) -> list[Any]:
     """The tasks' colours, and what the solid and dashed lines are."""
     from matplotlib.lines import Line2D
 
-    colors = _pyplot().get_cmap("tab10")
+    colors = pyplot().get_cmap("tab10")
     keys = [Line2D([], [], color=colors(i % 10), lw=2.0, label=f"task {i + 1}") for i in range(k)]
     keys.append(Line2D([], [], color="0.3", lw=0.9, label="course"))
     if with_goal:
@@ -469,7 +409,7 @@ def distribution_figure(
 ) -> Any:
     """Fig. 6: a scatter plot, e.g. of abstract experiences (``d`` against ``phi``), with
     a legend saying what a dot is and how many there are."""
-    plt = _pyplot()
+    plt = pyplot()
     xs = np.asarray(x, dtype=np.float64).ravel()
     ys = np.asarray(y, dtype=np.float64).ravel()
     if xs.shape != ys.shape:
@@ -482,171 +422,6 @@ def distribution_figure(
     ax.grid(True, lw=0.3)
     ax.legend(loc="best", fontsize="small", markerscale=2.0)
     return fig
-
-
-# -- fig. 8: metrics ------------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class _Bars:
-    """One panel of the metrics figure: per routine a bar, its interval and a median."""
-
-    ylabel: str
-    centre: list[float]
-    lo: list[float]
-    hi: list[float]
-    median: list[float] | None
-    ylim: tuple[float, float] | None = None
-
-
-def metrics_figure(
-    values: Mapping[str, Mapping[str, NDArray[np.float64]]],
-    metrics: Sequence[tuple[str, str]],
-    *,
-    success: Mapping[str, tuple[int, int]] | None = None,
-    floors: Mapping[str, float] | None = None,
-    title: str = "",
-) -> Any:
-    """Fig. 8, for any metrics: per metric, every routine's mean over all tasks (a bar) with
-    its 95% interval and the median (a dot); with ``success`` (routine -> (successes,
-    tasks)), first the success rates with their Wilson intervals. ``values`` maps routine
-    -> metric -> per-task values in the metric's unit; ``floors`` the least value a metric
-    can take (see :func:`metric_floor`), where its intervals are clipped."""
-    plt = _pyplot()
-    names = list(values)
-    if not names or not metrics:
-        raise ValueError("nothing to plot")
-    panels = [_success_bars(success, names)] if success is not None else []
-    floors = floors or {}
-    panels += [_metric_bars(values, names, m, u, floors.get(m, -math.inf)) for m, u in metrics]
-    fig, axes = plt.subplots(
-        1,
-        len(panels),
-        figsize=(3.4 * len(panels) + 1.0, 4.4),
-        squeeze=False,
-        layout="constrained",
-    )
-    for ax, panel in zip(axes[0], panels, strict=True):
-        _bar_panel(ax, names, panel)
-    clipped = any(math.isfinite(floors.get(m, -math.inf)) for m, _ in metrics)
-    _legend(fig, _metrics_key(success is not None, clipped), ncols=3 if len(panels) > 3 else 1)
-    if title:
-        fig.suptitle(title)
-    return fig
-
-
-def _success_bars(success: Mapping[str, tuple[int, int]], names: Sequence[str]) -> _Bars:
-    """Success rates with Wilson 95% intervals, which stay in [0, 1]."""
-    rates, lo, hi = [], [], []
-    for name in names:
-        k, n = success[name]
-        a, b = wilson_interval(k, n)
-        rates.append(k / n if n else math.nan)
-        lo.append(a)
-        hi.append(b)
-    return _Bars(f"success rate [1]\nrate, Wilson {_CI}", rates, lo, hi, None, (0.0, 1.05))
-
-
-def _metric_bars(
-    values: Mapping[str, Mapping[str, NDArray[np.float64]]],
-    names: Sequence[str],
-    metric: str,
-    unit: str,
-    floor: float,
-) -> _Bars:
-    """A metric's means with 95% Student-t intervals clipped at its least value, and its
-    medians, over all tasks (failed ones scoring what they scored)."""
-    means, lo, hi, medians = [], [], [], []
-    for name in names:
-        v = np.asarray(values[name][metric], np.float64)
-        iv = bounded_mean_interval(v, lower=floor)
-        means.append(iv.mean)
-        lo.append(iv.lo)
-        hi.append(iv.hi)
-        finite = v[np.isfinite(v)]
-        medians.append(float(np.median(finite)) if finite.size else math.nan)
-    what = f"mean, {_CI}" + (f" (>= {floor:g})" if math.isfinite(floor) else "")
-    return _Bars(f"{metric} [{unit or '1'}]\n{what}", means, lo, hi, medians)
-
-
-def _bar_panel(ax: Any, names: Sequence[str], bars: _Bars) -> None:
-    """Bars with asymmetric error bars (an interval's ends, not a spread around the centre)
-    and, for metrics, the medians as dots."""
-    pos = np.arange(len(names))
-    centre = np.asarray(bars.centre, np.float64)
-    lo, hi = np.asarray(bars.lo, np.float64), np.asarray(bars.hi, np.float64)
-    # An end a rounding error inside the centre (a Wilson bound of 0.9999999999999999 at
-    # every task succeeded) is the centre.
-    below = np.where(np.isfinite(lo), np.maximum(centre - lo, 0.0), 0.0)
-    above = np.where(np.isfinite(hi), np.maximum(hi - centre, 0.0), 0.0)
-    ax.bar(pos, np.nan_to_num(centre), color="tab:blue", alpha=0.75)
-    ax.errorbar(pos, centre, yerr=[below, above], fmt="none", ecolor="k", capsize=4.0, lw=1.2)
-    if bars.median is not None:
-        ax.plot(pos, bars.median, "o", color="k", ms=4.5)
-    ax.set_xticks(pos, names, rotation=20, ha="right")
-    ax.set_ylabel(bars.ylabel)
-    if bars.ylim is not None:
-        ax.set_ylim(*bars.ylim)
-    ax.grid(True, axis="y", lw=0.3)
-
-
-def _metrics_key(rates: bool, clipped: bool) -> list[Any]:
-    """What a bar, an error bar and a dot are."""
-    from matplotlib.lines import Line2D
-    from matplotlib.patches import Patch
-
-    bar = "bar: mean over all tasks" + (" (success: rate)" if rates else "")
-    ci = f"error bar: {_CI} (" + ("success rate: Wilson; " if rates else "")
-    ci += "means: Student t" + (", clipped to the metric's range)" if clipped else ")")
-    return [
-        Patch(color="tab:blue", alpha=0.75, label=bar),
-        Line2D([], [], color="k", marker="_", ms=8.0, lw=1.2, label=ci),
-        Line2D([], [], color="k", marker="o", ms=4.5, ls="none", label="median over all tasks"),
-    ]
-
-
-# -- the range of a metric ------------------------------------------------------------------
-
-_NONNEGATIVE_CALLS = frozenset({"abs", "hypot", "sqrt", "exp", "acos", "min_travel_time"})
-_NONNEGATIVE_NAMES = frozenset({"t", "time_limit"})
-
-
-def metric_floor(*trees: Expr | None) -> float:
-    """The least value a metric can take: 0 when its expression and its `on_failure`
-    value (the trees given) are non-negative by their form (a distance, an absolute
-    deviation, a time since the task started), else -inf (nothing known). Its intervals
-    are clipped there, so that no error bar claims a negative distance."""
-    known = [t for t in trees if t is not None]
-    if known and len(known) == len(trees) and all(_nonnegative(t) for t in known):
-        return 0.0
-    return -math.inf
-
-
-def _nonnegative(e: Expr) -> bool:
-    """Whether an expression cannot be negative, by its form alone (conservative: False
-    when unsure)."""
-    match e:
-        case Num(value=value):
-            return value >= 0.0
-        case Name(id=name):
-            return name in _NONNEGATIVE_NAMES
-        case Call(func=func, args=args):
-            if func in _NONNEGATIVE_CALLS:
-                return True
-            if func in {"min", "initial", "final"}:
-                return all(_nonnegative(a) for a in args)
-            if func == "max":
-                return any(_nonnegative(a) for a in args)
-            return False
-        case Binary(op="-", left=Name(id="t"), right=Name(id="t_start")):
-            return True  # the time since the task started
-        case Binary(op="**", left=base, right=Num(value=power)):
-            return (power.is_integer() and power % 2 == 0) or _nonnegative(base)
-        case Binary(op="+" | "*" | "/", left=left, right=right):
-            return _nonnegative(left) and _nonnegative(right)
-        case IfExp(body=body, orelse=orelse):
-            return _nonnegative(body) and _nonnegative(orelse)
-    return False
 
 
 # -- the figures of an evaluation report ----------------------------------------------------

@@ -23,7 +23,7 @@ import numpy as np
 import yaml
 from numpy.typing import NDArray
 
-from rpllearn.errors import RpllearnError
+from rpllearn.figure import pyplot, save_figure
 from rpllearn.fit.logs import Episode
 from rpllearn.fit.run import FitResult, ParameterFit, fitted_params
 from rpllearn.sim.pioneer import PioneerParams, PioneerSim
@@ -326,14 +326,7 @@ def replay(params: PioneerParams, ep: Episode, steps: int) -> tuple[FloatArray, 
 
 
 def _plot(result: FitResult, current: PioneerParams, path: Path) -> Path:
-    try:
-        import matplotlib
-    except ImportError as exc:  # the core install has no matplotlib
-        raise RpllearnError("plots need matplotlib: pip install 'rpllearn[plots]'") from exc
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     fitted = fitted_params(result, current)
     eps = result.logs.episodes[:_PLOTTED_EPISODES]
     fig, axes = plt.subplots(2, len(eps), figsize=(4.5 * len(eps), 5.5), squeeze=False)
@@ -357,6 +350,4 @@ def _plot(result: FitResult, current: PioneerParams, path: Path) -> Path:
     verdict = "model fits" if result.check.fits else "MODEL DOES NOT FIT"
     fig.suptitle(f"Logged and simulated velocities (open loop, logged commands) - {verdict}")
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
