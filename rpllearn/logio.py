@@ -19,8 +19,9 @@ back as lower-case names (`x_s`); in JSON Lines `"params": {"x_s": -5.0}` in the
 
 Forms outside start/end markers are a passive stream (a RawExperience with no class). Which
 variables a log holds, and under which keys, is a project's (:class:`LogKeys`); a generated
-plan package's `log` module binds them. No rpllearn dependency: the spec checker reads logs
-(distributions from logs) and generated packages import this module.
+plan package's `log` module binds them. No dependency beyond :mod:`rpllearn.sexpr` (the
+s-expression reader): the spec checker reads logs (distributions from logs) and generated
+packages import this module.
 
 Numbers are written rounded to 12 significant digits, in the shortest form that reads back
 as that rounding (:func:`log_number`): a time accumulated by repeated addition is written
@@ -36,6 +37,17 @@ import json
 import re
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
+
+from rpllearn.sexpr import (
+    NUMBER,
+    Form,
+    Item,
+    SexprError,
+    forms,
+    plist,
+    position,
+    show,
+)
 
 __all__ = [
     "SIGNIFICANT_DIGITS",
@@ -156,7 +168,7 @@ def _num(value: float) -> str:
 
 def _symbol(text: str) -> str:
     """A name as a bare symbol where it reads back as one, else as a string."""
-    if _PLAIN_SYMBOL.fullmatch(text) and not _NUMBER.fullmatch(text):
+    if _PLAIN_SYMBOL.fullmatch(text) and not NUMBER.fullmatch(text):
         return text
     return json.dumps(text)
 
@@ -195,49 +207,8 @@ def write_paper(exp: RawExperience, keys: LogKeys) -> str:
 
 # --- reading the paper's format: s-expressions ---------------------------------------------
 
-# Whitespace matches no alternative, so `finditer` skips it; every other character starts a
-# token. A number is a whole token (else the token is a symbol).
-_DELIM = r"""(?=[\s()";]|\Z)"""
-_TOKEN = re.compile(
-    rf"""(?P<comment>;[^\n]*)|(?P<open>\()|(?P<close>\))
-    |(?P<string>"(?:[^"\\]|\\.)*")|(?P<quote>")
-    |(?P<key>:[^\s()";]*)
-    |(?P<number>[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?{_DELIM}
-        |(?i:[+-]?(?:inf|infinity|nan)){_DELIM})
-    |(?P<symbol>[^\s()";]+)""",
-    re.VERBOSE,
-)
-_NUMBER = re.compile(
-    r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?|[+-]?(?:inf|infinity|nan)", re.I
-)
 _INTEGER = re.compile(r"[+-]?[0-9]+")
 _FORMS = ("start-raw-exp", "end-raw-exp", "percept", "command")
-
-# An atom: (kind, text, position): a `key` (its name in upper case), a `number`, a `symbol`
-# or a `string` (its contents). Tuples, as a log has millions of them.
-_Atom = tuple[str, str, int]
-
-
-@dataclass(slots=True)
-class _Form:
-    """A parenthesised list, with its extent in the text."""
-
-    items: list[_Atom | _Form]
-    start: int
-    end: int = -1
-
-
-_Item = _Atom | _Form
-
-
-class _Error(Exception):
-    """A format error at a position of the text, located (line, column) when reported."""
-
-    def __init__(self, pos: int, message: str, *, column: bool = True) -> None:
-        super().__init__(message)
-        self.pos = pos
-        self.message = message
-        self.column = column
 
 
 class _Locator:
@@ -249,154 +220,82 @@ class _Locator:
     def line(self, pos: int) -> int:
         return bisect.bisect_left(self._newlines, pos) + 1  # 1 + the newlines before `pos`
 
-    def error(self, err: _Error) -> LogFormatError:
+    def error(self, err: SexprError) -> LogFormatError:
         line = self.line(err.pos)
         column = err.pos - (self._newlines[line - 2] + 1 if line > 1 else 0) + 1
         where = f" (column {column})" if err.column else ""
         return LogFormatError(line, f"{err.message}{where}")
 
 
-def _pos(item: _Item) -> int:
-    return item.start if isinstance(item, _Form) else item[2]
-
-
-def _string(raw: str, pos: int) -> str:
-    try:
-        text: str = json.loads(raw, strict=False)
-    except json.JSONDecodeError:
-        raise _Error(pos, "a bad escape in this string") from None
-    return text
-
-
-def _forms(text: str) -> Iterator[_Form]:
-    """The top-level forms of a text, in order, whatever its layout; anything at the top
-    level but a form is an error at its place."""
-    stack: list[_Form] = []
-    for m in _TOKEN.finditer(text):
-        kind, pos = m.lastgroup, m.start()
-        if kind == "comment":
-            continue
-        if kind == "open":
-            stack.append(_Form([], pos))
-        elif kind == "close":
-            if not stack:
-                raise _Error(pos, "a ')' that closes nothing")
-            form = stack.pop()
-            form.end = m.end()
-            if stack:
-                stack[-1].items.append(form)
-            else:
-                yield form
-        elif kind == "quote":
-            raise _Error(pos, "a string that never ends")
-        elif not stack:
-            raise _Error(pos, f"not a log form (outside parentheses): {m.group()!r}")
-        elif kind == "key":
-            if len(m.group()) == 1:
-                raise _Error(pos, "a ':' without a keyword name")
-            stack[-1].items.append(("key", m.group()[1:].upper(), pos))
-        elif kind == "string":
-            stack[-1].items.append(("string", _string(m.group(), pos), pos))
-        else:
-            stack[-1].items.append((kind or "symbol", m.group(), pos))
-    if stack:
-        raise _Error(stack[-1].start, "a '(' that is never closed")
-
-
-def _show(item: _Item) -> str:
-    if isinstance(item, _Form):
-        return "a list"
-    kind, text, _ = item
-    return repr(f":{text}" if kind == "key" else text)
-
-
-def _is_key(item: _Item | None) -> bool:
-    return isinstance(item, tuple) and item[0] == "key"
-
-
-def _pairs(items: Sequence[_Item]) -> dict[str, tuple[int, _Item]]:
-    """`:KEY value` pairs, each value with its key's position; anything else is an error."""
-    pairs: dict[str, tuple[int, _Item]] = {}
-    for k in range(0, len(items), 2):
-        key = items[k]
-        if not isinstance(key, tuple) or key[0] != "key":
-            raise _Error(_pos(key), f"expected ':KEY value', got {_show(key)}")
-        value = items[k + 1] if k + 1 < len(items) else None
-        if value is None or _is_key(value):
-            raise _Error(key[2], f":{key[1]} has no value")
-        if key[1] in pairs:
-            raise _Error(key[2], f":{key[1]} given twice")
-        pairs[key[1]] = (key[2], value)
-    return pairs
-
-
-def _number(key: str, value: _Item) -> float:
+def _number(key: str, value: Item) -> float:
     if not isinstance(value, tuple) or value[0] != "number":
-        raise _Error(_pos(value), f":{key} is not a number: {_show(value)}")
+        raise SexprError(position(value), f":{key} is not a number: {show(value)}")
     return float(value[1])
 
 
 def _floats(
-    form: _Form, keys: tuple[tuple[str, str], ...], extra: tuple[str, ...] = ()
+    form: Form, keys: tuple[tuple[str, str], ...], extra: tuple[str, ...] = ()
 ) -> tuple[dict[str, float], dict[str, float]]:
     """A Percept's or a Command's values by variable, and the `extra` keys' values."""
-    pairs = _pairs(form.items[1:])
+    pairs = plist(form.items[1:])
     if len(pairs) != len(keys) + len(extra):
         known = {key for _, key in keys}
         for name, (pos, _) in pairs.items():
             if name not in known and name not in extra:
-                raise _Error(pos, f"unknown key :{name}")
+                raise SexprError(pos, f"unknown key :{name}")
     out: dict[str, float] = {}
     for name, key in keys:
         if key not in pairs:
-            raise _Error(form.start, f"missing :{key}", column=False)
+            raise SexprError(form.start, f"missing :{key}", column=False)
         out[name] = _number(key, pairs[key][1])
     return out, {k: _number(k, pairs[k][1]) for k in extra if k in pairs}
 
 
-def _start(form: _Form) -> RawExperience:
+def _start(form: Form) -> RawExperience:
     """A start marker: class, id and parameters, each optional."""
-    pairs = _pairs(form.items[1:])
+    pairs = plist(form.items[1:])
     for name, (pos, _) in pairs.items():
         if name not in ("EXP-CLASS", "EXP-ID", "PARAMS"):
-            raise _Error(pos, f"unknown key :{name}")
+            raise SexprError(pos, f"unknown key :{name}")
     exp = RawExperience()
     if "EXP-CLASS" in pairs:
         value = pairs["EXP-CLASS"][1]
         if not isinstance(value, tuple):
-            raise _Error(_pos(value), ":EXP-CLASS is not a name")
+            raise SexprError(position(value), ":EXP-CLASS is not a name")
         exp.exp_class = value[1]
     if "EXP-ID" in pairs:
         value = pairs["EXP-ID"][1]
         if not isinstance(value, tuple) or not _INTEGER.fullmatch(value[1]):
-            raise _Error(_pos(value), f":EXP-ID is not an integer: {_show(value)}")
+            raise SexprError(position(value), f":EXP-ID is not an integer: {show(value)}")
         exp.exp_id = int(value[1])
     if "PARAMS" in pairs:
         value = pairs["PARAMS"][1]
-        if not isinstance(value, _Form):
-            raise _Error(_pos(value), ":PARAMS is not a list (:NAME value ...)")
-        exp.params = {_param_name(k): _number(k, v) for k, (_, v) in _pairs(value.items).items()}
+        if not isinstance(value, Form):
+            raise SexprError(position(value), ":PARAMS is not a list (:NAME value ...)")
+        exp.params = {_param_name(k): _number(k, v) for k, (_, v) in plist(value.items).items()}
     return exp
 
 
-def _status(form: _Form, text: str) -> str | None:
+def _status(form: Form, text: str) -> str | None:
     rest = form.items[1:]
     if not rest:
         return None
     first = rest[0]
     if len(rest) > 1 or not isinstance(first, tuple) or first[0] != "key":
         source = " ".join(text[form.start : form.end].split())
-        raise _Error(form.start, f"expected '(end-raw-exp :STATUS)', got {source!r}", column=False)
+        raise SexprError(
+            form.start, f"expected '(end-raw-exp :STATUS)', got {source!r}", column=False
+        )
     return first[1].lower()
 
 
-def _head(form: _Form) -> str:
+def _head(form: Form) -> str:
     head = form.items[0] if form.items else None
     if not isinstance(head, tuple) or head[0] != "symbol":
-        shown = _show(head) if head is not None else "nothing"
-        raise _Error(form.start, f"a log form starts with its name, got {shown}")
+        shown = show(head) if head is not None else "nothing"
+        raise SexprError(form.start, f"a log form starts with its name, got {shown}")
     if head[1].lower() not in _FORMS:
-        raise _Error(form.start, f"unknown form '{head[1]}'", column=False)
+        raise SexprError(form.start, f"unknown form '{head[1]}'", column=False)
     return head[1].lower()
 
 
@@ -415,27 +314,27 @@ class _PaperReader:
 
     def no_pending(self) -> None:
         if self.pending is not None:
-            raise _Error(
+            raise SexprError(
                 self.pending_pos,
                 "a Percept without its Command (only the last Percept of an experience, "
                 "right before its end-raw-exp, may have none)",
                 column=False,
             )
 
-    def form(self, form: _Form) -> None:
+    def form(self, form: Form) -> None:
         head = _head(form)
         if head == "percept":
             self.percept(form)
         elif head == "command":
             if self.pending is None or self.current is None:
-                raise _Error(form.start, "Command without a Percept before it", column=False)
+                raise SexprError(form.start, "Command without a Percept before it", column=False)
             self.pending.command = _floats(form, self.keys.command)[0]
             self.current.steps.append(self.pending)
             self.pending = None
         elif head == "start-raw-exp":
             self.no_pending()
             if self.explicit:
-                raise _Error(
+                raise SexprError(
                     form.start,
                     "start-raw-exp inside an experience that has not ended",
                     column=False,
@@ -444,18 +343,18 @@ class _PaperReader:
             self.out.append(self.current)
         else:
             if not self.explicit or self.current is None:
-                raise _Error(form.start, "end-raw-exp without start-raw-exp", column=False)
+                raise SexprError(form.start, "end-raw-exp without start-raw-exp", column=False)
             if self.pending is not None:  # the experience's last Percept: no command
                 self.current.steps.append(self.pending)
                 self.pending = None
             self.current.status = _status(form, self.text)
             self.current, self.explicit = None, False
 
-    def percept(self, form: _Form) -> None:
+    def percept(self, form: Form) -> None:
         self.no_pending()
         percept, extra = _floats(form, self.keys.percept, extra=("T",))
         if "T" not in extra:
-            raise _Error(form.start, "missing :T", column=False)
+            raise SexprError(form.start, "missing :T", column=False)
         if self.current is None:
             self.current = RawExperience()
             self.out.append(self.current)
@@ -470,10 +369,10 @@ def parse_paper(text: str, keys: LogKeys) -> list[RawExperience]:
     """
     reader = _PaperReader(text, keys)
     try:
-        for form in _forms(text):
+        for form in forms(text):
             reader.form(form)
         reader.no_pending()
-    except _Error as err:
+    except SexprError as err:
         raise reader.where.error(err) from None
     return reader.out
 
