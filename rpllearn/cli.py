@@ -14,9 +14,10 @@ import sys
 import traceback
 from collections.abc import Callable
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated, TypeVar
+from typing import TYPE_CHECKING, Annotated, Any, TypeVar
 
 import typer
+from typer.core import TyperCommand, TyperGroup
 
 from rpllearn import __version__
 from rpllearn.defaults import DEFAULT_DB, LANES, SHARD_SIZE, Executor, ExportFormat
@@ -27,6 +28,8 @@ if TYPE_CHECKING:
     from rpllearn.db.store import EpisodeStore
     from rpllearn.evaluate import EvalReport
     from rpllearn.learn.problem import LearnedRoutine
+    from rpllearn.pipeline import RunOptions
+    from rpllearn.runtime.executor import CollectReport
 
 __all__ = ["ExitCode", "app", "main"]
 
@@ -38,6 +41,43 @@ class ExitCode(enum.IntEnum):
     DIFF = 1  # `--check` found stale output
     ERROR = 2  # the input is wrong: a spec error, a missing database, ...
     INTERNAL = 3  # a bug in rpllearn
+
+
+class _Group(TyperGroup):
+    """The command group: `--debug` is accepted anywhere before `--`, as after the command
+    (`rpllearn run specs/agilo --debug`); it is handed to the root option."""
+
+    def parse_args(self, ctx: Any, args: list[str]) -> list[str]:
+        end = args.index("--") if "--" in args else len(args)
+        if "--debug" in args[:end]:
+            args = ["--debug", *(a for a in args[:end] if a != "--debug"), *args[end:]]
+        return super().parse_args(ctx, args)
+
+
+class _Command(TyperCommand):
+    """A command whose usage line names its arguments in capitals, `SPECS...` (required) and
+    `[NAME]` (optional), not `{specs}...`."""
+
+    def collect_usage_pieces(self, ctx: Any) -> list[str]:
+        return [
+            (piece[1:].replace("}", "", 1) if piece.startswith("{") else piece).upper()
+            for piece in super().collect_usage_pieces(ctx)
+        ]
+
+
+def _help(text: str, default: str | None = None) -> str:
+    """Help text shown as written (the help renderer would read `[...]` as markup), ending
+    in `[default: ...]` for a default that depends on the project or the specs."""
+    if default is not None:
+        text = f"{text} [default: {default}]"
+    return text.replace("[", "\\[")
+
+
+class CommandTiming(enum.StrEnum):
+    """When a logged step's command was given: after its percept, or before it."""
+
+    issued = "issued"
+    in_force = "in-force"
 
 
 class OutputFormat(enum.StrEnum):
@@ -58,6 +98,7 @@ app = typer.Typer(
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
+    cls=_Group,
 )
 
 _state = {"debug": False}
@@ -65,7 +106,9 @@ R = TypeVar("R")
 
 SpecsArg = Annotated[
     list[Path],
-    typer.Argument(help="Spec project directories or YAML files.", show_default=False),
+    typer.Argument(
+        metavar="SPECS", help="Spec project directories or YAML files.", show_default=False
+    ),
 ]
 
 
@@ -77,7 +120,12 @@ def _version(value: bool) -> None:
 
 @app.callback()
 def _root(
-    debug: Annotated[bool, typer.Option("--debug", help="Show tracebacks on errors.")] = False,
+    debug: Annotated[
+        bool,
+        typer.Option(
+            "--debug", help="Show tracebacks on errors (accepted anywhere, also after COMMAND)."
+        ),
+    ] = False,
     version: Annotated[
         bool,
         typer.Option("--version", callback=_version, is_eager=True, help="Print the version."),
@@ -252,13 +300,14 @@ def validate(
     Example: rpllearn validate specs/agilo --format github
     """
     from rpllearn.diagnostics import render
-    from rpllearn.spec.check import load_project
+    from rpllearn.spec.check import InvalidProject, load_project
 
     def go() -> int:
         try:
             project = load_project(paths)
         except SpecError as exc:
-            typer.echo(render(exc.diagnostics, fmt.value, 0))
+            n = exc.n_documents if isinstance(exc, InvalidProject) else 0
+            typer.echo(render(exc.diagnostics, fmt.value, n))
             return ExitCode.ERROR
         typer.echo(render([], fmt.value, project.n_documents))
         return ExitCode.OK
@@ -268,7 +317,9 @@ def validate(
 
 @app.command()
 def schema(
-    out: Annotated[Path, typer.Option("--out", help="Directory to write to.")] = Path("schemas"),
+    out: Annotated[Path, typer.Option("--out", "-o", help="Directory to write to.")] = Path(
+        "schemas"
+    ),
     check: Annotated[
         bool, typer.Option("--check", help="Exit 1 if the files on disk are stale.")
     ] = False,
@@ -285,7 +336,7 @@ def schema(
 
 @app.command()
 def docs(
-    out: Annotated[Path, typer.Option("--out", help="Directory to write to.")] = Path("docs"),
+    out: Annotated[Path, typer.Option("--out", "-o", help="Directory to write to.")] = Path("docs"),
     check: Annotated[
         bool, typer.Option("--check", help="Exit 1 if the pages on disk are stale.")
     ] = False,
@@ -301,12 +352,32 @@ def docs(
         raise typer.Exit(ExitCode.DIFF)
 
 
+@app.command()
+def explain(
+    code: Annotated[
+        str, typer.Argument(help="A diagnostic code, such as E108.", show_default=False)
+    ],
+) -> None:
+    """Explain a diagnostic code: what it means, a spec that fails with it, and the fix.
+
+    Example: rpllearn explain E108
+    """
+    from rpllearn.explain import EXPLANATIONS, explain, normalise_code
+
+    found = normalise_code(code)
+    if found is None:
+        codes = ", ".join(EXPLANATIONS)
+        typer.echo(f"error: no diagnostic code {code!r} (codes: {codes})", err=True)
+        raise typer.Exit(ExitCode.ERROR)
+    typer.echo(explain(found), nl=False)
+
+
 @app.command("compile")
 def compile_(
     paths: SpecsArg,
     out: Annotated[
         Path | None,
-        typer.Option("--out", "-o", help="Output directory [default: build/<project>]."),
+        typer.Option("--out", "-o", help=_help("Output directory.", default="build/<project>")),
     ] = None,
     check: Annotated[
         bool, typer.Option("--check", help="Write nothing; exit 1 if the output on disk is stale.")
@@ -339,7 +410,94 @@ DbOpt = Annotated[Path, typer.Option("--db", help="Episode database (DuckDB file
 MAX_SEED = 2**63 - 1  # seeds are stored as BIGINT
 SeedOpt = Annotated[
     int,
-    typer.Option("--seed", min=0, max=MAX_SEED, help="Run seed: same seed, same episodes."),
+    typer.Option(
+        "--seed",
+        min=0,
+        max=MAX_SEED,
+        help="Seed of the collection run (its parameterizations and noise): same seed, same "
+        "episodes.",
+    ),
+]
+LanesOpt = Annotated[int, typer.Option("--lanes", min=1, help="Robots simulated at once.")]
+ShardSizeOpt = Annotated[
+    int,
+    typer.Option(
+        "--shard-size",
+        min=1,
+        help="Parameterizations per shard: the unit of storage and of resuming (resume with "
+        "the size a run started with).",
+    ),
+]
+ShardStepsOpt = Annotated[
+    int | None,
+    typer.Option(
+        "--shard-steps",
+        min=1,
+        help=_help(
+            "Instead of --shard-size: shards of about this many robot-steps (for Ray).",
+            default="--shard-size",
+        ),
+        show_default=False,
+    ),
+]
+ExecutorOpt = Annotated[
+    Executor,
+    typer.Option(
+        "--executor",
+        help=_help(
+            "Where shards are simulated: local (this process) or ray (a Ray cluster; "
+            "pip install 'rpllearn[ray]')."
+        ),
+    ),
+]
+AddressOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--address",
+        help=_help("Ray cluster address, with --executor ray.", default="start a local cluster"),
+        show_default=False,
+    ),
+]
+ModelsOpt = Annotated[
+    Path | None,
+    typer.Option(
+        "--models",
+        help=_help("Directory of learned routines.", default="runs/<project>/models"),
+        show_default=False,
+    ),
+]
+ProblemOpt = Annotated[
+    list[str] | None,
+    typer.Option(
+        "--problem",
+        "-p",
+        help=_help("Learning problem (repeatable, or comma-separated).", default="every problem"),
+        show_default=False,
+    ),
+]
+TasksOpt = Annotated[
+    int | None,
+    typer.Option(
+        "--tasks",
+        min=1,
+        max=100_000,
+        help=_help("Number of test tasks.", default="as each evaluation declares"),
+        show_default=False,
+    ),
+]
+TaskSeedOpt = Annotated[
+    int | None,
+    typer.Option(
+        "--task-seed",
+        min=0,
+        max=MAX_SEED,
+        help=_help("Seed of the test tasks.", default="as each evaluation declares"),
+        show_default=False,
+    ),
+]
+BaselineOpt = Annotated[
+    bool,
+    typer.Option("--baseline/--no-baseline", help="Also evaluate the programmed-only routines."),
 ]
 
 
@@ -356,104 +514,145 @@ def _parse_params(items: list[str]) -> dict[str, float]:
     return out
 
 
+def _problem_names(values: list[str] | None) -> list[str] | None:
+    """The learning problems of repeated and comma-separated `--problem` values (None: all)."""
+    names = [n.strip() for v in values or [] for n in v.split(",") if n.strip()]
+    return list(dict.fromkeys(names)) or None
+
+
+DistributionOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--distribution",
+        "-d",
+        help=_help(
+            "The distribution of parameterizations to collect (active mode).",
+            default="the class's distribution",
+        ),
+        show_default=False,
+    ),
+]
+PassiveOpt = Annotated[
+    Path | None,
+    typer.Option(
+        "--passive",
+        help=_help(
+            "Passive mode: run the critic over this recorded log (.jsonl or the paper's "
+            "format) instead of the simulator.",
+            default="active mode",
+        ),
+        show_default=False,
+    ),
+]
+ParamOpt = Annotated[
+    list[str],
+    typer.Option(
+        "--param",
+        help=_help(
+            "Passive mode: value of a detect parameter, NAME=VALUE (repeatable).",
+            default="the values the log records, else the spec's",
+        ),
+        show_default=False,
+    ),
+]
+
+
 @app.command()
 def collect(
     paths: SpecsArg,
     experience_class: Annotated[
         str, typer.Option("--experience-class", "-e", help="The experience class to collect.")
     ],
-    distribution: Annotated[
-        str | None,
-        typer.Option("--distribution", "-d", help="[default: the class's default distribution]"),
-    ] = None,
+    distribution: DistributionOpt = None,
     db: DbOpt = DEFAULT_DB,
     seed: SeedOpt = 0,
-    passive: Annotated[
-        Path | None,
-        typer.Option(
-            "--passive",
-            help="Passive mode: run the critic over a recorded log (.jsonl or the paper's format).",
-        ),
-    ] = None,
-    param: Annotated[
-        list[str],
-        typer.Option("--param", help="Passive mode: value of a detect parameter, NAME=VALUE."),
-    ] = [],  # noqa: B006 - typer reads the default
-    executor: Annotated[
-        Executor, typer.Option("--executor", help="local, or ray (needs rpllearn[ray]).")
-    ] = Executor.local,
-    address: Annotated[
-        str | None, typer.Option("--address", help="Ray cluster address [default: start one].")
-    ] = None,
-    shard_size: Annotated[
-        int,
-        typer.Option(
-            "--shard-size",
-            min=1,
-            help="Parameterizations per shard: the unit of storage and of resuming.",
-        ),
-    ] = SHARD_SIZE,
-    shard_steps: Annotated[
-        int | None,
-        typer.Option("--shard-steps", help="Ray: about this many robot-steps per shard."),
-    ] = None,
-    lanes: Annotated[int, typer.Option("--lanes", min=1, help="Robots simulated at once.")] = LANES,
+    passive: PassiveOpt = None,
+    param: ParamOpt = [],  # noqa: B006 - typer reads the default
+    executor: ExecutorOpt = Executor.local,
+    address: AddressOpt = None,
+    shard_size: ShardSizeOpt = SHARD_SIZE,
+    shard_steps: ShardStepsOpt = None,
+    lanes: LanesOpt = LANES,
 ) -> None:
     """Collect experiences into the episode database (active or passive), resumably.
 
-    Example: rpllearn collect specs/agilo -e nav_experience -d medium_curves
+    A collection that was interrupted resumes where it stopped (whole shards are stored); one
+    that is complete stores nothing. Example: rpllearn collect specs/agilo -e nav_experience
+    -d medium_curves
     """
     from rpllearn.compiler.pipeline import ensure_compiled
-    from rpllearn.progress import collect_progress
-    from rpllearn.runtime.collect import CollectOptions
-    from rpllearn.runtime.executor import collect as run_collect
-    from rpllearn.runtime.executor import collect_passive, shard_size_for_steps
+    from rpllearn.progress import collect_summary
 
     compiled = _run(lambda: ensure_compiled(paths))
     overrides = _parse_params(param)  # a usage error, reported by typer (exit 2)
     if passive is not None:
-        from rpllearn.runtime.executor import CollectReport
-
-        log = passive
-        found = _run(lambda: collect_passive(compiled, db, experience_class, log, overrides))
-        why = found.detection.explain() if found.detection is not None else None
-        if why is not None:  # not an error: a stream may hold no experience
-            typer.echo(f"warning: {log}: nothing stored; {why}", err=True)
-        elif found.detection is not None:  # None: the log was stored before
-            typer.echo(f"detect parameters: {found.detection.parameters()}")
-            remark = found.detection.remark()
-            if remark is not None:
-                typer.echo(f"note: {remark}")
-        report: CollectReport = found
+        report = _collect_passive(compiled, db, experience_class, passive, overrides)
     else:
-        dist = distribution or _run(
-            lambda: compiled.ir.experience_class(experience_class).distribution
+        from rpllearn.pipeline import RunOptions
+
+        options = RunOptions(
+            seed=seed,
+            shard_size=shard_size,
+            shard_steps=shard_steps,
+            lanes=lanes,
+            executor=executor,
+            ray_address=address,
         )
-        size = shard_size
-        if shard_steps is not None:
-            size = _run(lambda: shard_size_for_steps(compiled, experience_class, shard_steps))
-        total = _run(lambda: compiled.ir.distribution(dist).size)
-        with collect_progress(total) as progress:
-            report = _run(
-                lambda: run_collect(
-                    compiled,
-                    db,
-                    experience_class,
-                    dist,
-                    seed=seed,
-                    shard_size=size,
-                    options=CollectOptions(lanes=lanes),
-                    executor=executor,
-                    ray_address=address,
-                    progress=progress,
-                )
+        report = _collect_active(compiled, db, experience_class, distribution, options)
+    typer.echo(collect_summary(report, db))
+
+
+def _collect_passive(
+    compiled: Compiled, db: Path, experience_class: str, log: Path, overrides: dict[str, float]
+) -> CollectReport:
+    from rpllearn.runtime.executor import collect_passive
+
+    found = _run(lambda: collect_passive(compiled, db, experience_class, log, overrides))
+    why = found.detection.explain() if found.detection is not None else None
+    if why is not None:  # not an error: a stream may hold no experience
+        typer.echo(f"warning: {log}: nothing stored; {why}", err=True)
+    elif found.detection is not None:  # None: the log was stored before
+        typer.echo(f"detect parameters: {found.detection.parameters()}")
+        remark = found.detection.remark()
+        if remark is not None:
+            typer.echo(f"note: {remark}")
+    return found
+
+
+def _collect_active(
+    compiled: Compiled,
+    db: Path,
+    experience_class: str,
+    distribution: str | None,
+    opts: RunOptions,
+) -> CollectReport:
+    from rpllearn.progress import collect_progress
+    from rpllearn.runtime.collect import CollectOptions
+    from rpllearn.runtime.executor import collect as run_collect
+    from rpllearn.runtime.executor import shard_size_for_steps
+
+    ir = compiled.ir
+    dist = distribution or _run(lambda: ir.experience_class(experience_class).distribution)
+    size = opts.shard_size
+    if opts.shard_steps is not None:
+        steps = opts.shard_steps
+        size = _run(lambda: shard_size_for_steps(compiled, experience_class, steps))
+    total = _run(lambda: ir.distribution(dist).size)
+    with collect_progress(f"collect {experience_class} / {dist}", total) as progress:
+        return _run(
+            lambda: run_collect(
+                compiled,
+                db,
+                experience_class,
+                dist,
+                seed=opts.seed,
+                shard_size=size,
+                options=CollectOptions(lanes=opts.lanes),
+                executor=opts.executor,
+                ray_address=opts.ray_address,
+                progress=progress,
             )
-    status = ", ".join(f"{n} {k}" for k, n in sorted(report.status.items())) or "nothing new"
-    typer.echo(
-        f"{report.run_key}: stored {report.stored} episodes ({status}; {report.restarted} "
-        f"restarted), {report.skipped} already stored; {report.robot_steps} robot-steps in "
-        f"{report.seconds:.2f} s ({report.steps_per_second:,.0f}/s) -> {db}"
-    )
+        )
 
 
 experiences_app = typer.Typer(help="Inspect, delete and export stored experiences.")
@@ -468,68 +667,96 @@ def _store(paths: list[Path], db: Path, read_only: bool = True) -> tuple[Compile
     return compiled, _run(lambda: EpisodeStore(db, compiled.ir, read_only=read_only))
 
 
+RunOpt = Annotated[
+    str | None,
+    typer.Option("--run", help="Run key, or run number as 'experiences list' shows it."),
+]
+StatusOpt = Annotated[
+    str | None, typer.Option("--status", help="Episode status: succeeded, aborted or failed.")
+]
+ClassOpt = Annotated[str | None, typer.Option("--experience-class", "-e", help="Experience class.")]
+
+
 @experiences_app.command("list")
 def experiences_list(paths: SpecsArg, db: DbOpt = DEFAULT_DB) -> None:
-    """List collection runs with their episode counts by status."""
-    from rich.console import Console
-    from rich.table import Table
-
-    from rpllearn.db.export import list_runs
+    """List collection runs: their episode ids (RUN:INDEX) and counts by status."""
+    from rpllearn.db.export import format_runs, list_runs
 
     _, store = _store(paths, db)
-    table = Table(
-        "run", "class", "mode", "episodes", "succeeded", "aborted", "failed", "informative"
-    )
-    table.columns[0].overflow = "fold"  # run keys are long; never cut them
-    for row in _run(lambda: list_runs(store)):
-        table.add_row(*(str(x) for x in row))
-    Console().print(table)
+    for line in format_runs(_run(lambda: list_runs(store)), db):
+        typer.echo(line)
 
 
 @experiences_app.command("show")
 def experiences_show(
     paths: SpecsArg,
-    episode: Annotated[int, typer.Option("--episode", help="Episode id.")],
+    episode: Annotated[
+        str | None,
+        typer.Option(
+            "--episode", help="Episode as RUN:INDEX (e.g. 1:0, see 'experiences list') or its id."
+        ),
+    ] = None,
+    run: RunOpt = None,
+    index: Annotated[
+        int | None, typer.Option("--index", min=0, help="Episode index in --run.")
+    ] = None,
     db: DbOpt = DEFAULT_DB,
-    steps: Annotated[int, typer.Option("--steps", help="Raw steps to print.")] = 10,
+    steps: Annotated[int, typer.Option("--steps", min=0, help="Raw steps to print.")] = 10,
 ) -> None:
-    """Show one episode: parameters, status and its first raw steps."""
-    from rpllearn.db.export import show_episode
+    """Show one episode: parameters, status and its first raw steps, with their units."""
+    from rpllearn.db.export import format_episode, resolve_episode, show_episode
 
     _, store = _store(paths, db)
-    row, raw = _run(lambda: show_episode(store, episode))
-    for k, v in row.items():
-        typer.echo(f"{k}: {v}")
-    cols = list(raw)
-    typer.echo("  ".join(cols))
-    for i in range(min(steps, len(raw["step"]))):
-        typer.echo(
-            "  ".join(
-                f"{raw[c][i]:.6g}" if isinstance(raw[c][i], float) else str(raw[c][i]) for c in cols
-            )
-        )
+    ep = _run(lambda: show_episode(store, resolve_episode(store, episode, run=run, index=index)))
+    import shutil
+
+    for line in format_episode(ep, steps, shutil.get_terminal_size().columns):
+        typer.echo(line)
 
 
 @experiences_app.command("delete")
 def experiences_delete(
     paths: SpecsArg,
     db: DbOpt = DEFAULT_DB,
-    run: Annotated[str | None, typer.Option("--run", help="Run key.")] = None,
-    status: Annotated[
-        str | None, typer.Option("--status", help="succeeded, aborted or failed.")
-    ] = None,
-    experience_class: Annotated[str | None, typer.Option("--experience-class", "-e")] = None,
+    run: RunOpt = None,
+    status: StatusOpt = None,
+    experience_class: ClassOpt = None,
+    dry_run: Annotated[
+        bool, typer.Option("--dry-run", help="Say what would be deleted; delete nothing.")
+    ] = False,
+    yes: Annotated[bool, typer.Option("--yes", "-y", help="Delete without asking.")] = False,
 ) -> None:
-    """Delete episodes (with their raw and abstract rows) by run, status or class."""
-    from rpllearn.db.export import delete_episodes
+    """Delete episodes (with their raw and abstract rows) by run, status or class, and the
+    runs left without episodes. Asks first unless --yes."""
+    from rpllearn.db.export import Deleted, delete_episodes, format_deleted
 
     _, store = _store(paths, db, read_only=False)
-    deleted = _run(
-        lambda: delete_episodes(store, run=run, status=status, experience_class=experience_class)
-    )
-    typer.echo(f"deleted {deleted.episodes} episodes")
-    for key in deleted.runs:
-        typer.echo(f"deleted run {key} (no episodes left)")
+
+    def delete(dry: bool) -> Deleted:
+        return delete_episodes(
+            store, run=run, status=status, experience_class=experience_class, dry_run=dry
+        )
+
+    if not (dry_run or yes):
+        plan = _run(lambda: delete(True))
+        if plan.episodes == 0 and not plan.runs:
+            typer.echo("nothing to delete: no episode matches")
+            return
+        what = format_deleted(plan, db)[:-1]  # without "nothing deleted (dry run)"
+        if not sys.stdin.isatty():
+            typer.echo(
+                f"error: {what[0]}, but stdin is not a terminal to confirm it: add --yes to "
+                "delete, or --dry-run to only see what would be deleted",
+                err=True,
+            )
+            raise typer.Exit(ExitCode.ERROR)
+        for line in what:
+            typer.echo(line)
+        if not typer.confirm("delete them?", default=False):
+            typer.echo("nothing deleted")
+            return
+    for line in format_deleted(_run(lambda: delete(dry_run)), db):
+        typer.echo(line)
 
 
 @experiences_app.command("export")
@@ -542,11 +769,12 @@ def experiences_export(
         ExportFormat, typer.Option("--format", "-f", help="parquet, jsonl or paper.")
     ] = ExportFormat.parquet,
     db: DbOpt = DEFAULT_DB,
-    run: Annotated[str | None, typer.Option("--run", help="Run key.")] = None,
-    status: Annotated[str | None, typer.Option("--status")] = None,
-    experience_class: Annotated[str | None, typer.Option("--experience-class", "-e")] = None,
+    run: RunOpt = None,
+    status: StatusOpt = None,
+    experience_class: ClassOpt = None,
 ) -> None:
-    """Export episodes to Parquet, JSON Lines or the paper's log format."""
+    """Export episodes to Parquet (with units as field metadata), JSON Lines or the paper's
+    log format."""
     from rpllearn.db.export import export
 
     compiled, store = _store(paths, db)
@@ -559,21 +787,10 @@ def experiences_export(
         typer.echo(f"wrote {f}")
 
 
-ModelsOpt = Annotated[
-    Path | None,
-    typer.Option(
-        "--models", help="Directory of learned routines [default: runs/<project>/models]."
-    ),
-]
-
-
 @app.command()
 def learn(
     paths: SpecsArg,
-    problem: Annotated[
-        list[str] | None,
-        typer.Option("--problem", "-p", help="Learning problem (repeatable) [default: all]."),
-    ] = None,
+    problem: ProblemOpt = None,
     db: DbOpt = DEFAULT_DB,
     models: ModelsOpt = None,
 ) -> None:
@@ -584,104 +801,115 @@ def learn(
     """
     from rpllearn.compiler.pipeline import ensure_compiled
     from rpllearn.learn.problem import learn_problem
-    from rpllearn.progress import task_progress
+    from rpllearn.progress import learn_progress, learn_summary
 
+    _check_models_parent(models)
+    compiled = _run(lambda: ensure_compiled(paths))
+    names = _problem_names(problem) or [p.name for p in compiled.ir.problems]
+    for name in names:
+
+        def one(name: str = name) -> LearnedRoutine:
+            lp = compiled.ir.problem(name)
+            cycles = compiled.ir.element(lp.learning_element).cycles
+            with learn_progress(name, cycles) as on_cycle:
+                return learn_problem(compiled, db, name, models, progress=on_cycle)
+
+        typer.echo(learn_summary(_run(one)))
+
+
+def _check_models_parent(models: Path | None) -> None:
     if models is not None and not models.parent.is_dir():
         # The directory itself is made; a missing parent is more likely a typo than a wish.
         raise typer.BadParameter(
             f"{models.parent} does not exist: create it, or give another directory",
             param_hint="--models",
         )
-    compiled = _run(lambda: ensure_compiled(paths))
-    names = problem or [p.name for p in compiled.ir.problems]
-    for name in names:
 
-        def one(name: str = name) -> LearnedRoutine:
-            lp = compiled.ir.problem(name)
-            cycles = compiled.ir.element(lp.learning_element).cycles
-            with task_progress(f"learn {name}", cycles) as bar:
-                return learn_problem(
-                    compiled,
-                    db,
-                    name,
-                    models,
-                    progress=lambda i, tr, va: bar(i, f"train mse {tr:.4f}  val mse {va:.4f}"),
-                )
 
-        routine = _run(one)
-        meta = routine.metadata
-        typer.echo(
-            f"{name}: {meta['n_selected']} experiences, train mse {meta['train_mse']:.4f} -> "
-            f"{routine.artifact}, {routine.module_path}"
-        )
+ControlTaskOpt = Annotated[
+    list[str] | None,
+    typer.Option(
+        "--control-task",
+        "-t",
+        help=_help(
+            "Control task to evaluate (repeatable).",
+            default="every task that declares an evaluation and uses a --problem",
+        ),
+        show_default=False,
+    ),
+]
+EVALUATIONS = "runs/<project>/evaluations/<task>/<problems>-seed<k>-tasks<n>"
+ReportOutOpt = Annotated[
+    Path | None,
+    typer.Option(
+        "--out",
+        "-o",
+        callback=_output_dir,
+        help=_help(
+            "Report directory (with several control tasks, one directory per task in it).",
+            default=EVALUATIONS,
+        ),
+        show_default=False,
+    ),
+]
 
 
 @app.command("evaluate")
 def evaluate_(
     paths: SpecsArg,
-    task: Annotated[
-        list[str] | None,
-        typer.Option(
-            "--task",
-            "-t",
-            help="Control task to evaluate (repeatable; default: every task that declares an "
-            "evaluation and uses --problems if given).",
-        ),
-    ] = None,
-    problems: Annotated[
-        str | None,
-        typer.Option(
-            "--problems",
-            help="Comma-separated learning problems whose routines to compare (default: all).",
-        ),
-    ] = None,
-    tasks: Annotated[
-        int | None,
-        typer.Option(
-            "--tasks", min=1, max=100_000, help="Test tasks (default: as the evaluation declares)."
-        ),
-    ] = None,
-    seed: Annotated[
-        int | None,
-        typer.Option(
-            "--seed", min=0, max=MAX_SEED, help="Seed of the test tasks (default: as declared)."
-        ),
-    ] = None,
+    problem: ProblemOpt = None,
+    control_task: ControlTaskOpt = None,
+    tasks: TasksOpt = None,
+    task_seed: TaskSeedOpt = None,
     models: ModelsOpt = None,
-    out: Annotated[
-        Path | None,
-        typer.Option(
-            "--out",
-            "-o",
-            callback=_output_dir,
-            help="Report directory [default: runs/<project>/report].",
-        ),
-    ] = None,
-    baseline: Annotated[
-        bool,
-        typer.Option("--baseline/--no-baseline", help="Include the programmed-only routines."),
-    ] = True,
+    out: ReportOutOpt = None,
+    baseline: BaselineOpt = True,
     db: Annotated[
         Path,
         typer.Option("--db", help="Episode database, for the plots of the selected experiences."),
     ] = DEFAULT_DB,
+    # The former names of --problem, --control-task and --task-seed, still understood:
+    problems: Annotated[list[str] | None, typer.Option("--problems", hidden=True)] = None,
+    task: Annotated[list[str] | None, typer.Option("--task", hidden=True)] = None,
+    seed: Annotated[int | None, typer.Option("--seed", min=0, max=MAX_SEED, hidden=True)] = None,
 ) -> None:
     """Compare the routines of control tasks on the test tasks their specs declare.
 
     Every routine (learned variants and programmed baselines) meets the same test tasks and
     the same simulator noise. Writes report.md, report.json, PNG plots and the first courses
     as logs (and, when the episode database is there, the selected experiences of each
-    problem). Example: rpllearn evaluate specs/agilo --problems variant_2,variant_3 --seed 1
+    problem). Each evaluation has its own report directory, named after what it evaluated
+    (the report of `rpllearn run` stays as it is). Example: rpllearn evaluate specs/agilo
+    --problem variant_2 --problem variant_3 --task-seed 1
     """
     from rpllearn.compiler.pipeline import ensure_compiled
-    from rpllearn.evaluate import evaluable_tasks, evaluate, problems_of
-    from rpllearn.progress import task_progress
+    from rpllearn.pipeline import RunOptions
+    from rpllearn.progress import report_lines
 
     compiled = _run(lambda: ensure_compiled(paths))
     ir = compiled.ir
-    names = [p.strip() for p in problems.split(",") if p.strip()] if problems else None
+    names = _problem_names([*(problem or []), *(problems or [])])
     _run(lambda: [ir.problem(name) for name in names or []])  # an unknown name is an error
-    chosen = task or _run(lambda: evaluable_tasks(ir, names))
+    chosen = _evaluated_tasks(compiled, [*(control_task or []), *(task or [])], names)
+    seed = task_seed if task_seed is not None else seed
+    opts = RunOptions(problems=names, models=models, n_tasks=tasks, task_seed=seed)
+    for task_name in chosen:
+        if out is None:
+            target = _evaluation_dir(compiled, task_name, names, tasks, seed, baseline)
+        else:
+            target = out / task_name if len(chosen) > 1 else out
+
+        def one(task_name: str = task_name, target: Path = target) -> EvalReport:
+            return _evaluate_one(compiled, task_name, target, opts, baseline, db)
+
+        for line in report_lines(_run(one), target):
+            typer.echo(line)
+
+
+def _evaluated_tasks(compiled: Compiled, given: list[str], names: list[str] | None) -> list[str]:
+    from rpllearn.evaluate import evaluable_tasks
+
+    chosen = given or _run(lambda: evaluable_tasks(compiled.ir, names))
     if not chosen:
         typer.echo(
             "error: no control task declares an evaluation"
@@ -690,91 +918,131 @@ def evaluate_(
             err=True,
         )
         raise typer.Exit(ExitCode.ERROR)
-    base = out or Path("runs") / ir.name / "report"
-    for task_name in chosen:
-        target = base / task_name if len(chosen) > 1 else base
-
-        def one(task_name: str = task_name, target: Path = target) -> EvalReport:
-            with task_progress(f"evaluate {task_name}", 1) as bar:
-                report = evaluate(
-                    compiled,
-                    task_name,
-                    target,
-                    problems=names,
-                    n_tasks=tasks,
-                    seed=seed,
-                    models_dir=models,
-                    baseline=baseline,
-                    progress=lambda i, n, what: bar(i, what, total=n),
-                )
-            if db.exists():
-                from rpllearn.pipeline import plot_training_sets
-
-                uses = problems_of(ir, ir.task(task_name))
-                used = [p for p in names or [q.name for q in ir.problems] if p in uses]
-                plot_training_sets(compiled, db, used, target)
-            return report
-
-        _print_report(_run(one))
-        typer.echo(f"report: {target / 'report.md'}")
+    return list(dict.fromkeys(chosen))
 
 
-def _print_report(report: EvalReport) -> None:
-    typer.echo(f"\n{report.task} ({report.n_tasks} test tasks, seed {report.seed}):")
-    typer.echo(report.table())
-    typer.echo("paired on the same tasks (a - b, mean [95% interval]):")
-    typer.echo(report.paired_table("all"))
+def _evaluation_dir(
+    compiled: Compiled,
+    task_name: str,
+    names: list[str] | None,
+    n_tasks: int | None,
+    seed: int | None,
+    baseline: bool,
+) -> Path:
+    """runs/<project>/evaluations/<task>/<problems>-seed<k>-tasks<n>: one directory per
+    evaluation, so that no evaluation overwrites another's report (or the one of `run`)."""
+    from rpllearn.evaluate import problems_of
+
+    ir = compiled.ir
+    control_task = _run(lambda: ir.task(task_name))
+    declared = control_task.evaluation  # None: evaluate() says that it declares none
+    uses = problems_of(ir, control_task)
+    used = [p for p in names or [q.name for q in ir.problems] if p in uses]
+    seed = seed if seed is not None else (declared.seed if declared is not None else 0)
+    n_tasks = n_tasks if n_tasks is not None else (declared.tasks if declared else 0)
+    label = f"{'+'.join(used) or 'programmed'}-seed{seed}-tasks{n_tasks}"
+    label += "" if baseline else "-no-baseline"
+    return Path("runs") / ir.name / "evaluations" / task_name / label
+
+
+def _evaluate_one(
+    compiled: Compiled, task_name: str, target: Path, opts: RunOptions, baseline: bool, db: Path
+) -> EvalReport:
+    from rpllearn.evaluate import evaluate, problems_of
+    from rpllearn.pipeline import plot_training_sets
+    from rpllearn.progress import evaluate_progress
+
+    ir = compiled.ir
+    with evaluate_progress(task_name) as on_step:
+        report = evaluate(
+            compiled,
+            task_name,
+            target,
+            problems=opts.problems,
+            n_tasks=opts.n_tasks,
+            seed=opts.task_seed,
+            models_dir=opts.models,
+            baseline=baseline,
+            progress=on_step,
+        )
+        if db.exists():
+            uses = problems_of(ir, ir.task(task_name))
+            used = [p for p in opts.problems or [q.name for q in ir.problems] if p in uses]
+            plot_training_sets(compiled, db, used, target)
+    return report
+
+
+RunOutOpt = Annotated[
+    Path | None,
+    typer.Option(
+        "--out",
+        "-o",
+        help=_help(
+            "Output directory: the learned routines in models/ (unless --models), the report "
+            "in report/.",
+            default="runs/<project>",
+        ),
+        show_default=False,
+    ),
+]
+RunModelsOpt = Annotated[
+    Path | None,
+    typer.Option(
+        "--models",
+        help=_help("Directory of learned routines.", default="<out>/models"),
+        show_default=False,
+    ),
+]
 
 
 @app.command("run")
 def run_(
     paths: SpecsArg,
     db: DbOpt = DEFAULT_DB,
-    out: Annotated[
-        Path | None, typer.Option("--out", "-o", help="Output directory [default: runs/<project>].")
-    ] = None,
-    tasks: Annotated[
-        int | None,
-        typer.Option(
-            "--tasks", min=1, max=100_000, help="Test tasks (default: as each evaluation declares)."
-        ),
-    ] = None,
+    out: RunOutOpt = None,
+    problem: ProblemOpt = None,
     seed: SeedOpt = 0,
+    lanes: LanesOpt = LANES,
+    shard_size: ShardSizeOpt = SHARD_SIZE,
+    shard_steps: ShardStepsOpt = None,
+    executor: ExecutorOpt = Executor.local,
+    address: AddressOpt = None,
+    models: RunModelsOpt = None,
+    tasks: TasksOpt = None,
+    task_seed: TaskSeedOpt = None,
+    baseline: BaselineOpt = True,
 ) -> None:
     """The whole pipeline: validate, compile, collect, learn every problem, evaluate, report.
 
-    Evaluates every control task that declares an evaluation and uses a learned routine.
-    Example: rpllearn run specs/agilo
+    Takes the options of the stages it runs (collect: --seed, --lanes, --shard-size,
+    --executor, ...; learn: --problem, --models; evaluate: --tasks, --task-seed, --baseline).
+    Evaluates every control task that declares an evaluation and uses a learned routine, into
+    <out>/report (one directory per task when there are several). Shows one stage at a time
+    and a line as each finishes. Example: rpllearn run specs/agilo
     """
-    from rpllearn.compiler.pipeline import ensure_compiled
-    from rpllearn.pipeline import run_all
-    from rpllearn.progress import collect_progress
+    from rpllearn.pipeline import RunOptions, compile_stage, run_all
+    from rpllearn.progress import RunDisplay, compile_summary
 
-    compiled = _run(lambda: ensure_compiled(paths))
-    typer.echo(
-        f"compiled {compiled.ir.name}: {compiled.spec.n_documents} documents -> {compiled.out}"
-    )
+    _check_models_parent(models)
+    done = _run(lambda: compile_stage(paths))
+    compiled = done.compiled
+    n_docs = compiled.spec.n_documents
+    typer.echo(compile_summary(compiled.ir.name, n_docs, compiled.out, done.written))
     target = out or Path("runs") / compiled.ir.name
-    with collect_progress(0) as on_collect:
-        result = _run(
-            lambda: run_all(
-                compiled,
-                db,
-                target,
-                n_tasks=tasks,
-                seed=seed,
-                on_collect=on_collect,
-                on_stage=lambda msg: typer.echo(f"== {msg}"),
-            )
-        )
-    for c in result.collected:
-        typer.echo(f"collected {c.run_key}: {c.stored} new, {c.skipped} already stored")
-    for r in result.learned:
-        typer.echo(
-            f"learned {r.problem}: {r.metadata['n_selected']} experiences -> {r.module_path}"
-        )
-    for report in result.reports:
-        _print_report(report)
+    options = RunOptions(
+        seed=seed,
+        shard_size=shard_size,
+        shard_steps=shard_steps,
+        lanes=lanes,
+        executor=executor,
+        ray_address=address,
+        problems=_problem_names(problem),
+        models=models,
+        n_tasks=tasks,
+        task_seed=task_seed,
+        baseline=baseline,
+    )
+    _run(lambda: run_all(compiled, db, target, options, RunDisplay(db, typer.echo)))
     typer.echo(f"report and plots in {target / 'report'}")
 
 
@@ -792,13 +1060,13 @@ def fit_robot(
         ),
     ] = Path("robot.yaml"),
     commands: Annotated[
-        str,
+        CommandTiming,
         typer.Option(
             "--commands",
             help="issued: a step's command was given after its percept (the paper's order); "
             "in-force: it was in force while the percept was taken (rpllearn collect).",
         ),
-    ] = "issued",
+    ] = CommandTiming.issued,
     boot: Annotated[
         int, typer.Option("--boot", min=0, help="Bootstrap resamples for the uncertainties.")
     ] = 200,
@@ -818,9 +1086,7 @@ def fit_robot(
     from rpllearn.runtime.binding import pioneer_params
     from rpllearn.spec import models as m
 
-    timing = COMMAND_TIMINGS.get(commands)
-    if timing is None:
-        raise typer.BadParameter("expected issued or in-force", param_hint="--commands")
+    timing = COMMAND_TIMINGS[commands.value]
     compiled = _run(lambda: compile_project(paths))
     if out.resolve() in {Path(f).resolve() for f in compiled.spec.files}:
         typer.echo(
@@ -839,6 +1105,18 @@ def fit_robot(
         typer.echo(f"wrote {f}")
     if not result.check.fits:
         typer.echo(f"warning: {result.check.summary()}; see {files[1]}", err=True)
+
+
+def _use_command_class(group: typer.Typer) -> None:
+    for info in group.registered_commands:
+        if info.cls in (None, TyperCommand):
+            info.cls = _Command
+    for sub in group.registered_groups:
+        if sub.typer_instance is not None:
+            _use_command_class(sub.typer_instance)
+
+
+_use_command_class(app)
 
 
 def main() -> None:

@@ -1,20 +1,198 @@
 """Reference pages generated from the code's own tables, so that they cannot go stale.
 
-`rpllearn docs` writes `docs/expressions.md` (the expression language's function table,
-from :data:`rpllearn.spec.expr.FUNCTIONS`) and `docs/simulator.md` (what the simulator
-simulates, the robot limits and the programmed routines, from :mod:`rpllearn.catalog`);
-`rpllearn docs --check` (in CI) fails when the committed pages differ.
+`rpllearn docs` writes `docs/reference.md` (every document kind and its keys, with their
+types, units and descriptions, from the models of :mod:`rpllearn.spec.models`),
+`docs/expressions.md` (the expression language's function table, from
+:data:`rpllearn.spec.expr.FUNCTIONS`), `docs/diagnostics.md` (every diagnostic code with a
+failing example and its fix, from :mod:`rpllearn.explain`) and `docs/simulator.md` (what the
+simulator simulates, the robot limits and the programmed routines, from
+:mod:`rpllearn.catalog`); `rpllearn docs --check` fails when the committed pages differ.
 """
 
 from __future__ import annotations
 
+import types
+import typing
 from pathlib import Path
+from typing import Any, Literal, Union, get_args, get_origin
+
+from pydantic import BaseModel, StrictBool, StrictFloat, StrictInt
+from pydantic.fields import FieldInfo
 
 from rpllearn import catalog
+from rpllearn.explain import CORPUS, EXPLANATIONS, GENERATED_EXAMPLES
 from rpllearn.fileio import write_atomic
+from rpllearn.spec import models as m
 from rpllearn.spec.expr import FUNCTIONS
+from rpllearn.spec.units import dimension_name, parse_unit
 
 __all__ = ["pages", "write_docs"]
+
+#: The spec language's string forms, by the alias the models declare them with.
+_FORMS: dict[int, str] = {
+    id(m.Ident): "name",
+    id(m.Expr): "expression",
+    id(m.Unit): "unit",
+    id(m.QuantityText): "quantity",
+    id(StrictInt): "integer",
+    id(StrictFloat): "number",
+    id(StrictBool): "boolean",
+}
+#: The dimension of a quantity without a default (those with one show its dimension).
+_DIMENSIONS: dict[tuple[type[BaseModel], str], str] = {
+    (m.Evaluation, "time_limit"): "time",
+}
+
+
+def _type(hint: Any, seen: list[type[BaseModel]]) -> str:
+    """A field's type in the spec's words; nested models are appended to `seen`."""
+    if id(hint) in _FORMS:
+        return _FORMS[id(hint)]
+    origin = get_origin(hint)
+    args = get_args(hint)
+    if origin is typing.Annotated:
+        return _type(args[0], seen)
+    if origin in (Union, types.UnionType):
+        kept = [a for a in args if a is not type(None)]
+        return " or ".join(_type(a, seen) for a in kept)
+    if origin is Literal:
+        return "one of " + ", ".join(f"`{a}`" for a in args)
+    if origin is list:
+        return f"list of {_type(args[0], seen)}"
+    if origin is dict:
+        return f"mapping of {_type(args[0], seen)} to {_type(args[1], seen)}"
+    if origin is tuple:
+        return "[" + ", ".join(_type(a, seen) for a in args) + "]"
+    if isinstance(hint, type) and issubclass(hint, BaseModel):
+        if hint not in seen:
+            seen.append(hint)
+        return f"[{hint.__name__}](#{hint.__name__.lower()})"
+    if hint is str:
+        return "text"
+    raise TypeError(f"no spec name for the type {hint!r}")  # a new form: name it above
+
+
+def _default(info: FieldInfo) -> str:
+    if info.is_required():
+        return "required"
+    value = info.get_default()
+    if value is None:
+        return ""
+    if isinstance(value, BaseModel):
+        return "(its defaults)"
+    if isinstance(value, (list, dict)) and not value:
+        return "none"
+    if isinstance(value, tuple):
+        return "`[" + ", ".join(str(v) for v in value) + "]`"
+    if isinstance(value, bool):
+        return f"`{str(value).lower()}`"
+    return f"`{value}`"
+
+
+def _dimension(model: type[BaseModel], name: str, info: FieldInfo) -> str:
+    """The dimension a quantity field is written in, from its default or the table."""
+    if (model, name) in _DIMENSIONS:
+        return _DIMENSIONS[(model, name)]
+    value = info.get_default()
+    first = value[0] if isinstance(value, tuple) and value else value
+    if not isinstance(first, str) or " " not in first:
+        return ""
+    return dimension_name(parse_unit(first.split(" ", 1)[1]))
+
+
+def _model_section(model: type[BaseModel], seen: list[type[BaseModel]]) -> str:
+    hints = typing.get_type_hints(model, include_extras=True)
+    rows = ""
+    first = [f for f in ("kind", "name") if f in model.model_fields]
+    order = first + [f for f in model.model_fields if f not in first]
+    for name in order:
+        info = model.model_fields[name]
+        key = info.alias or name
+        kind = _type(hints[name], seen)
+        if key == "kind":
+            kind = f"`{model.__name__}`"
+        desc = " ".join((info.description or "").split())
+        rows += (
+            f"| `{key}` | {kind} | {_default(info)} | {_dimension(model, name, info)} | {desc} |\n"
+        )
+    doc = " ".join((model.__doc__ or "").split())
+    return (
+        f"### {model.__name__}\n\n{doc}\n\n"
+        "| key | type | default | dimension | description |\n|---|---|---|---|---|\n"
+        f"{rows}\n"
+    )
+
+
+def _reference() -> str:
+    seen: list[type[BaseModel]] = []
+    kinds = "".join(_model_section(model, seen) for model in m.DOCUMENT_KINDS.values())
+    parts = ""
+    i = 0
+    while i < len(seen):  # sections of nested models may add more nested models
+        parts += _model_section(seen[i], seen)
+        i += 1
+    index = ", ".join(f"[{k}](#{k.lower()})" for k in m.DOCUMENT_KINDS)
+    return (
+        "# The spec language\n\n"
+        "A spec project is a directory of YAML files; each file holds one or more documents\n"
+        "(separated by `---`), each a mapping with a `kind` and a `name`. These are the kinds\n"
+        f"and their keys: {index}; the parts they are made of follow them.\n\n"
+        "The types: a *name* is letters, digits and `_`, starting with a letter; an\n"
+        "*expression* is written in the expression language of [expressions.md](expressions.md)\n"
+        "and dimension-checked; a *unit* is a pint unit such as `m`, `deg/s` or `m/s**2`; a\n"
+        "*quantity* is a number and a unit such as `0.1 s`, in any unit of the dimension given;\n"
+        'a *number* is written without quotes (`"3"` is text, and refused); an *integer* is a\n'
+        "number without a fraction; a *boolean* is `true` or `false`. A key with no default\n"
+        "and not `required` may be left out. What the simulator provides (the `meaning` of a\n"
+        "state variable, the programmed routines) is in [simulator.md](simulator.md); what\n"
+        "every error code means and how to fix it, in [diagnostics.md](diagnostics.md).\n\n"
+        "The *dimension* column gives the dimension of a quantity (any unit of it will do).\n\n"
+        "## How the documents work together\n\n"
+        "- An experience class's `detect` recognises episodes in the stream of states: one\n"
+        "  starts when `start` holds and ends when `end` holds (a success) or a `failures`\n"
+        "  condition does. Only *informative* episodes are abstracted and learned from: those\n"
+        "  that succeeded and, if `informative` is given, for which it holds at their end.\n"
+        "- A feature describes a step relative to the start of its episode: `initial(x)` is\n"
+        "  the value at the start, `x` the value at the step. When a learned routine runs, it\n"
+        "  computes its input features with `initial(x)` the current state and `x` the goal:\n"
+        "  every state variable an input feature reads other than through `initial()` must\n"
+        "  be bound by a goal parameter of the control task (error E060 otherwise), and a\n"
+        "  feature that reads `t` (the time of the step) or `t_start` (that of the start) is\n"
+        "  not an input (it may be kept, with `keep`).\n"
+        "- A distribution's values of every parameter are crossed, except those in a `joint`\n"
+        "  group, which are zipped; each combination is one parameterization, one episode.\n"
+        "- A control task's `percepts` and `controls` are its control process: what its\n"
+        "  expression routines and `until` conditions read, and what the expression routines\n"
+        "  command (by default every observable and every controllable state variable).\n\n"
+        f"## Document kinds\n\n{kinds}## Parts of documents\n\n{parts}"
+        "This page is generated by `rpllearn docs` from `rpllearn/spec/models.py`.\n"
+    )
+
+
+def _diagnostics() -> str:
+    out = ""
+    for e in EXPLANATIONS.values():
+        out += f"## {e.code}: {e.title}\n\n"
+        if e.case is None:
+            what, errors = GENERATED_EXAMPLES[e.code]
+            shown = "\n".join(errors)
+            out += f"Example: {what}\n\n```text\n{shown}\n```\n\n"
+        else:
+            where = f"{CORPUS}/{e.case}/" + (e.file or "")
+            out += f"A spec that fails with it (`{where}`):\n\n"
+            if e.example:
+                out += f"```yaml\n{e.example}```\n\n"
+            out += f"```text\n{e.error}\n```\n\n"
+        out += f"**Fix.** {e.fix}\n\n"
+    return (
+        "# Diagnostics\n\n"
+        "Every error `rpllearn validate` reports has a code; a code never changes meaning.\n"
+        "`rpllearn explain <code>` prints its section of this page. Each example is a spec of\n"
+        "the invalid corpus in `tests/data/specs/invalid/`, and the error is what `rpllearn\n"
+        "validate` reports for it (tests check both).\n\n"
+        f"{out}"
+        "This page is generated by `rpllearn docs` from `rpllearn/explain.py`.\n"
+    )
 
 
 def _expressions() -> str:
@@ -95,7 +273,12 @@ def _simulator() -> str:
 
 def pages() -> dict[str, str]:
     """File name -> text of every generated page."""
-    return {"expressions.md": _expressions(), "simulator.md": _simulator()}
+    return {
+        "diagnostics.md": _diagnostics(),
+        "expressions.md": _expressions(),
+        "reference.md": _reference(),
+        "simulator.md": _simulator(),
+    }
 
 
 def write_docs(out: Path, *, check: bool = False) -> list[str]:

@@ -1,4 +1,10 @@
-"""JSON Schema of every document kind, for editors and CI."""
+"""JSON Schema of every document kind, for editors and CI.
+
+The combined schema (`rpllearn.schema.json`) accepts a document of any kind. It picks the
+kind's schema by `kind` (an `if`/`then` per kind, not a `oneOf`), so a validator reports
+the real problem of a document, such as an unknown key, and not that the document matches
+none of the other kinds.
+"""
 
 from __future__ import annotations
 
@@ -17,7 +23,7 @@ COMBINED = "rpllearn.schema.json"
 def render_schemas() -> dict[str, str]:
     """File name -> JSON text: one schema per kind plus one that accepts any kind."""
     out: dict[str, str] = {}
-    one_of: list[dict[str, Any]] = []
+    by_kind: list[dict[str, Any]] = []
     defs: dict[str, Any] = {}
     for kind, model in DOCUMENT_KINDS.items():
         schema = model.model_json_schema(by_alias=True)
@@ -30,12 +36,21 @@ def render_schemas() -> dict[str, str]:
         sub.pop("$schema", None)
         sub.pop("$id", None)
         defs[kind] = sub
-        one_of.append({"$ref": f"#/$defs/{kind}"})
+        by_kind.append(
+            {
+                "if": {"properties": {"kind": {"const": kind}}, "required": ["kind"]},
+                "then": {"$ref": f"#/$defs/{kind}"},
+            }
+        )
     combined = {
         "$schema": "https://json-schema.org/draft/2020-12/schema",
         "$id": COMBINED,
         "title": "rpllearn spec document",
-        "oneOf": one_of,
+        "description": "One document of a spec project; its `kind` selects its schema.",
+        "type": "object",
+        "required": ["kind", "name"],
+        "properties": {"kind": {"enum": list(DOCUMENT_KINDS)}},
+        "allOf": by_kind,
         "$defs": defs,
     }
     out[COMBINED] = json.dumps(combined, indent=2, sort_keys=True) + "\n"

@@ -113,7 +113,7 @@ def test_a_run_is_resumed_only_from_the_specs_it_was_made_from(work: Path) -> No
     os.chdir(work / "elsewhere")
     again = _invoke("collect", "../agilo", *args, "--db", "../e.duckdb")
     assert again.exit_code == 0, again.output
-    assert "stored 0 episodes" in again.output and "already stored" in again.output
+    assert "already complete, 533 episodes stored before" in again.output
     # Other specs: the run is not resumed from them.
     dist = spec / "distributions.yaml"
     dist.write_text(dist.read_text().replace("step: 0.05}}", "step: 0.1}}"))

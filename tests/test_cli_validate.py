@@ -52,6 +52,25 @@ def test_single_error_summary_is_singular() -> None:
     assert out.splitlines()[-1] == "0 documents, 1 error"
 
 
+def test_summary_counts_the_documents_that_loaded() -> None:
+    # The error is found by the checks across documents: all 12 documents loaded.
+    code, out = _run("validate", f"{INVALID}/E108_incompatible_units")
+    assert code == 2
+    assert out.splitlines()[-1] == "12 documents, 1 error"
+    code, out = _run("validate", f"{INVALID}/E108_incompatible_units", "-f", "json")
+    assert json.loads(out)["documents"] == 12
+
+
+def test_summary_counts_the_documents_of_the_files_that_parse(tmp_path: Path) -> None:
+    for path in (REPO / "specs" / "agilo").glob("*.yaml"):
+        (tmp_path / path.name).write_bytes(path.read_bytes())
+    (tmp_path / "broken.yaml").write_text("kind: [\n", encoding="utf-8")
+    code, out = _run("validate", str(tmp_path))
+    assert code == 2
+    assert "broken.yaml:2:1: error[E004]" in out
+    assert out.splitlines()[-1] == "14 documents, 1 error"
+
+
 def test_json_format() -> None:
     code, out = _run("validate", TWO_ERRORS, "--format", "json")
     assert code == 2

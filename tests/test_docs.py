@@ -13,7 +13,7 @@ from rpllearn.cli import app
 from rpllearn.spec.expr import FUNCTIONS
 
 REPO = Path(__file__).resolve().parents[1]
-PAGES = ("expressions.md", "simulator.md")
+PAGES = ("diagnostics.md", "expressions.md", "reference.md", "simulator.md")
 
 
 @pytest.fixture(autouse=True)
@@ -95,7 +95,7 @@ def test_every_accepted_dim_is_documented(tmp_path: Path) -> None:
 def test_a_stale_page_fails_the_check_and_is_named(tmp_path: Path, name: str) -> None:
     _written(tmp_path)
     page = tmp_path / name
-    edited = page.read_text(encoding="utf-8").replace("|", "¦", 1)
+    edited = page.read_text(encoding="utf-8").replace("\n", "\nA local edit.\n", 1)
     page.write_text(edited, encoding="utf-8")
     result = _docs("--out", str(tmp_path), "--check")
     assert result.exit_code == 1, result.output

@@ -8,13 +8,22 @@ from __future__ import annotations
 
 import json
 import re
+from collections import Counter
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
+from typing import Any
 
 import pytest
 from PIL import Image
 from typer.testing import CliRunner
 
 from rpllearn.cli import app
+from rpllearn.evaluate import EvalReport
+from rpllearn.learn.problem import LearnedRoutine
+from rpllearn.pipeline import RunOptions, compile_stage, run_all
+from rpllearn.progress import collect_summary
+from rpllearn.runtime.executor import CollectReport
 
 pytestmark = pytest.mark.slow
 
@@ -51,12 +60,13 @@ def test_run_agilo_end_to_end_then_again_and_feed_its_logs_to_passive_collection
     work: Path,
 ) -> None:
     output = _invoke("run", str(AGILO), "--tasks", "20")
-    assert "collected active:nav_experience/medium_curves/seed=0: 861 new, 0 already stored" in (
-        output
-    )
+    assert "compiled agilo: " in output
+    assert "active:nav_experience/medium_curves/seed=0: stored 861 episodes" in output
     for p in ("variant_1", "variant_2", "variant_3"):
         assert f"learned {p}: " in output
 
+    # the stage line names the task whose tables follow it
+    assert "evaluated navigate_with_orientation (20 test tasks, seed 0):\n| routine |" in output
     report = work / "runs" / "agilo" / "report"
     md = (report / "report.md").read_text(encoding="utf-8")
     assert md.startswith("# Evaluation of `navigate_with_orientation`")
@@ -92,10 +102,12 @@ def test_run_agilo_end_to_end_then_again_and_feed_its_logs_to_passive_collection
 
     # a second run reuses the stored experiences and reports the same results
     again = _invoke("run", str(AGILO), "--tasks", "20")
-    assert "collected active:nav_experience/medium_curves/seed=0: 0 new, 861 already stored" in (
-        again
-    )
-    assert "medium_curves_fast/seed=0: 0 new, 533 already stored" in again
+    assert "compiled agilo" not in again and "build/agilo is up to date" in again
+    assert (
+        "active:nav_experience/medium_curves/seed=0: already complete, 861 episodes stored "
+        "before; nothing to collect"
+    ) in again
+    assert "medium_curves_fast/seed=0: already complete, 533 episodes stored before" in again
     assert json.loads((report / "report.json").read_text(encoding="utf-8")) == data
 
     # the evaluation's JSON Lines logs are recorded courses: passive collection reads them
@@ -111,7 +123,7 @@ def test_run_agilo_end_to_end_then_again_and_feed_its_logs_to_passive_collection
 
 def test_run_spin_skill_evaluates_its_declared_turning_starts(work: Path) -> None:
     output = _invoke("run", str(SPIN))
-    assert "collected active:spin_experience/spins/seed=0: 90 new" in output
+    assert "active:spin_experience/spins/seed=0: stored 90 episodes" in output
     assert "learned spin_problem: " in output
     report = work / "runs" / "spin_skill" / "report"
     data = json.loads((report / "report.json").read_text(encoding="utf-8"))
@@ -131,7 +143,7 @@ def test_run_spin_skill_evaluates_its_declared_turning_starts(work: Path) -> Non
 
 def test_run_cruise_skill_a_speed_goal_from_moving_starts(work: Path) -> None:
     output = _invoke("run", str(CRUISE))
-    assert "collected active:speed_change/speed_steps/seed=0: 162 new" in output
+    assert "active:speed_change/speed_steps/seed=0: stored 162 episodes" in output
     report = work / "runs" / "cruise_skill" / "report"
     data = json.loads((report / "report.json").read_text(encoding="utf-8"))
     assert (data["task"], data["n_tasks"], data["seed"]) == ("reach_speed", 60, 4)
@@ -150,7 +162,7 @@ def test_run_cruise_skill_a_speed_goal_from_moving_starts(work: Path) -> None:
 
 def test_run_kick_skill_a_ball_kicked_to_rest_at_a_point(work: Path) -> None:
     output = _invoke("run", str(REPO / "tests" / "data" / "kick_skill"))
-    assert "collected active:kick_experience/kicks/seed=0: 51 new" in output
+    assert "active:kick_experience/kicks/seed=0: stored 51 episodes" in output
     data = json.loads(
         (work / "runs" / "kick_skill" / "report" / "report.json").read_text(encoding="utf-8")
     )
@@ -166,7 +178,7 @@ def test_run_kick_skill_a_ball_kicked_to_rest_at_a_point(work: Path) -> None:
 
 def test_run_brake_skill_acceleration_commands_stop_at_a_point(work: Path) -> None:
     output = _invoke("run", str(REPO / "tests" / "data" / "brake_skill"))
-    assert "collected active:brake_experience/brakes/seed=0: 297 new" in output
+    assert "active:brake_experience/brakes/seed=0: stored 297 episodes" in output
     data = json.loads(
         (work / "runs" / "brake_skill" / "report" / "report.json").read_text(encoding="utf-8")
     )
@@ -178,3 +190,147 @@ def test_run_brake_skill_acceleration_commands_stop_at_a_point(work: Path) -> No
     assert s["full_brake"]["success_rate"] == 0.0
     assert s["full_brake"]["outcomes"] == {"stopped_short": 60}
     assert abs(s["brake_problem"]["stop_error_median"]) < 15.0  # cm
+
+
+def _screen(stream: bytes) -> list[str]:
+    """The lines a terminal shows at the end of `stream`: text, carriage returns, newlines,
+    and the two controls a transient progress bar erases itself with (cursor up, erase
+    line); other control sequences change nothing on screen."""
+    lines = [""]
+    row, col = 0, 0
+    for token in re.findall(rb"\x1b\[[0-9;?]*[A-Za-z]|\r\n|\r|\n|[^\x1b\r\n]+", stream):
+        if token in (b"\n", b"\r\n"):
+            row, col = row + 1, 0
+            if row == len(lines):
+                lines.append("")
+        elif token == b"\r":
+            col = 0
+        elif token.startswith(b"\x1b["):
+            if token.endswith(b"A"):
+                row = max(0, row - int(token[2:-1] or b"1"))
+            elif token == b"\x1b[2K":
+                lines[row] = ""
+        else:
+            text = token.decode("utf-8", "replace")
+            line = lines[row].ljust(col)
+            lines[row] = line[:col] + text + line[col + len(text) :]
+            col += len(text)
+    return [line for line in lines if line.strip()]
+
+
+def _in_a_terminal(*args: str, cwd: Path) -> list[str]:
+    """Run rpllearn in a pseudo-terminal (so progress bars are live); the final screen."""
+    import os
+    import pty
+    import subprocess
+    import sys
+
+    main, child = pty.openpty()
+    env = {**os.environ, "COLUMNS": "160", "LINES": "50", "TERM": "xterm"}
+    cmd = [sys.executable, "-m", "rpllearn", *args]
+    proc = subprocess.Popen(cmd, stdin=child, stdout=child, stderr=child, cwd=cwd, env=env)
+    os.close(child)
+    out = b""
+    while True:
+        try:
+            chunk = os.read(main, 65536)
+        except OSError:  # the child closed the terminal
+            break
+        if not chunk:
+            break
+        out += chunk
+    os.close(main)
+    assert proc.wait(timeout=600) == 0, out.decode("utf-8", "replace")
+    assert b"\x1b[2K" in out  # the bars were live, and erased
+    return _screen(out)
+
+
+BAR = "━"
+
+
+def test_run_shows_one_stage_at_a_time_and_a_line_as_each_finishes(work: Path) -> None:
+    args = ("run", str(SPIN), "--tasks", "4", "--lanes", "16", "--shard-size", "16")
+    screen = _in_a_terminal(*args, cwd=work)
+    assert not [line for line in screen if BAR in line], screen  # every bar is gone
+    stages = [line for line in screen if not line.startswith("|")]
+    assert stages[0] == "compiled spin_skill: 11 documents -> build/spin_skill", screen
+    assert stages[1].startswith("active:spin_experience/spins/seed=0: stored 90 episodes (")
+    assert stages[2].startswith("learned spin_problem: 63 experiences")
+    assert stages[3] == "evaluated face_heading (4 test tasks, seed 3):"
+    assert stages[-1] == "report and plots in runs/spin_skill/report"
+
+    again = [line for line in _in_a_terminal(*args, cwd=work) if not line.startswith("|")]
+    assert again[0] == "compile spin_skill: build/spin_skill is up to date (11 documents)"
+    assert again[1] == (
+        "active:spin_experience/spins/seed=0: already complete, 90 episodes stored before; "
+        "nothing to collect -> experiences.duckdb"
+    )
+
+
+class _Recorder:
+    """A RunObserver that records what it is told, and checks that no two stages overlap."""
+
+    def __init__(self) -> None:
+        self.events: list[str] = []
+        self.open: str | None = None
+
+    @contextmanager
+    def _stage(self, name: str) -> Iterator[Callable[..., None]]:
+        assert self.open is None, f"{name} started while {self.open} is shown"
+        self.open = name
+        self.events.append(f"start {name}")
+        yield lambda *_args: None
+        self.open = None
+
+    def _done(self, name: str) -> None:
+        assert self.open is None, f"{name} finished inside {self.open}"
+        self.events.append(f"done {name}")
+
+    def collecting(self, experience_class: str, distribution: str, total: int) -> Any:
+        return self._stage(f"collect {experience_class}/{distribution} of {total}")
+
+    def collected(self, report: CollectReport) -> None:
+        self._done(f"collect {report.run_key}")
+
+    def learning(self, problem: str, cycles: int) -> Any:
+        return self._stage(f"learn {problem}")
+
+    def learned(self, routine: LearnedRoutine) -> None:
+        self._done(f"learn {routine.problem}")
+
+    def evaluating(self, task: str) -> Any:
+        return self._stage(f"evaluate {task}")
+
+    def evaluated(self, report: EvalReport, out: Path) -> None:
+        self._done(f"evaluate {report.task} -> {out.name}")
+
+
+def test_run_all_reports_each_stage_after_it_finished(work: Path) -> None:
+    compiled = compile_stage([SPIN]).compiled
+    seen = _Recorder()
+    options = RunOptions(lanes=16, shard_size=32, n_tasks=3, task_seed=8)
+    result = run_all(compiled, work / "e.duckdb", work / "out", options, seen)
+    assert seen.events == [
+        "start collect spin_experience/spins of 90",
+        "done collect active:spin_experience/spins/seed=0",
+        "start learn spin_problem",
+        "done learn spin_problem",
+        "start evaluate face_heading",
+        "done evaluate face_heading -> report",
+    ]
+    assert (result.reports[0].n_tasks, result.reports[0].seed) == (3, 8)
+    assert (work / "out" / "models" / "spin_problem.npz").is_file()
+
+
+def test_a_summary_says_whether_a_collection_was_complete_or_resumed() -> None:
+    key = "active:c/d/seed=0"
+    done = collect_summary(CollectReport(key, 90, skipped=90), Path("e.duckdb"))
+    assert (
+        done
+        == f"{key}: already complete, 90 episodes stored before; nothing to collect -> e.duckdb"
+    )
+    resumed = CollectReport(key, 90, stored=58, skipped=32, status=Counter(succeeded=58))
+    line = collect_summary(resumed, Path("e.duckdb"))
+    assert line.startswith(f"{key}: resumed with 32 of 90 stored before, stored 58 episodes (")
+    fresh = collect_summary(CollectReport(key, 90, stored=90), Path("e.duckdb"))
+    assert fresh.startswith(f"{key}: stored 90 episodes (") and "resumed" not in fresh

@@ -8,7 +8,9 @@ the same command skips the parameterizations already stored.
 from __future__ import annotations
 
 import contextlib
+import os
 import re
+import shlex
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
@@ -23,6 +25,8 @@ from rpllearn.compiler.ir import ProjectIR
 from rpllearn.db.batch import EpisodeBatch
 from rpllearn.defaults import DEFAULT_DB
 from rpllearn.errors import StorageError
+from rpllearn.logio import log_number
+from rpllearn.spec.loader import discover
 
 
 class _NoDatabase:
@@ -42,14 +46,60 @@ try:
 except ImportError:
     duckdb = pa = _NoDatabase()  # type: ignore[assignment]
 
-__all__ = ["DEFAULT_DB", "EpisodeStore", "run_key"]
+__all__ = [
+    "DEFAULT_DB",
+    "EpisodeStore",
+    "command",
+    "episode_id",
+    "episode_label",
+    "run_key",
+    "spec_args",
+]
 
 _EPISODE_BITS = 32  # episode_id = run ordinal << 32 | parameterization index
+
+
+def episode_id(ordinal: int, index: int) -> int:
+    """The stored id of episode `index` (its parameterization index) of run `ordinal`."""
+    return (ordinal << _EPISODE_BITS) | index
+
+
+def episode_label(eid: int) -> str:
+    """The readable form `RUN:INDEX` of a stored episode id (run ordinal, index)."""
+    return f"{eid >> _EPISODE_BITS}:{eid & ((1 << _EPISODE_BITS) - 1)}"
 
 
 def run_key(experience_class: str, distribution: str, seed: int, mode: str = "active") -> str:
     """The identity of a collection run; the same command resumes the same run."""
     return f"{mode}:{experience_class}/{distribution}/seed={seed}"
+
+
+def spec_args(ir: ProjectIR) -> list[str]:
+    """Spec paths that load the project `ir` was compiled from again (from the working
+    directory it was loaded in): its directory when that holds exactly its files, else the
+    files."""
+    files = list(ir.files)
+    if not files:
+        return []
+    try:
+        directory = os.path.commonpath(files) or "."  # a single file: that file
+    except ValueError:  # absolute and relative paths, or paths on two drives
+        return files
+    if directory not in files and all((os.path.dirname(f) or ".") != directory for f in files):
+        return files  # no project directory (and no walk through a large tree to find out)
+    found = sorted(os.path.normpath(str(f)) for f in discover([Path(directory)]))
+    if found == sorted(os.path.normpath(f) for f in files):
+        return [directory]
+    return files
+
+
+def command(ir: ProjectIR, db: Path, words: Sequence[str], options: Sequence[str] = ()) -> str:
+    """The command line `rpllearn WORDS SPECS [--db DB] OPTIONS` for the project of `ir`, as
+    a message suggests it: quoted for a POSIX shell, it runs as printed."""
+    parts = ["rpllearn", *words, *spec_args(ir)]
+    if Path(db) != DEFAULT_DB:
+        parts += ["--db", str(db)]
+    return shlex.join([*parts, *options])
 
 
 # Extensions are never installed or loaded behind the user's back: a file of another format
@@ -143,9 +193,7 @@ class EpisodeStore:
         state = _file_state(path)
         if read_only and state != "duckdb":
             empty = " (an empty file left by a failed first creation)" if state == "empty" else ""
-            raise StorageError(
-                f"no episode database at {path}{empty}; run 'rpllearn collect' first"
-            )
+            raise StorageError(f"no episode database at {path}{empty}; {self._collect_first()}")
         if state == "empty":
             self._remove_empty()
         elif state == "duckdb" and not read_only:
@@ -156,7 +204,7 @@ class EpisodeStore:
             if not present and read_only:
                 raise StorageError(
                     f"no episode database in {path} yet (an empty DuckDB database); "
-                    "run 'rpllearn collect' first"
+                    f"{self._collect_first()}"
                 )
             if not read_only:
                 # Bulk inserts may then run in parallel; every read orders explicitly.
@@ -167,6 +215,14 @@ class EpisodeStore:
         except BaseException:
             self.con.close()
             raise
+
+    def _collect_first(self) -> str:
+        """Advice to collect into the database, with a command that runs as printed."""
+        if not self.ir.classes:
+            return "collect experiences into it first"
+        cls = self.ir.classes[0]
+        run = command(self.ir, self.path, ["collect"], ["-e", cls.name, "-d", cls.distribution])
+        return f"collect experiences into it first, e.g.: {run}"
 
     def close(self) -> None:
         try:
@@ -402,7 +458,8 @@ class EpisodeStore:
             if before != options:
                 raise StorageError(
                     f"run {key} was collected with {before}; resume it with the same options "
-                    f"(not {options}), or delete it: rpllearn experiences delete --run '{key}'"
+                    f"(not {options}), or delete it: "
+                    + command(self.ir, self.path, ["experiences", "delete"], ["--run", key])
                 )
             return int(rows[keys.index(key)][2])
         ordinal = max((int(r[2]) for r in rows), default=0) + 1
@@ -492,8 +549,11 @@ class EpisodeStore:
             "param_index": batch.episodes["param_index"],
         }
         for p in params:
-            # A parameter the run does not know (passive mode, another class) is NULL.
+            # A parameter the run does not know (passive mode, another class) is NULL. The
+            # values are stored as the spec declares them: rounded as a log writes numbers,
+            # which drops the round-off of enumeration and unit conversion (0.30000000000000004).
             values = np.asarray(batch.episodes.get(p, np.full(n, np.nan)), np.float64)
+            values = np.array([log_number(v) for v in values.tolist()], np.float64)
             episode_cols[p] = pa.array(values, from_pandas=True)
         for c in ("status", "failure", "attempts", "informative", "n_steps", "duration"):
             episode_cols[c] = batch.episodes[c]
@@ -558,3 +618,22 @@ class EpisodeStore:
         except duckdb.Error as exc:
             raise self._error(exc, "query failed on") from None
         return {name: table.column(name).to_numpy() for name in table.column_names}
+
+    def record_batches(
+        self, sql: str, params: Sequence[Any] = (), rows: int = 122_880
+    ) -> tuple[pa.Schema, Iterator[pa.RecordBatch]]:
+        """The result of a query as an Arrow schema and its record batches, streamed."""
+        try:
+            reader: pa.RecordBatchReader = (
+                self.con.cursor().sql(sql, params=list(params)).to_arrow_reader(rows)
+            )
+        except duckdb.Error as exc:
+            raise self._error(exc, "query failed on") from None
+
+        def batches() -> Iterator[pa.RecordBatch]:
+            try:
+                yield from reader
+            except duckdb.Error as exc:
+                raise self._error(exc, "query failed on") from None
+
+        return reader.schema, batches()

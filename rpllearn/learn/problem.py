@@ -9,7 +9,9 @@ command; the runtime calls `predict` between the generated `routine_inputs_*` an
 
 from __future__ import annotations
 
+import contextlib
 import os
+import shlex
 import sys
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
@@ -25,11 +27,13 @@ from rpllearn.compiler.codegen import python_header
 from rpllearn.compiler.ir import AbstractionIR, ProjectIR
 from rpllearn.compiler.pipeline import Compiled
 from rpllearn.db.store import EpisodeStore
+from rpllearn.defaults import DEFAULT_DB
 from rpllearn.errors import TrainError
 from rpllearn.learn import TrainedNet
 from rpllearn.learn.artifact import load_artifact, save_artifact
 from rpllearn.learn.export import Reflection, render_routine_module
 from rpllearn.learn.select import selection_sql
+from rpllearn.spec.check.digest import SpecDigests, describe_changes
 from rpllearn.spec.expr import emit_numpy, names_used, parse_expr
 from rpllearn.spec.units import parse_unit
 
@@ -127,8 +131,15 @@ def _reflection(ab: AbstractionIR) -> Reflection:
     )
 
 
-def routine_source(ir: ProjectIR, problem: str, net: TrainedNet) -> str:
-    """The generated routine module: the net (numpy only) plus the reflection wrapper."""
+def routine_source(compiled: Compiled, problem: str, net: TrainedNet) -> str:
+    """The generated routine module: the net (numpy only) plus the reflection wrapper.
+
+    Its header names the spec files relative to the project root, so that the routine
+    checked when loading it is the same from any working directory.
+    """
+    ir = compiled.ir
+    if compiled.spec.digests is not None:
+        ir = replace(ir, files=tuple(compiled.spec.digests.documents))
     lp = ir.problem(problem)
     ab = ir.experience_class(lp.experience_class).abstraction(lp.abstraction)
     return render_routine_module(
@@ -187,52 +198,138 @@ def learn_problem(
         "outputs": list(ab.outputs),
         "units": {e.name: e.unit for e in ab.elements},
         "query": sql,
+        "experiences_db": os.path.abspath(db),
         "n_selected": int(x.shape[0]),
         "train_mse": float(train_mse),
         "val_mse": None if np.isnan(val_mse) else float(val_mse),
         "cycles": le.cycles,
     }
+    if compiled.spec.digests is not None:  # so that a model of other specs says what differs
+        metadata["spec_digests"] = compiled.spec.digests.to_json()
     out = out_dir or default_models_dir(ir)
-    out.mkdir(parents=True, exist_ok=True)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise TrainError(f"cannot create the models directory {out}: {_reason(exc)}") from None
     artifact = out / f"{problem}.npz"
     save_artifact(artifact, net, metadata)
     module_path = out / f"routine_{problem}.py"
-    source = routine_source(ir, problem, net)
-    _write_atomic(module_path, source)
+    source = routine_source(compiled, problem, net)
+    _write_routine(module_path, source)
     return LearnedRoutine(problem, artifact, module_path, net, metadata, source)
 
 
+def relearn_command(
+    compiled: Compiled, problem: str, out_dir: Path | None = None, db: Path | str | None = None
+) -> str:
+    """The command that learns `problem` again from these specs, runnable as printed in the
+    working directory: the spec paths, and `--models` and `--db` unless they are the
+    defaults."""
+    digests = compiled.spec.digests
+    paths = digests.paths if digests is not None and digests.paths else (compiled.spec.root,)
+    args = ["rpllearn", "learn", *paths, "--problem", problem]
+    if out_dir is not None and os.path.abspath(out_dir) != os.path.abspath(
+        default_models_dir(compiled.ir)
+    ):
+        args += ["--models", str(out_dir)]
+    if db is not None and os.path.abspath(db) != os.path.abspath(DEFAULT_DB):
+        args += ["--db", _shown(Path(db))]
+    return shlex.join(args)
+
+
+def _shown(path: Path) -> str:
+    """`path` relative to the working directory when it is under it, else absolute."""
+    absolute = os.path.abspath(path)
+    here = os.getcwd()
+    try:
+        inside = os.path.commonpath([absolute, here]) == here
+    except ValueError:  # another drive
+        inside = False
+    return os.path.relpath(absolute, here) if inside else absolute
+
+
+def _other_specs(
+    compiled: Compiled, artifact: Path, problem: str, metadata: dict[str, Any], command: str
+) -> TrainError:
+    """The refusal of a model learned from other specs: what differs, when the model says
+    what it was learned from (models of older rpllearn versions do not)."""
+    old = SpecDigests.from_json(metadata.get("spec_digests"))
+    new = compiled.spec.digests
+    if old is None or new is None:
+        return TrainError(f"{artifact} was learned from other specs; learn '{problem}' again")
+    changes = describe_changes(old, new)
+    what = "; ".join(changes) if changes else "no file or document differs, but their hash does"
+    return TrainError(f"{artifact} was learned from other specs: {what}. Learn it again: {command}")
+
+
+def _reason(exc: OSError) -> str:
+    return exc.strerror or str(exc)
+
+
 def load_routine(compiled: Compiled, problem: str, out_dir: Path | None = None) -> LearnedRoutine:
-    """Load a learned routine; refuse one learned from other specs or a damaged file."""
+    """Load a learned routine; refuse one learned from other specs or a damaged file.
+
+    A model of other specs is refused with what differs between the specs it was learned
+    from and these (files added, removed and changed, and the documents changed in each)
+    and the command that learns it again.
+    """
     out = out_dir or default_models_dir(compiled.ir)
     artifact = out / f"{problem}.npz"
     if not artifact.exists():
         raise TrainError(
-            f"no learned routine for '{problem}' in {out}; run: rpllearn learn --problem {problem}"
+            f"no learned routine for '{problem}' in {out}; run: "
+            + relearn_command(compiled, problem, out_dir)
         )
     net, metadata = load_artifact(artifact)
+    db = metadata.get("experiences_db")  # models of older versions do not say
+    command = relearn_command(compiled, problem, out_dir, db if isinstance(db, str) else None)
     lp = compiled.ir.problem(problem)
     ab = compiled.ir.experience_class(lp.experience_class).abstraction(lp.abstraction)
+    if metadata.get("spec_sha256") != compiled.ir.sha256 and "spec_digests" in metadata:
+        raise _other_specs(compiled, artifact, problem, metadata, command)
     if metadata.get("inputs") != list(ab.inputs) or metadata.get("outputs") != list(ab.outputs):
         raise TrainError(
             f"{artifact} was learned for other inputs/outputs; learn '{problem}' again"
         )
     if metadata.get("spec_sha256") != compiled.ir.sha256:
-        raise TrainError(f"{artifact} was learned from other specs; learn '{problem}' again")
+        raise _other_specs(compiled, artifact, problem, metadata, command)
     module_path = out / f"routine_{problem}.py"
-    expected = routine_source(compiled.ir, problem, net)
-    if not module_path.exists():
-        _write_atomic(module_path, expected)
-    elif module_path.read_text(encoding="utf-8") != expected:
+    expected = routine_source(compiled, problem, net)
+    try:
+        on_disk: str | None = module_path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        on_disk = None
+    except UnicodeDecodeError:
+        on_disk = ""  # not the export, which is UTF-8
+    except OSError as exc:
+        raise TrainError(
+            f"cannot read the routine {module_path}: {_reason(exc)}; remove it to regenerate "
+            f"it from {artifact}, or learn it again: {command}"
+        ) from None
+    if on_disk is None:
+        _write_routine(module_path, expected)
+    elif on_disk != expected:
         # The artifact is checked by its digest; the routine that runs must be its export.
         raise TrainError(
             f"{module_path} does not match {artifact} (edited, or from another learning run); "
-            f"delete it to regenerate it from the artifact, or learn '{problem}' again"
+            f"delete it to regenerate it from the artifact, or learn it again: {command}"
         )
     return LearnedRoutine(problem, artifact, module_path, net, metadata, expected)
 
 
+def _write_routine(path: Path, text: str) -> None:
+    try:
+        _write_atomic(path, text)
+    except OSError as exc:
+        raise TrainError(f"cannot write the routine {path}: {_reason(exc)}") from None
+
+
 def _write_atomic(path: Path, text: str) -> None:
     tmp = path.with_suffix(f".py.tmp{os.getpid()}")
-    tmp.write_text(text, encoding="utf-8")
-    os.replace(tmp, path)
+    try:
+        tmp.write_text(text, encoding="utf-8")
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):  # nothing partial is left
+            tmp.unlink(missing_ok=True)
+        raise

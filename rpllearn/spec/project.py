@@ -14,7 +14,7 @@ import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from types import MappingProxyType
-from typing import Any, Final, Generic, TypeVar
+from typing import TYPE_CHECKING, Any, Final, Generic, TypeVar
 
 import pint
 from pydantic import BaseModel
@@ -25,6 +25,9 @@ from rpllearn.spec import models as m
 from rpllearn.spec.expr import Expr
 from rpllearn.spec.loader import RawDocument
 from rpllearn.spec.units import parse_unit
+
+if TYPE_CHECKING:
+    from rpllearn.spec.check.digest import SpecDigests
 
 __all__ = [
     "BALL_FIELDS",
@@ -97,6 +100,7 @@ class SpecProject:
     # distributions from logs: distribution -> parameter -> values (declared units)
     log_values: dict[str, dict[str, tuple[float, ...]]] = field(default_factory=dict)
     log_files: list[tuple[str, bytes]] = field(default_factory=list)  # read while checking
+    digests: SpecDigests | None = None  # per file and document: what changed, if the hash did
 
     # Built on first use from `documents`, which are complete when the project is made;
     # plain dicts, so that a project pickles (Ray workers receive it with the package).

@@ -245,14 +245,14 @@ def test_a_zero_byte_file_is_no_database_yet(work: Path, spin: Compiled) -> None
 
 @pytest.mark.slow
 def test_deleting_a_run_lets_the_advised_retry_collect_it_with_other_options(
-    work: Path, spin: Compiled
+    work: Path, spin: Compiled, typed: Callable[[Path, str, str], subprocess.CompletedProcess[str]]
 ) -> None:
     db = spin_db(spin, work / "e.duckdb", lanes=8)
     refused = clear_error(collect_spin(work, db, "--lanes", "4"), "--lanes 8")
-    advice = f"rpllearn experiences delete --run '{SPIN_RUN}'"
-    assert advice in refused
+    advice = f"rpllearn experiences delete {SPIN} --db {db} --run {SPIN_RUN}"
+    assert refused.rstrip().endswith(f"or delete it: {advice}")
 
-    proc = cli(work, "experiences", "delete", str(SPIN), "--db", str(db), "--run", SPIN_RUN)
+    proc = typed(work, advice, "y\n")  # as printed, in a terminal, confirmed
     assert proc.returncode == 0, proc.stderr
     assert "deleted 5 episodes" in proc.stdout
     assert f"deleted run {SPIN_RUN} (no episodes left)" in proc.stdout
@@ -273,7 +273,9 @@ def test_deleting_a_run_without_episodes_removes_it(work: Path, spin: Compiled) 
     with EpisodeStore(db, spin.ir) as store:
         store.run_ordinal(SPIN_RUN, "spin_experience", "paired_spins", 0, options="--lanes 8")
     assert clear_error(collect_spin(work, db, "--lanes", "4"), "--lanes 8")
-    proc = cli(work, "experiences", "delete", str(SPIN), "--db", str(db), "--run", SPIN_RUN)
+    proc = cli(
+        work, "experiences", "delete", str(SPIN), "--db", str(db), "--run", SPIN_RUN, "--yes"
+    )
     assert proc.returncode == 0, proc.stderr
     assert "deleted 0 episodes" in proc.stdout
     assert f"deleted run {SPIN_RUN}" in proc.stdout
@@ -285,15 +287,19 @@ def test_deleting_part_of_a_run_keeps_the_run(work: Path, spin: Compiled) -> Non
     db = spin_db(spin, work / "e.duckdb")
     with EpisodeStore(db, spin.ir) as store:
         store.query("UPDATE episodes SET status = 'aborted' WHERE param_index = 0")
-    proc = cli(work, "experiences", "delete", str(SPIN), "--db", str(db), "--status", "aborted")
+    proc = cli(
+        work, "experiences", "delete", str(SPIN), "--db", str(db), "--status", "aborted", "--yes"
+    )
     assert proc.returncode == 0, proc.stderr
-    assert "deleted 1 episodes" in proc.stdout
+    assert "deleted 1 episode from" in proc.stdout
     assert "deleted run" not in proc.stdout
     with EpisodeStore(db, spin.ir, read_only=True) as store:
         assert store.query("SELECT run_id FROM runs") == [(SPIN_RUN,)]
 
     # the rest of it, chosen by status: now the run has no episodes left and goes too
-    proc = cli(work, "experiences", "delete", str(SPIN), "--db", str(db), "--status", "succeeded")
+    proc = cli(
+        work, "experiences", "delete", str(SPIN), "--db", str(db), "--status", "succeeded", "-y"
+    )
     assert proc.returncode == 0, proc.stderr
     assert "deleted 4 episodes" in proc.stdout
     assert f"deleted run {SPIN_RUN} (no episodes left)" in proc.stdout

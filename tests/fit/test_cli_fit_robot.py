@@ -95,10 +95,12 @@ def test_a_bad_log_exits_2_naming_the_file_and_line(
 
 def test_an_unknown_command_timing_is_a_usage_error(tmp_path: Path) -> None:
     result = CliRunner().invoke(
-        app, ["fit-robot", str(AGILO), "--log", str(tmp_path / "x.jsonl"), "--commands", "late"]
+        app,
+        ["fit-robot", str(AGILO), "--log", str(tmp_path / "x.jsonl"), "--commands", "late"],
+        env={"COLUMNS": "300"},
     )
     assert result.exit_code == 2, result.output
-    assert "issued or in-force" in result.output
+    assert "'late' is not one of 'issued', 'in-force'" in result.output
 
 
 def test_the_projects_own_robot_yaml_is_not_overwritten(tmp_path: Path) -> None:

@@ -71,7 +71,7 @@ def test_the_routine_runs_its_verified_source(
 ) -> None:
     monkeypatch.setattr(sys, "dont_write_bytecode", False)  # as a user's Python would
     routine = load_routine(compiled, "variant_2", models)
-    expected = routine_source(compiled.ir, "variant_2", routine.net)
+    expected = routine_source(compiled, "variant_2", routine.net)
     assert routine.source == expected == routine.module_path.read_text(encoding="utf-8")
     mod = routine.module()
     assert sys.modules[mod.__name__] is mod

@@ -77,7 +77,17 @@ def test_passive_mode_recovers_the_episodes_of_an_exported_log(work: Path) -> No
     compiled = ensure_compiled([AGILO])
     collect(compiled, active, "nav_experience", "medium_curves_fast")
     # the curve that leaves the field failed: its course is no episode of the critic's
-    cli(work, "experiences", "delete", str(AGILO), "--db", str(active), "--status", "failed")
+    cli(
+        work,
+        "experiences",
+        "delete",
+        str(AGILO),
+        "--db",
+        str(active),
+        "--status",
+        "failed",
+        "--yes",
+    )
     n = count(active, "SELECT count(*) FROM episodes")
     assert n == 532
     spec, db_opt = str(AGILO), ["--db", str(active)]
@@ -107,8 +117,7 @@ def test_passive_mode_recovers_the_episodes_of_an_exported_log(work: Path) -> No
 
     # The same log again stores nothing new.
     second = cli(work, *args)
-    assert "stored 0 episodes" in second.stdout
-    assert f"{n} already stored" in second.stdout
+    assert f"already complete, {n} episodes stored before; nothing to collect" in second.stdout
     assert count(passive, "SELECT count(*) FROM episodes") == n
     assert count(passive, "SELECT count(*) FROM raw_steps") == len(expected)
 

@@ -3,8 +3,9 @@
 `load_project` is the whole front end: it reads the YAML documents, validates each with
 its pydantic model (:mod:`.documents`), then checks every reference across documents and
 dimension-checks every expression and quantity, with the checker of each document kind
-(:mod:`.registry`). All errors are collected and raised together as one `SpecError`; a
-project that loads is consistent, so later stages need not re-check.
+(:mod:`.registry`). All errors are collected and raised together as one `InvalidProject`
+(a `SpecError` that also says how many documents were read); a project that loads is
+consistent, so later stages need not re-check.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from typing import Any
 from rpllearn.defaults import MAX_EPISODE_STEPS as MAX_EPISODE_STEPS
 from rpllearn.diagnostics import Diagnostic, SourcePos
 from rpllearn.errors import SpecError
-from rpllearn.spec.check.digest import file_record, project_root, relative_to
+from rpllearn.spec.check.digest import file_record, project_root, relative_to, spec_digests
 from rpllearn.spec.check.documents import validate_document
 from rpllearn.spec.check.memory import physical_memory
 from rpllearn.spec.check.registry import CHECKERS, DocumentChecker, check_documents
@@ -29,11 +30,21 @@ __all__ = [
     "CHECKERS",
     "Checked",
     "DocumentChecker",
+    "InvalidProject",
     "Quantity",
     "SpecProject",
     "load_project",
     "parse_quantity",
 ]
+
+
+class InvalidProject(SpecError):
+    """A spec project has errors: every diagnostic, and how many documents were read."""
+
+    def __init__(self, diagnostics: Sequence[Diagnostic], n_documents: int) -> None:
+        super().__init__(diagnostics)
+        self.n_documents = n_documents
+
 
 #: This machine's memory as the checks see it (a collection must fit it); a name of this
 #: module, so that a test can stand in another machine.
@@ -50,11 +61,12 @@ def load_project(paths: Sequence[Path]) -> SpecProject:
     bad = [name for name in map(printable_path, paths) if name is not None]
     if bad:
         msg = "the path is not valid UTF-8; rename it in UTF-8 (or give a UTF-8 path to it)"
-        raise SpecError([Diagnostic("E001", msg, SourcePos(name, 1, 1)) for name in bad])
+        raise InvalidProject([Diagnostic("E001", msg, SourcePos(name, 1, 1)) for name in bad], 0)
     files = discover(paths)
     root = ", ".join(display_path(p) for p in paths)
     if not files:
-        raise SpecError([Diagnostic("E009", f"no .yaml files in {root}", SourcePos(root, 1, 1))])
+        diag = Diagnostic("E009", f"no .yaml files in {root}", SourcePos(root, 1, 1))
+        raise InvalidProject([diag], 0)
     contents: dict[Path, bytes] = {}  # the bytes the loader read: files are read once
     raws, diags = load_files(files, contents)
     base = project_root(paths)
@@ -76,9 +88,18 @@ def load_project(paths: Sequence[Path]) -> SpecProject:
     if well_formed:
         diags.extend(check_documents(CheckContext(project, memory=_physical_memory())))
     if diags:
-        raise SpecError(sorted(diags, key=Diagnostic.sort_key))
+        # The documents read, also those with errors: the summary counts what was loaded.
+        raise InvalidProject(sorted(diags, key=Diagnostic.sort_key), len(raws))
     if project.log_files:  # the logs distributions are taken from are part of the specs
         for name, data in project.log_files:
             digest.update(file_record(relative_to(Path(name), base), data))
         project.sha256 = digest.hexdigest()
+    names = {display_path(f): relative_to(f, base) for f in files}
+    project.digests = spec_digests(
+        base,
+        [display_path(p) for p in paths],
+        [(names[display_path(f)], contents.get(f, b"")) for f in files],
+        [(relative_to(Path(name), base), data) for name, data in project.log_files],
+        [(names.get(d.raw.file, d.raw.file), d.raw.kind, d.name, d.raw.data) for d in documents],
+    )
     return project

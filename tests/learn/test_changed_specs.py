@@ -1,0 +1,293 @@
+"""A model learned from other specs is refused with what changed and the command to relearn.
+
+The spin project of `tests/data/spin_skill`, with its `paired_spins` distribution moved to a
+file of its own (so that a file can be removed and the project stay valid), is collected and
+learned once; every test works on its own copy of the specs and models, in a working
+directory of its own, and changes the specs before loading the model.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import shlex
+import shutil
+from dataclasses import dataclass
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from rpllearn.cli import app
+from rpllearn.compiler.pipeline import Compiled, ensure_compiled
+from rpllearn.errors import StorageError, TrainError
+from rpllearn.learn.artifact import load_artifact, save_artifact
+from rpllearn.learn.problem import learn_problem, load_routine
+from rpllearn.runtime.executor import collect
+from rpllearn.spec.check import load_project
+from rpllearn.spec.check.digest import SpecDigests, describe_changes, document_digest
+
+SPIN = Path(__file__).resolve().parents[2] / "tests" / "data" / "spin_skill"
+PROBLEM = "spin_problem"
+EXTRA = """\
+kind: Distribution
+name: one_spin
+of: spin_parameters
+values:
+  spin: {list: [1.0]}
+  run_time: {list: [1.5]}
+"""
+
+
+@dataclass(frozen=True)
+class Learned:
+    specs: Path
+    db: Path
+    models: Path
+
+
+@pytest.fixture(scope="module")
+def learned(tmp_path_factory: pytest.TempPathFactory) -> Learned:
+    """The spin specs in three files (model.yaml, spin.yaml, paired.yaml), learned once."""
+    root = tmp_path_factory.mktemp("changed_specs")
+    specs = root / "spin"
+    shutil.copytree(SPIN, specs)
+    spin = specs / "spin.yaml"
+    docs = spin.read_text(encoding="utf-8").split("\n---\n")
+    paired = next(d for d in docs if "name: paired_spins" in d)
+    spin.write_text("\n---\n".join(d for d in docs if d is not paired), encoding="utf-8")
+    (specs / "paired.yaml").write_text(paired + "\n", encoding="utf-8")
+    db = root / "spin.duckdb"
+    with contextlib.chdir(root):
+        compiled = ensure_compiled([specs])
+        collect(compiled, db, "spin_experience", "spins")
+        learn_problem(compiled, db, PROBLEM, root / "models")
+    return Learned(specs, db, root / "models")
+
+
+@pytest.fixture
+def project(learned: Learned, work: Path) -> Learned:
+    """A private copy of the specs and the models, in the test's working directory."""
+    shutil.copytree(learned.specs, work / "spin")
+    shutil.copytree(learned.models, work / "models")
+    return Learned(Path("spin"), learned.db, Path("models"))
+
+
+def _compile(project: Learned) -> Compiled:
+    return ensure_compiled([project.specs])
+
+
+def _refusal(project: Learned) -> str:
+    with pytest.raises(TrainError) as info:
+        load_routine(_compile(project), PROBLEM, project.models)
+    return str(info.value)
+
+
+def _edit(path: Path, old: str, new: str) -> None:
+    text = path.read_text(encoding="utf-8")
+    assert old in text
+    path.write_text(text.replace(old, new, 1), encoding="utf-8")
+
+
+def _changes(message: str) -> list[str]:
+    """The items of what changed that a refusal names, in order."""
+    _, sep, rest = message.partition(" was learned from other specs: ")
+    assert sep, message
+    what, sep, _ = rest.partition(". Learn it again: ")
+    assert sep, message
+    return what.split("; ")
+
+
+def _command(message: str) -> list[str]:
+    """The command a refusal advises, split as a shell would."""
+    _, _, advice = message.lower().rpartition("learn it again: ")
+    assert advice, message
+    return shlex.split(advice)
+
+
+def test_the_learned_model_loads_from_its_own_specs_from_another_directory(
+    project: Learned, work: Path
+) -> None:
+    assert load_routine(_compile(project), PROBLEM, project.models).problem == PROBLEM
+    elsewhere = work / "elsewhere"
+    elsewhere.mkdir()
+    with contextlib.chdir(elsewhere):
+        compiled = ensure_compiled([Path("..") / "spin"])
+        assert load_routine(compiled, PROBLEM, Path("../models")).problem == PROBLEM
+
+
+def test_a_changed_document_is_named_with_its_file_and_nothing_else(project: Learned) -> None:
+    _edit(project.specs / "spin.yaml", "cycles: 200", "cycles: 150")
+    message = _refusal(project)
+    assert message.startswith("models/spin_problem.npz was learned from other specs: ")
+    assert _changes(message) == [
+        "spin/spin.yaml: LearningElement 'spin_net' changed",
+        "spin/model.yaml, spin/paired.yaml unchanged",
+    ]
+    for other in ("LearningProblem", "ControlTask", "Distribution", "StateVariables", "Robot"):
+        assert other not in message
+
+
+def test_the_advised_command_runs_as_printed_and_learns_a_model_that_loads(
+    project: Learned,
+) -> None:
+    _edit(project.specs / "spin.yaml", "cycles: 200", "cycles: 150")
+    command = _command(_refusal(project))
+    assert command == [
+        "rpllearn", "learn", "spin", "--problem", PROBLEM, "--models", "models", "--db",
+        str(project.db),
+    ]  # fmt: skip
+    result = CliRunner().invoke(app, command[1:])
+    assert result.exit_code == 0, result.output
+    routine = load_routine(_compile(project), PROBLEM, project.models)
+    assert routine.metadata["cycles"] == 150
+
+
+def test_an_added_file_is_named_with_its_documents(project: Learned) -> None:
+    (project.specs / "extra.yaml").write_text(EXTRA, encoding="utf-8")
+    assert _changes(_refusal(project)) == [
+        "spin/extra.yaml added (Distribution 'one_spin')",
+        "spin/model.yaml, spin/paired.yaml, spin/spin.yaml unchanged",
+    ]
+
+
+def test_a_removed_file_is_named_with_its_documents(project: Learned) -> None:
+    (project.specs / "paired.yaml").unlink()
+    assert _changes(_refusal(project)) == [
+        "spin/paired.yaml removed (Distribution 'paired_spins')",
+        "spin/model.yaml, spin/spin.yaml unchanged",
+    ]
+
+
+def test_documents_added_and_removed_in_a_file_are_named(project: Learned) -> None:
+    paired = project.specs / "paired.yaml"
+    paired.write_text(EXTRA, encoding="utf-8")
+    assert _changes(_refusal(project)) == [
+        "spin/paired.yaml: Distribution 'one_spin' added, Distribution 'paired_spins' removed",
+        "spin/model.yaml, spin/spin.yaml unchanged",
+    ]
+
+
+def test_a_comment_changes_the_file_but_no_document(project: Learned) -> None:
+    _edit(project.specs / "spin.yaml", "# the programmed turn", "# the programmed turn,")
+    assert _changes(_refusal(project)) == [
+        "spin/spin.yaml changed in comments or layout only (no document changed)",
+        "spin/model.yaml, spin/paired.yaml unchanged",
+    ]
+
+
+def test_the_evaluate_command_prints_what_changed_and_exits_2(project: Learned) -> None:
+    _edit(project.specs / "spin.yaml", "cycles: 200", "cycles: 150")
+    result = CliRunner().invoke(
+        app, ["evaluate", "spin", "--models", "models", "--tasks", "2", "--out", "report"]
+    )
+    assert result.exit_code == 2, result.output
+    assert "spin/spin.yaml: LearningElement 'spin_net' changed" in result.output
+    assert "rpllearn learn spin --problem spin_problem --models models" in result.output
+    assert "Traceback" not in result.output
+    assert not Path("report/report.md").exists()
+
+
+def test_a_model_without_file_digests_loads_and_is_refused_as_before(project: Learned) -> None:
+    artifact = project.models / f"{PROBLEM}.npz"
+    net, metadata = load_artifact(artifact)
+    del metadata["spec_digests"]
+    save_artifact(artifact, net, metadata)  # as rpllearn wrote it before it recorded them
+    assert load_routine(_compile(project), PROBLEM, project.models).problem == PROBLEM
+    _edit(project.specs / "spin.yaml", "cycles: 200", "cycles: 150")
+    assert _refusal(project) == (
+        f"{artifact} was learned from other specs; learn '{PROBLEM}' again"
+    )
+
+
+def test_malformed_file_digests_give_the_old_refusal(project: Learned) -> None:
+    artifact = project.models / f"{PROBLEM}.npz"
+    net, metadata = load_artifact(artifact)
+    metadata["spec_digests"] = {"files": ["spin.yaml"], "documents": {}}
+    save_artifact(artifact, net, metadata)
+    _edit(project.specs / "spin.yaml", "cycles: 200", "cycles: 150")
+    assert _refusal(project) == (
+        f"{artifact} was learned from other specs; learn '{PROBLEM}' again"
+    )
+
+
+def test_an_edited_routine_is_refused_naming_it_and_the_command(project: Learned) -> None:
+    module = project.models / f"routine_{PROBLEM}.py"
+    module.write_text(module.read_text(encoding="utf-8") + "\n# edited\n", encoding="utf-8")
+    message = _refusal(project)
+    assert message.startswith(f"{module} does not match {project.models / PROBLEM}.npz")
+    assert "(edited, or from another learning run)" in message
+    assert _command(message)[:5] == ["rpllearn", "learn", "spin", "--problem", PROBLEM]
+
+
+def test_a_routine_that_is_not_utf8_is_refused_as_not_matching(project: Learned) -> None:
+    module = project.models / f"routine_{PROBLEM}.py"
+    module.write_bytes(b"\xff\xfe" + module.read_bytes())
+    assert f"{module} does not match" in _refusal(project)
+
+
+def test_a_routine_path_that_is_a_directory_is_refused_naming_it(project: Learned) -> None:
+    module = project.models / f"routine_{PROBLEM}.py"
+    module.unlink()
+    module.mkdir()
+    message = _refusal(project)
+    assert message.startswith(f"cannot read the routine {module}: Is a directory;")
+    result = CliRunner().invoke(
+        app, ["evaluate", "spin", "--models", "models", "--tasks", "2", "--out", "report"]
+    )
+    assert result.exit_code == 2, result.output
+    assert f"cannot read the routine {module}" in result.output
+
+
+def test_a_routine_that_cannot_be_written_is_refused_naming_it(project: Learned) -> None:
+    module = project.models / f"routine_{PROBLEM}.py"
+    module.unlink()
+    blocker = module.with_suffix(f".py.tmp{os.getpid()}")
+    blocker.mkdir()  # where the routine is written before it is put in place
+    message = _refusal(project)
+    assert message == f"cannot write the routine {module}: Is a directory"
+    assert not module.exists()
+    blocker.rmdir()
+    assert load_routine(_compile(project), PROBLEM, project.models).module_path == module
+    assert module.is_file()
+
+
+def test_a_damaged_artifact_is_refused_naming_the_file_and_why(project: Learned) -> None:
+    artifact = project.models / f"{PROBLEM}.npz"
+    data = bytearray(artifact.read_bytes())
+    data[len(data) // 2] ^= 0xFF
+    artifact.write_bytes(bytes(data))
+    with pytest.raises(StorageError) as info:
+        load_routine(_compile(project), PROBLEM, project.models)
+    message = str(info.value)
+    assert message.startswith(f"{artifact}: ")
+    assert any(
+        why in message for why in ("digest mismatch", "corrupted or truncated", "unreadable")
+    ), message
+
+
+def test_a_missing_model_names_the_runnable_learn_command(project: Learned) -> None:
+    (project.models / f"{PROBLEM}.npz").unlink()
+    message = _refusal(project)
+    assert message.endswith(f"run: rpllearn learn spin --problem {PROBLEM} --models models")
+
+
+def test_file_digests_name_files_relative_to_the_project_root(work: Path) -> None:
+    a = load_project([SPIN]).digests
+    with contextlib.chdir(SPIN):
+        b = load_project([Path(".")]).digests
+    assert a is not None and b is not None
+    assert list(a.files) == list(b.files) == ["model.yaml", "spin.yaml"]
+    assert a.to_json() == b.to_json()
+    assert SpecDigests.from_json(a.to_json()) == SpecDigests(a.files, a.documents)
+    assert describe_changes(a, b) == []
+
+
+def test_a_document_digest_is_of_its_content_not_its_writing() -> None:
+    doc = {"kind": "Distribution", "name": "d", "values": {"a": [1, 2.5], "b": None}}
+    reordered = {"values": {"b": None, "a": [1, 2.5]}, "name": "d", "kind": "Distribution"}
+    assert document_digest(doc) == document_digest(reordered)
+    assert document_digest(doc) != document_digest({**doc, "values": {"a": [1, 2.6]}})
+    assert document_digest({"kind": "K", "name": "n", 1: "x"}) != document_digest(
+        {"kind": "K", "name": "n", "1": "x"}
+    )
