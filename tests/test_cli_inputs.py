@@ -20,8 +20,8 @@ import duckdb
 import pytest
 from typer.testing import CliRunner, Result
 
-from rpllearn import cli
 from rpllearn.cli import app
+from rpllearn.cli import common as cli_common
 from rpllearn.spec.models import Evaluation
 
 REPO = Path(__file__).resolve().parents[1]
@@ -288,7 +288,7 @@ def test_a_successful_export_keeps_its_files(agilo_db: Path, work: Path) -> None
     result = _export(agilo_db, work / "out")
     assert result.exit_code == 0, result.output
     assert (work / "out" / "experiences.jsonl").stat().st_size > 0
-    assert cli._outputs == []  # forgotten when the command ended
+    assert cli_common._outputs == []  # forgotten when the command ended
 
 
 # --- spec paths ---------------------------------------------------------------------------

@@ -1,0 +1,127 @@
+"""`rpllearn collect`: experiences into the episode database, actively or from a log."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING, Annotated
+
+import typer
+
+from rpllearn.cli.common import SpecsArg, _run, app
+from rpllearn.cli.options import (
+    AddressOpt,
+    DbOpt,
+    DistributionOpt,
+    ExecutorOpt,
+    LanesOpt,
+    ParamOpt,
+    PassiveOpt,
+    SeedOpt,
+    ShardSizeOpt,
+    ShardStepsOpt,
+    _parse_params,
+)
+from rpllearn.defaults import DEFAULT_DB, LANES, SHARD_SIZE, Executor
+
+if TYPE_CHECKING:
+    from rpllearn.compiler.pipeline import Compiled
+    from rpllearn.pipeline import RunOptions
+    from rpllearn.runtime.executor import CollectReport
+
+
+@app.command()
+def collect(
+    paths: SpecsArg,
+    experience_class: Annotated[
+        str, typer.Option("--experience-class", "-e", help="The experience class to collect.")
+    ],
+    distribution: DistributionOpt = None,
+    db: DbOpt = DEFAULT_DB,
+    seed: SeedOpt = 0,
+    passive: PassiveOpt = None,
+    param: ParamOpt = [],  # noqa: B006 - typer reads the default
+    executor: ExecutorOpt = Executor.local,
+    address: AddressOpt = None,
+    shard_size: ShardSizeOpt = SHARD_SIZE,
+    shard_steps: ShardStepsOpt = None,
+    lanes: LanesOpt = LANES,
+) -> None:
+    """Collect experiences into the episode database (active or passive), resumably.
+
+    A collection that was interrupted resumes where it stopped (whole shards are stored); one
+    that is complete stores nothing. Example: rpllearn collect specs/agilo -e nav_experience
+    -d medium_curves
+    """
+    from rpllearn.compiler.pipeline import ensure_compiled
+    from rpllearn.progress import collect_summary
+
+    compiled = _run(lambda: ensure_compiled(paths))
+    overrides = _parse_params(param)  # a usage error, reported by typer (exit 2)
+    if passive is not None:
+        report = _collect_passive(compiled, db, experience_class, passive, overrides)
+    else:
+        from rpllearn.pipeline import RunOptions
+
+        options = RunOptions(
+            seed=seed,
+            shard_size=shard_size,
+            shard_steps=shard_steps,
+            lanes=lanes,
+            executor=executor,
+            ray_address=address,
+        )
+        report = _collect_active(compiled, db, experience_class, distribution, options)
+    typer.echo(collect_summary(report, db))
+
+
+def _collect_passive(
+    compiled: Compiled, db: Path, experience_class: str, log: Path, overrides: dict[str, float]
+) -> CollectReport:
+    from rpllearn.runtime.executor import collect_passive
+
+    found = _run(lambda: collect_passive(compiled, db, experience_class, log, overrides))
+    why = found.detection.explain() if found.detection is not None else None
+    if why is not None:  # not an error: a stream may hold no experience
+        typer.echo(f"warning: {log}: nothing stored; {why}", err=True)
+    elif found.detection is not None:  # None: the log was stored before
+        typer.echo(f"detect parameters: {found.detection.parameters()}")
+        remark = found.detection.remark()
+        if remark is not None:
+            typer.echo(f"note: {remark}")
+    return found
+
+
+def _collect_active(
+    compiled: Compiled,
+    db: Path,
+    experience_class: str,
+    distribution: str | None,
+    opts: RunOptions,
+) -> CollectReport:
+    from rpllearn.progress import collect_progress
+    from rpllearn.runtime.collect import CollectOptions
+    from rpllearn.runtime.executor import collect as run_collect
+    from rpllearn.runtime.executor import shard_size_for_steps
+
+    ir = compiled.ir
+    dist = distribution or _run(lambda: ir.experience_class(experience_class).distribution)
+    size = opts.shard_size
+    if opts.shard_steps is not None:
+        steps = opts.shard_steps
+        size = _run(lambda: shard_size_for_steps(compiled, experience_class, steps))
+    total = _run(lambda: ir.distribution(dist).size)
+    with collect_progress(f"collect {experience_class} / {dist}", total) as progress:
+        return _run(
+            lambda: run_collect(
+                compiled,
+                db,
+                experience_class,
+                dist,
+                seed=opts.seed,
+                shard_size=size,
+                options=CollectOptions(lanes=opts.lanes),
+                executor=opts.executor,
+                ray_address=opts.ray_address,
+                progress=progress,
+            )
+        )

@@ -1,0 +1,148 @@
+"""`rpllearn experiences`: list, show, delete and export stored experiences."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import TYPE_CHECKING, Annotated
+
+import typer
+
+from rpllearn.cli.common import ExitCode, SpecsArg, _output_dir, _run, app
+from rpllearn.cli.options import DbOpt
+from rpllearn.defaults import DEFAULT_DB, ExportFormat
+
+if TYPE_CHECKING:
+    from rpllearn.compiler.pipeline import Compiled
+    from rpllearn.db.store import EpisodeStore
+
+experiences_app = typer.Typer(help="Inspect, delete and export stored experiences.")
+app.add_typer(experiences_app, name="experiences")
+
+
+def _store(paths: list[Path], db: Path, read_only: bool = True) -> tuple[Compiled, EpisodeStore]:
+    from rpllearn.compiler.pipeline import ensure_compiled
+    from rpllearn.db.store import EpisodeStore
+
+    compiled = _run(lambda: ensure_compiled(paths))
+    return compiled, _run(lambda: EpisodeStore(db, compiled.ir, read_only=read_only))
+
+
+RunOpt = Annotated[
+    str | None,
+    typer.Option("--run", help="Run key, or run number as 'experiences list' shows it."),
+]
+StatusOpt = Annotated[
+    str | None, typer.Option("--status", help="Episode status: succeeded, aborted or failed.")
+]
+ClassOpt = Annotated[str | None, typer.Option("--experience-class", "-e", help="Experience class.")]
+
+
+@experiences_app.command("list")
+def experiences_list(paths: SpecsArg, db: DbOpt = DEFAULT_DB) -> None:
+    """List collection runs: their episode ids (RUN:INDEX) and counts by status."""
+    from rpllearn.db.export import format_runs, list_runs
+
+    _, store = _store(paths, db)
+    for line in format_runs(_run(lambda: list_runs(store)), db):
+        typer.echo(line)
+
+
+@experiences_app.command("show")
+def experiences_show(
+    paths: SpecsArg,
+    episode: Annotated[
+        str | None,
+        typer.Option(
+            "--episode", help="Episode as RUN:INDEX (e.g. 1:0, see 'experiences list') or its id."
+        ),
+    ] = None,
+    run: RunOpt = None,
+    index: Annotated[
+        int | None, typer.Option("--index", min=0, help="Episode index in --run.")
+    ] = None,
+    db: DbOpt = DEFAULT_DB,
+    steps: Annotated[int, typer.Option("--steps", min=0, help="Raw steps to print.")] = 10,
+) -> None:
+    """Show one episode: parameters, status and its first raw steps, with their units."""
+    from rpllearn.db.export import format_episode, resolve_episode, show_episode
+
+    _, store = _store(paths, db)
+    ep = _run(lambda: show_episode(store, resolve_episode(store, episode, run=run, index=index)))
+    import shutil
+
+    for line in format_episode(ep, steps, shutil.get_terminal_size().columns):
+        typer.echo(line)
+
+
+@experiences_app.command("delete")
+def experiences_delete(
+    paths: SpecsArg,
+    db: DbOpt = DEFAULT_DB,
+    run: RunOpt = None,
+    status: StatusOpt = None,
+    experience_class: ClassOpt = None,
+    dry_run: Annotated[
+        bool, typer.Option("--dry-run", help="Say what would be deleted; delete nothing.")
+    ] = False,
+    yes: Annotated[bool, typer.Option("--yes", "-y", help="Delete without asking.")] = False,
+) -> None:
+    """Delete episodes (with their raw and abstract rows) by run, status or class, and the
+    runs left without episodes. Asks first unless --yes."""
+    from rpllearn.db.export import Deleted, delete_episodes, format_deleted
+
+    _, store = _store(paths, db, read_only=False)
+
+    def delete(dry: bool) -> Deleted:
+        return delete_episodes(
+            store, run=run, status=status, experience_class=experience_class, dry_run=dry
+        )
+
+    if not (dry_run or yes):
+        plan = _run(lambda: delete(True))
+        if plan.episodes == 0 and not plan.runs:
+            typer.echo("nothing to delete: no episode matches")
+            return
+        what = format_deleted(plan, db)[:-1]  # without "nothing deleted (dry run)"
+        if not sys.stdin.isatty():
+            typer.echo(
+                f"error: {what[0]}, but stdin is not a terminal to confirm it: add --yes to "
+                "delete, or --dry-run to only see what would be deleted",
+                err=True,
+            )
+            raise typer.Exit(ExitCode.ERROR)
+        for line in what:
+            typer.echo(line)
+        if not typer.confirm("delete them?", default=False):
+            typer.echo("nothing deleted")
+            return
+    for line in format_deleted(_run(lambda: delete(dry_run)), db):
+        typer.echo(line)
+
+
+@experiences_app.command("export")
+def experiences_export(
+    paths: SpecsArg,
+    out: Annotated[
+        Path, typer.Option("--out", "-o", callback=_output_dir, help="Output directory.")
+    ],
+    fmt: Annotated[
+        ExportFormat, typer.Option("--format", "-f", help="parquet, jsonl or paper.")
+    ] = ExportFormat.parquet,
+    db: DbOpt = DEFAULT_DB,
+    run: RunOpt = None,
+    status: StatusOpt = None,
+    experience_class: ClassOpt = None,
+) -> None:
+    """Export episodes to Parquet (with units as field metadata), JSON Lines or the paper's
+    log format."""
+    from rpllearn.db.export import export
+
+    compiled, store = _store(paths, db)
+    files = _run(
+        lambda: export(
+            compiled, store, out, fmt, run=run, status=status, experience_class=experience_class
+        )
+    )
+    for f in files:
+        typer.echo(f"wrote {f}")
