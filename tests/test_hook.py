@@ -233,3 +233,51 @@ def test_the_installed_hook_script_runs(tmp_path: Path) -> None:
     )
     assert done.returncode == 0, done.stderr
     assert done.stdout.startswith("rpllearn validate specs/agilo\n")
+
+
+def _git(repo: Path, *args: str) -> None:
+    subprocess.run(["git", *args], cwd=repo, check=True, capture_output=True, timeout=60)
+
+
+@pytest.mark.slow
+def test_pre_commit_try_repo_validates_the_changed_projects(tmp_path: Path) -> None:
+    """The hook as another repository uses it: `pre-commit try-repo` installs it from this
+    repository into an environment of its own (the core install: pre-commit ignores
+    constraints.txt, which is why nothing heavy may be a core dependency) and runs it on the
+    files of a scratch repository holding a valid and an invalid spec project."""
+    pre_commit = shutil.which("pre-commit", path=str(Path(sys.executable).parent))
+    assert pre_commit is not None, "pre-commit is not installed; pip install -e '.[dev]'"
+    repo = tmp_path / "user"
+    shutil.copytree(AGILO, repo / "specs/agilo")
+    bad = repo / "specs/broken"
+    shutil.copytree(ROOT / "tests/data/specs/invalid/E108_incompatible_units", bad)
+    (bad / "expected.txt").unlink()
+    _git(repo, "init", "-q")
+    _git(repo, "add", ".")
+    env = {
+        "PATH": str(Path(sys.executable).parent) + ":/usr/bin:/bin",
+        "HOME": str(tmp_path),
+        "PRE_COMMIT_HOME": str(tmp_path / "cache"),
+        "GIT_AUTHOR_NAME": "t",
+        "GIT_AUTHOR_EMAIL": "t@example.org",
+        "GIT_COMMITTER_NAME": "t",
+        "GIT_COMMITTER_EMAIL": "t@example.org",
+    }
+
+    def try_repo(*files: str) -> subprocess.CompletedProcess[str]:
+        return subprocess.run(
+            [pre_commit, "try-repo", str(ROOT), "rpllearn-validate", "--files", *files],
+            cwd=repo,
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=900,
+            check=False,
+        )
+
+    good = try_repo("specs/agilo/state.yaml", "specs/agilo/tasks.yaml")
+    assert good.returncode == 0, good.stdout + good.stderr
+    assert "rpllearn validate" in good.stdout and "Passed" in good.stdout
+    broken = try_repo("specs/agilo/state.yaml", "specs/broken/tasks.yaml")
+    assert broken.returncode == 1, broken.stdout + broken.stderr
+    assert "error[E108]" in broken.stdout and "specs/broken/tasks.yaml:" in broken.stdout
