@@ -6,7 +6,8 @@ Collects a dense variant of the AGILO navigation distribution (``medium_curves``
 tenfold finer grid, 16,441 parameterizations) and reports robot-steps per second of
 
 * the simulator alone (``step`` + ``observe``) at the same number of lanes: the baseline,
-* ``collect_shard``: simulate + monitor (generated critic) + abstract,
+* ``collect_shard``: simulate + monitor (generated critic) + abstract, and the same with
+  the simulator's draws as before issue 15 (numpy's ``standard_normal``), for the ratio,
 * storing alone: one shard's episodes written into a fresh DuckDB file (open, insert,
   commit, close), the rate storage allows however fast the rest is,
 * ``collect`` into a DuckDB file: the above plus Arrow bulk inserts (end to end),
@@ -20,13 +21,14 @@ process (and so DuckDB's threads) to one CPU. A report, never a test.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import shutil
 import statistics
 import sys
 import tempfile
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import numpy as np
@@ -41,6 +43,7 @@ from rpllearn.runtime.collect import CollectOptions, EpisodeBatch, collect_shard
 from rpllearn.runtime.executor import collect  # noqa: E402
 from rpllearn.runtime.generator import shards  # noqa: E402
 from rpllearn.sim import PioneerSim  # noqa: E402
+from rpllearn.sim.noise import NormalDraws  # noqa: E402
 
 DENSE = """
 ---
@@ -74,6 +77,24 @@ def _sim_only(compiled: Compiled, lanes: int, cycles: int) -> float:
 
 
 REPEAT = 5
+
+
+@contextlib.contextmanager
+def _ziggurat_draws() -> Iterator[None]:
+    """The simulator's draws as before issue 15 (numpy's ``standard_normal``), for the ratio."""
+    fill, values = NormalDraws.fill, NormalDraws.values
+
+    def ziggurat_fill(self: NormalDraws, rng: np.random.Generator, out: np.ndarray) -> None:
+        rng.standard_normal(out=out.reshape(-1))
+
+    def ziggurat_values(self: NormalDraws, rng: np.random.Generator) -> list[float]:
+        return rng.standard_normal(self.count).tolist()  # type: ignore[no-any-return]
+
+    NormalDraws.fill, NormalDraws.values = ziggurat_fill, ziggurat_values  # type: ignore[method-assign]
+    try:
+        yield
+    finally:
+        NormalDraws.fill, NormalDraws.values = fill, values  # type: ignore[method-assign]
 
 
 def _median(measure: Callable[[], float]) -> float:
@@ -110,6 +131,8 @@ def main() -> None:
             return batch.robot_steps / (time.perf_counter() - t0)
 
         rows.append(("simulate + monitor + abstract", _median(shard_rate)))
+        with _ziggurat_draws():
+            rows.append(("simulate + monitor + abstract, ziggurat draws", _median(shard_rate)))
 
         prepared = collect_shard(
             compiled, "nav_experience", "dense_curves", sh, CollectOptions(lanes=lanes)

@@ -3,6 +3,8 @@
 Measures robot-steps per second (one robot advanced by one control cycle) of
 
 * :class:`PioneerSim` at 1e2, 1e4 and 1e5 lanes (``step`` only, and ``step`` + ``observe``),
+  and at 1e4 lanes with the draws before issue 15 (numpy's ``standard_normal`` instead of
+  :class:`rpllearn.sim.noise.NormalDraws`), the before/after ratio of one run,
   and at 1e4 lanes with a ball per lane (kicks commanded, balls pushed and bouncing),
 * the plain per-robot Python loop (:class:`PioneerReference` over 200 robots),
 * ``gymnasium.vector.SyncVectorEnv`` over 16 :class:`PioneerEnv`, and
@@ -43,9 +45,19 @@ def _measure(step: Callable[[], None], robots: int, budget: float) -> tuple[int,
     return steps, time.perf_counter() - t0
 
 
-def _sim_case(n: int, observe: bool) -> tuple[Callable[[], None], int]:
+class _ZigguratDraws:
+    """The draws before issue 15: numpy's ``standard_normal`` (a ziggurat), for the ratio."""
+
+    def fill(self, rng: np.random.Generator, out: np.ndarray) -> None:
+        rng.standard_normal(out=out)
+
+
+def _sim_case(n: int, observe: bool, ziggurat: bool = False) -> tuple[Callable[[], None], int]:
     rng = np.random.default_rng(0)
     sim = PioneerSim(n, PioneerParams(), rng)
+    if ziggurat:
+        # The simulator's private noise sources swapped for the old draws (bench only).
+        sim._normal_wheels = sim._normal_robot = _ZigguratDraws()  # type: ignore[assignment]
     cmd_rng = np.random.default_rng(1)
     sim.reset(np.ones(n, bool), *cmd_rng.uniform(-3, 3, (3, n)))
     ct = cmd_rng.uniform(-1.2, 1.2, n)
@@ -143,6 +155,8 @@ def main() -> None:
         ("PioneerSim.step", lambda: _sim_case(100_000, False)),
         ("PioneerSim.step + observe", lambda: _sim_case(10_000, True)),
         ("PioneerSim.step + observe", lambda: _sim_case(100_000, True)),
+        ("PioneerSim.step, ziggurat draws", lambda: _sim_case(10_000, False, True)),
+        ("PioneerSim.step + observe, ziggurat draws", lambda: _sim_case(10_000, True, True)),
         ("PioneerSim.step with a ball", lambda: _ball_case(10_000, False)),
         ("PioneerSim.step + observe with a ball", lambda: _ball_case(10_000, True)),
         ("SyncVectorEnv(PioneerEnv)", lambda: _sync_vector_case(16)),
@@ -151,7 +165,7 @@ def main() -> None:
     print(f"python {platform.python_version()}, numpy {np.__version__}, {platform.machine()}")
     print(f"budget {budget} s per case, float64, one process\n")
     header = (
-        f"{'case':38} {'robots':>8} {'steps':>8} {'seconds':>8} "
+        f"{'case':42} {'robots':>8} {'steps':>8} {'seconds':>8} "
         f"{'robot-steps/s':>14} {'x plain':>9}"
     )
     print(header)
@@ -164,7 +178,7 @@ def main() -> None:
         if plain_rate is None:
             plain_rate = rate
         print(
-            f"{name:38} {robots:>8} {steps:>8} {secs:>8.3f} {rate:>14.3e} {rate / plain_rate:>9.3g}"
+            f"{name:42} {robots:>8} {steps:>8} {secs:>8.3f} {rate:>14.3e} {rate / plain_rate:>9.3g}"
         )
 
 

@@ -87,9 +87,10 @@ class FeaturesModule(Protocol):
 
 
 class DistributionsModule(Protocol):
-    """`distributions`: every distribution as a function giving its SI parameter arrays."""
+    """`distributions`: every distribution as a function giving its SI parameter arrays
+    (of the parameterizations `start` to `stop - 1`)."""
 
-    DISTRIBUTIONS: dict[str, Callable[[], dict[str, FloatArray]]]
+    DISTRIBUTIONS: dict[str, Callable[[int, int], dict[str, FloatArray]]]
     SIZES: dict[str, int]
 
 

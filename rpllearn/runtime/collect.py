@@ -62,13 +62,13 @@ def collect_shard(
     ir = compiled.ir
     exp = compiled.experience(experience_class)
     binding = Binding(ir, compiled.state())
-    all_params = parameterizations(compiled, experience_class, distribution)
+    shard_params = parameterizations(compiled, experience_class, distribution, *shard.range)
     queue = range(shard.start, shard.stop)
     sim = PioneerSim(max(1, min(options.lanes, len(queue))), pioneer_params(ir), shard.rng())
     plan = PlanInterpreter(exp.PLAN, binding)
     raw_cols = list(ir.raw_columns)
     out = Recorder(ir, experience_class, list(exp.PARAMETERS), raw_cols)
-    sched = LaneScheduler(sim, queue, all_params, binding.commanded, out, shard.seed)
+    sched = LaneScheduler(sim, queue, shard_params, binding.commanded, out, shard.seed)
     monitor = Monitor(exp, plan, out, raw_cols, options.max_setup_steps, options.max_episode_steps)
     # A go_to by routine drives from the last percept; before the first cycle, the truth.
     percept = sim.truth()

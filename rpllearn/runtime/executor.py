@@ -8,13 +8,14 @@ from collections import Counter
 from collections.abc import Callable, Iterable
 from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field
+from functools import partial
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 from rpllearn.compiler.pipeline import Compiled
 from rpllearn.db.store import EpisodeStore, run_key
 from rpllearn.defaults import SHARD_SIZE, Executor, one_of
-from rpllearn.errors import StorageError
+from rpllearn.errors import SimError, StorageError
 from rpllearn.runtime.collect import (
     CollectOptions,
     EpisodeBatch,
@@ -53,11 +54,24 @@ Progress = Callable[[CollectReport], None]
 def pending_shards(
     store: EpisodeStore, key: str, size: int, shard_size: int, seed: int
 ) -> tuple[list[Shard], int]:
-    """Shards of the run not yet stored, and how many parameterizations are already stored."""
-    done = store.stored_indices(key)
+    """Shards of the run not yet stored, and how many parameterizations are already stored.
+
+    Counted by the database per shard (not by reading every stored index), so a resume
+    costs memory by the number of shards, not by the distribution's size.
+    """
+    if shard_size < 1:
+        raise SimError(f"shard size must be at least 1, got {shard_size}")
+    stored = {
+        int(shard): int(count)
+        for shard, count in store.query(
+            "SELECT param_index // ? AS shard, count(*) FROM episodes WHERE run_id = ? "
+            "GROUP BY shard",
+            [shard_size, key],
+        )
+    }
     todo = []
     for sh in shards(size, shard_size, seed):
-        have = sum(1 for i in range(sh.start, sh.stop) if i in done)
+        have = stored.get(sh.index, 0)
         if have == 0:
             todo.append(sh)
         elif have != sh.size:
@@ -66,7 +80,7 @@ def pending_shards(
                 f"resume with the --shard-size the run started with; if episodes of the run "
                 f"were deleted, delete the whole run (--run '{key}') to collect it again"
             )
-    return todo, len(done)
+    return todo, sum(stored.values())
 
 
 def _account(report: CollectReport, batch: EpisodeBatch, stored: int) -> None:
@@ -97,6 +111,84 @@ def _executor(name: Executor | str) -> Executor:
         raise StorageError(f"unknown executor '{name}' ({one_of(Executor)})") from None
 
 
+def _batches(
+    compiled: Compiled,
+    experience_class: str,
+    distribution: str,
+    todo: list[Shard],
+    options: CollectOptions,
+    executor: Executor,
+    ray_address: str | None,
+) -> Iterable[EpisodeBatch]:
+    """The batches of the shards `todo`, in shard order, collected by `executor`. A local
+    batch comes without its abstract experiences (the writer loop computes them)."""
+    if executor is Executor.local:
+        return (
+            collect_shard(compiled, experience_class, distribution, sh, options, abstract=False)
+            for sh in todo
+        )
+    from rpllearn.runtime.ray_executor import ray_batches
+
+    return ray_batches(compiled, experience_class, distribution, todo, options, ray_address)
+
+
+@dataclass
+class _Writer:
+    """Stores batches in shard order on one writer thread and accounts for them.
+
+    Shard k is stored while shard k+1 is simulated, and a local shard's raw experiences are
+    inserted while its abstract ones are computed (numpy and DuckDB release the GIL for
+    their bulk work).
+    """
+
+    store: EpisodeStore
+    key: str
+    ordinal: int
+    report: CollectReport
+    start: float
+    progress: Progress | None
+    pending: tuple[Future[None], Future[int], EpisodeBatch] | None = None
+
+    def settle(self) -> None:
+        """Wait for the batch being stored (raising its error, if any) and account for it."""
+        if self.pending is None:
+            return
+        begun, committed, batch = self.pending
+        self.pending = None
+        begun.result()  # the first error, if storing failed
+        _account(self.report, batch, committed.result())
+        self.report.seconds = time.perf_counter() - self.start
+        if self.progress is not None:
+            self.progress(self.report)
+
+    def submit(
+        self, pool: ThreadPoolExecutor, batch: EpisodeBatch, abstract: Callable[[], None] | None
+    ) -> None:
+        """Start storing `batch`; `abstract` computes its abstract experiences meanwhile."""
+        self.settle()
+        store = self.store
+        begun = pool.submit(store.begin_batch, self.key, self.ordinal, batch)
+        if abstract is not None:
+            try:
+                abstract()
+            except BaseException:
+                with contextlib.suppress(Exception):
+                    begun.result()
+                pool.submit(store.rollback).result()
+                raise
+        committed = pool.submit(store.commit_batch, self.key, self.ordinal, batch)
+        self.pending = (begun, committed, batch)
+
+
+def _described(shard_size: int, options: CollectOptions) -> str:
+    """The options of a run as its `runs` row records them."""
+    return (
+        f"--shard-size {shard_size} --lanes {options.lanes} "
+        f"max_episode_steps={options.max_episode_steps} "
+        f"max_setup_steps={options.max_setup_steps}"
+    )
+
+
 def collect(
     compiled: Compiled,
     db: Path,
@@ -109,75 +201,39 @@ def collect(
     executor: Executor | str = Executor.local,
     ray_address: str | None = None,
     progress: Progress | None = None,
+    max_shards: int | None = None,
 ) -> CollectReport:
-    """Collect the distribution's experiences into `db`, resuming a previous run."""
+    """Collect the distribution's experiences into `db`, resuming a previous run.
+
+    With `max_shards`, at most that many of the shards not yet stored are collected (the
+    first ones); running the same collection again continues with the rest.
+    """
     executor = _executor(executor)
     options = options or CollectOptions()
     size = compiled.ir.distribution(distribution).size
     compiled.ir.experience_class(experience_class)  # a clear error for an unknown class
     key = run_key(experience_class, distribution, seed)
     with EpisodeStore(db, compiled.ir) as store:
-        described = (
-            f"--shard-size {shard_size} --lanes {options.lanes} "
-            f"max_episode_steps={options.max_episode_steps} "
-            f"max_setup_steps={options.max_setup_steps}"
-        )
         _same_specs(store, key, compiled, db)
+        described = _described(shard_size, options)
         ordinal = store.run_ordinal(key, experience_class, distribution, seed, options=described)
         todo, done = pending_shards(store, key, size, shard_size, seed)
+        if max_shards is not None:
+            todo = todo[: max(0, max_shards)]
         report = CollectReport(key, size, skipped=done)
         start = time.perf_counter()
-        batches: Iterable[EpisodeBatch]
-        if executor is Executor.local:
-            batches = (
-                collect_shard(compiled, experience_class, distribution, sh, options, abstract=False)
-                for sh in todo
-            )
-        else:
-            from rpllearn.runtime.ray_executor import ray_batches
-
-            batches = ray_batches(
-                compiled,
-                experience_class,
-                distribution,
-                todo,
-                options,
-                ray_address,
-            )
+        batches = _batches(
+            compiled, experience_class, distribution, todo, options, executor, ray_address
+        )
         if progress is not None:
             progress(report)
-        # One writer thread: shard k is stored while shard k+1 is simulated, and a local
-        # shard's raw experiences are inserted while its abstract ones are computed (numpy
-        # and DuckDB release the GIL for their bulk work). Writes stay in shard order.
-        with ThreadPoolExecutor(max_workers=1, thread_name_prefix="rpllearn-writer") as writer:
-            pending: tuple[Future[None], Future[int], EpisodeBatch] | None = None
-
-            def settle() -> None:
-                nonlocal pending
-                if pending is None:
-                    return
-                begun, committed, done = pending
-                pending = None
-                begun.result()  # the first error, if storing failed
-                _account(report, done, committed.result())
-                report.seconds = time.perf_counter() - start
-                if progress is not None:
-                    progress(report)
-
+        writer = _Writer(store, key, ordinal, report, start, progress)
+        with ThreadPoolExecutor(max_workers=1, thread_name_prefix="rpllearn-writer") as pool:
             for batch in batches:
-                settle()
-                begun = writer.submit(store.begin_batch, key, ordinal, batch)
-                if executor is Executor.local:
-                    try:
-                        abstract_episodes(compiled, batch)
-                    except BaseException:
-                        with contextlib.suppress(Exception):
-                            begun.result()
-                        writer.submit(store.rollback).result()
-                        raise
-                committed = writer.submit(store.commit_batch, key, ordinal, batch)
-                pending = (begun, committed, batch)
-            settle()
+                local = executor is Executor.local
+                abstract = partial(abstract_episodes, compiled, batch) if local else None
+                writer.submit(pool, batch, abstract)
+            writer.settle()
     # Closing checkpoints the database: part of storing, so part of the time.
     report.seconds = time.perf_counter() - start
     return report

@@ -32,6 +32,11 @@ class Shard:
     def size(self) -> int:
         return self.stop - self.start
 
+    @property
+    def range(self) -> tuple[int, int]:
+        """``(start, stop)``: the shard's parameterizations are ``start`` to ``stop - 1``."""
+        return self.start, self.stop
+
     def rng(self) -> np.random.Generator:
         """This shard's generator: the run seed's stream spawned by the shard index."""
         return np.random.Generator(
@@ -40,9 +45,15 @@ class Shard:
 
 
 def parameterizations(
-    compiled: Compiled, experience_class: str, distribution: str
+    compiled: Compiled,
+    experience_class: str,
+    distribution: str,
+    start: int = 0,
+    stop: int | None = None,
 ) -> dict[str, NDArray[np.float64]]:
-    """All parameterizations of a distribution of the class's parameters (SI arrays)."""
+    """Parameterizations `start` to `stop - 1` (default: all) of a distribution of the
+    class's parameters (SI arrays); only those are computed, so a shard's cost in memory
+    and time is its own size, not the distribution's."""
     cls = compiled.ir.experience_class(experience_class)
     dist = compiled.ir.distribution(distribution)
     if dist.of != cls.parameters:
@@ -50,7 +61,13 @@ def parameterizations(
             f"distribution '{distribution}' is of '{dist.of}', but experience class "
             f"'{experience_class}' is parameterized by '{cls.parameters}'"
         )
-    return compiled.distributions().DISTRIBUTIONS[distribution]()
+    stop = dist.size if stop is None else stop
+    if not 0 <= start <= stop <= dist.size:
+        raise SimError(
+            f"parameterizations {start} to {stop} are not within the {dist.size} of "
+            f"'{distribution}'"
+        )
+    return compiled.distributions().DISTRIBUTIONS[distribution](start, stop)
 
 
 def shards(size: int, shard_size: int, seed: int) -> list[Shard]:

@@ -31,6 +31,7 @@ class Lanes:
 
     def __init__(self, n: int) -> None:
         self.param = np.full(n, -1, np.int64)  # index into the distribution, -1 idle
+        self.job = np.zeros(n, np.int64)  # its position in the queue
         self.attempt = np.zeros(n, np.int64)
         self.attempt_id = np.full(n, -1, np.int64)  # unique per (re)start within the shard
         self.phase = np.full(n, IDLE, np.int8)
@@ -49,22 +50,27 @@ class Lanes:
 
 
 class LaneScheduler:
-    """The lanes of a shard, the parameterizations and commands of each, the queue."""
+    """The lanes of a shard, the parameterizations and commands of each, the queue.
+
+    `queue` holds the distribution indices of the parameterizations to run, in order;
+    `queue_params` their values (SI), one array per parameter aligned with the queue, so
+    that a shard holds its own parameterizations only.
+    """
 
     def __init__(
         self,
         sim: PioneerSim,
         queue: Sequence[int],
-        all_params: Mapping[str, FloatArray],
+        queue_params: Mapping[str, FloatArray],
         commanded: Iterable[str],
         out: Recorder,
         seed: int,
     ) -> None:
         n = sim.n_lanes
         self.sim = sim
-        self.queue = list(queue)
-        self.all_params = all_params
-        self.names = list(all_params)
+        self.queue = queue
+        self.queue_params = queue_params
+        self.names = list(queue_params)
         self.out = out
         self.seed = seed
         self.lanes = Lanes(n)
@@ -89,12 +95,14 @@ class LaneScheduler:
         lanes = self.lanes
         idx = np.flatnonzero(mask)
         take = idx[: max(0, len(self.queue) - self.next_job)]
+        positions = np.arange(self.next_job, self.next_job + len(take), dtype=np.int64)
         jobs = np.asarray(self.queue[self.next_job : self.next_job + len(take)], np.int64)
         self.next_job += len(take)
         lanes.param[take] = jobs
+        lanes.job[take] = positions
         lanes.attempt[take] = 1
         for n in self.names:
-            self.params[n][take] = self.all_params[n][jobs]
+            self.params[n][take] = self.queue_params[n][positions]
         self.restart(take)
 
     def restart(self, idx: NDArray[np.int64]) -> None:
@@ -125,7 +133,7 @@ class LaneScheduler:
         lanes.attempt[idx] += 1
         offsets = perturbations(self.seed, lanes.param[idx], lanes.attempt[idx], perturb)
         for pname, offset in offsets.items():
-            self.params[pname][idx] = self.all_params[pname][lanes.param[idx]] + offset
+            self.params[pname][idx] = self.queue_params[pname][lanes.job[idx]] + offset
         self.restart(idx)
 
     def finish(

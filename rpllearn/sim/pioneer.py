@@ -33,14 +33,15 @@ With a ball (:attr:`PioneerParams.ball`, a :class:`BallParams`), every lane has 
 after the robot's pose is integrated the ball is advanced as :mod:`rpllearn.sim.ball`
 describes (kick, rolling, walls, push).
 
-Random draws, in this order, all from the one generator given to the constructor:
-``step`` draws ``standard_normal((2, n))`` (row 0 left wheel, row 1 right wheel) and
-``observe`` draws ``standard_normal((5, n))`` (rows x, y, theta, v, omega), then, with a
-ball only, ``standard_normal((4, n))`` (rows ball x, y, vx, vy). The draws happen whatever
-the noise parameters and whichever lanes have failed, so the stream of one lane never
-depends on another lane's fate. The ball's dynamics draw nothing. Without a ball and with
-both commands in ``"velocity"`` mode, the simulator is bit-identical to the one before
-command modes and the ball existed.
+Random draws, in this order, all from the one generator given to the constructor and all
+standard normals drawn by :class:`rpllearn.sim.noise.NormalDraws` (the Box-Muller
+transform, twice as fast as ``standard_normal``), filling a ``(rows, n)`` array: ``step``
+draws ``2 n`` (row 0 left wheel, row 1 right wheel) and ``observe`` draws ``5 n`` (rows x,
+y, theta, v, omega), then, with a ball only, ``4 n`` (rows ball x, y, vx, vy). The draws
+happen whatever the noise parameters and whichever lanes have failed, so the stream of one
+lane never depends on another lane's fate. The ball's dynamics draw nothing. Without a ball
+and with both commands in ``"velocity"`` mode, the simulator is bit-identical to the one
+before command modes and the ball existed (given the same draws).
 """
 
 from __future__ import annotations
@@ -53,6 +54,7 @@ from numpy.typing import ArrayLike, NDArray
 from rpllearn.angles import wrap_angle
 from rpllearn.errors import SimError
 from rpllearn.sim.ball import BallKernel
+from rpllearn.sim.noise import NormalDraws
 from rpllearn.sim.params import (
     COMMAND_MODES,
     FAILURE_NONE,
@@ -153,6 +155,9 @@ class PioneerSim:
         self._b1: NDArray[np.bool_] = np.empty(n, np.bool_)
         self._b2: NDArray[np.bool_] = np.empty(n, np.bool_)
         self._ok: NDArray[np.bool_] = np.empty(n, np.bool_)
+        self._normal_wheels = NormalDraws(2 * n)  # the draws of step()
+        self._normal_robot = NormalDraws(5 * n)  # the draws of observe()
+        self._normal_ball = None if self._kernel is None else NormalDraws(4 * n)
         if self._kernel is not None:
             self._kernel.resize(n)
 
@@ -458,7 +463,7 @@ class PioneerSim:
         # 6. Multiplicative wheel-speed noise, expressed as increments so that zero noise
         #    leaves v1, w1 bit-identical.
         noise = self._noise
-        self._rng.standard_normal(out=noise)
+        self._normal_wheels.fill(self._rng, noise)
         np.multiply(noise, self._sigma, out=noise)
         np.multiply(w1, self._hb, out=s0)
         np.subtract(v1, s0, out=s1)  # left wheel speed
@@ -544,7 +549,8 @@ class PioneerSim:
 
     def observe(self) -> Percept:
         """Perceived state of every lane: true state plus Gaussian perception noise."""
-        noise = self._rng.standard_normal((5, self._n))  # (5, n): x, y, theta, v, omega
+        noise = np.empty((5, self._n), np.float64)  # (5, n): x, y, theta, v, omega
+        self._normal_robot.fill(self._rng, noise)
         noise *= self._sig_observe
         noise[0] += self.x
         noise[1] += self.y
@@ -554,7 +560,9 @@ class PioneerSim:
         wrap_angle(noise[2])
         if self._ball is None:
             return Percept(noise[0], noise[1], noise[2], noise[3], noise[4])
-        ball = self._rng.standard_normal((4, self._n))  # (4, n): ball x, y, vx, vy
+        assert self._normal_ball is not None
+        ball = np.empty((4, self._n), np.float64)  # (4, n): ball x, y, vx, vy
+        self._normal_ball.fill(self._rng, ball)
         ball *= float(self._ball.perception_noise)
         ball[0] += self.ball_x
         ball[1] += self.ball_y

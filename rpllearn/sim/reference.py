@@ -2,8 +2,8 @@
 
 It performs exactly the arithmetic of :class:`rpllearn.sim.pioneer.PioneerSim`, in the same
 order, command modes and ball included, and draws its random numbers in the same order
-(``standard_normal(2)`` per step, ``standard_normal(5)`` per observation, then
-``standard_normal(4)`` with a ball), so that a 1-lane ``PioneerSim`` and a
+(with :class:`rpllearn.sim.noise.NormalDraws`: two normals per step, five per observation,
+then four with a ball), so that a 1-lane ``PioneerSim`` and a
 ``PioneerReference`` given equally seeded generators produce the same trajectory (up to
 last-bit differences between numpy's and libm's ``sin``/``cos``/``atan2``). It
 doubles as the "plain per-robot Python loop" baseline of ``bench/bench_sim.py``.
@@ -21,6 +21,7 @@ import numpy as np
 
 from rpllearn.angles import wrap_angle_scalar
 from rpllearn.errors import SimError
+from rpllearn.sim.noise import NormalDraws
 from rpllearn.sim.params import (
     FAILURE_NONE,
     FAILURE_NONFINITE_COMMAND,
@@ -91,6 +92,10 @@ class PioneerReference:
         # Oldest command first; always `latency` entries.
         self.commands: deque[tuple[float, float]] = deque([(0.0, 0.0)] * self._latency)
         self.kicks: deque[float] = deque([0.0] * self._latency)
+        # The draws of step() and observe(), drawn as PioneerSim's are.
+        self._normal_wheels = NormalDraws(2)
+        self._normal_robot = NormalDraws(5)
+        self._normal_ball = NormalDraws(4)
 
     @property
     def failure_reason(self) -> str:
@@ -225,7 +230,7 @@ class PioneerReference:
         w1 = min(max(wt, self.omega - dw), self.omega + dw)
 
         # Multiplicative wheel noise as increments.
-        nl, nr = self.rng.standard_normal(2)
+        nl, nr = self._normal_wheels.values(self.rng)
         sigma = float(p.actuation_noise)
         nl = float(nl) * sigma
         nr = float(nr) * sigma
@@ -320,7 +325,7 @@ class PioneerReference:
     def observe(self) -> ScalarPercept:
         """Perceived state: true state plus Gaussian perception noise."""
         p = self.params
-        n = self.rng.standard_normal(5)
+        n = self._normal_robot.values(self.rng)
         x = self.x + p.perception_noise_xy * float(n[0])
         y = self.y + p.perception_noise_xy * float(n[1])
         theta = wrap_angle_scalar(self.theta + p.perception_noise_theta * float(n[2]))
@@ -329,7 +334,7 @@ class PioneerReference:
         if p.ball is None:
             return ScalarPercept(x, y, theta, v, omega)
         sig = float(p.ball.perception_noise)
-        nb = self.rng.standard_normal(4)
+        nb = self._normal_ball.values(self.rng)
         bx = self.ball_x + sig * float(nb[0])
         by = self.ball_y + sig * float(nb[1])
         bvx = self.ball_vx + sig * float(nb[2])

@@ -42,8 +42,9 @@ class _Parts:
         self.sim = PioneerSim(n, pioneer_params(ir), np.random.default_rng(0))
         self.raw_cols = list(ir.raw_columns)
         self.out = Recorder(ir, CLASS, list(self.exp.PARAMETERS), self.raw_cols)
+        queue_params = {k: v[np.asarray(queue, np.int64)] for k, v in self.all_params.items()}
         self.sched = LaneScheduler(
-            self.sim, queue, self.all_params, self.binding.commanded, self.out, seed=3
+            self.sim, queue, queue_params, self.binding.commanded, self.out, seed=3
         )
         self.plan = PlanInterpreter(self.exp.PLAN, self.binding)
         limits = {"max_setup_steps": 2000, "max_episode_steps": 2000, **monitor}

@@ -39,21 +39,28 @@ def cli(work: Path, *args: str) -> subprocess.CompletedProcess[str]:
 RANK = "dense_rank() OVER (ORDER BY e.param_index) - 1"
 
 
-def raw_by_index(db: Path) -> list[tuple[object, ...]]:
+def raw_by_index(db: Path, where: str = "TRUE") -> list[tuple[object, ...]]:
     """Raw steps keyed by (episode rank, step): comparable across runs and databases."""
     with contextlib.closing(duckdb.connect(str(db), read_only=True)) as con:
         return con.execute(
             f"SELECT {RANK} AS k, r.step, {RAW_COLS} FROM raw_steps r "
-            "JOIN episodes e USING (episode_id) ORDER BY k, r.step"
+            f"JOIN episodes e USING (episode_id) WHERE {where} ORDER BY k, r.step"
         ).fetchall()
 
 
-def abstract_by_index(db: Path, table: str) -> list[tuple[object, ...]]:
+def abstract_by_index(db: Path, table: str, where: str = "TRUE") -> list[tuple[object, ...]]:
     with contextlib.closing(duckdb.connect(str(db), read_only=True)) as con:
         return con.execute(
             f'SELECT {RANK} AS k, a.* EXCLUDE (episode_id) FROM "{table}" a '
-            "JOIN episodes e USING (episode_id) ORDER BY k, a.step"
+            f"JOIN episodes e USING (episode_id) WHERE {where} ORDER BY k, a.step"
         ).fetchall()
+
+
+# An attempt restarted after a failure starts from a perturbed start (x_s, y_s), which the
+# critic, detecting with the spec's constant start, cannot recognise in the log: passive
+# mode recovers the episodes whose first attempt succeeded (how many restarted depends on
+# the noise drawn).
+FIRST_ATTEMPT = "e.attempts = 1"
 
 
 def assert_rows_close(
@@ -88,8 +95,9 @@ def test_passive_mode_recovers_the_episodes_of_an_exported_log(work: Path) -> No
         "failed",
         "--yes",
     )
-    n = count(active, "SELECT count(*) FROM episodes")
-    assert n == 532
+    assert count(active, "SELECT count(*) FROM episodes") == 532
+    n = count(active, "SELECT count(*) FROM episodes e WHERE " + FIRST_ATTEMPT)
+    assert isinstance(n, int) and 500 < n <= 532  # 530 with the draws of seed 0
     spec, db_opt = str(AGILO), ["--db", str(active)]
     cli(work, "experiences", "export", spec, *db_opt, "--out", "logs", "--format", "paper")
     cli(work, "experiences", "export", spec, *db_opt, "--out", "logs", "--format", "jsonl")
@@ -99,18 +107,18 @@ def test_passive_mode_recovers_the_episodes_of_an_exported_log(work: Path) -> No
     passive = work / "passive.duckdb"
     args = ["collect", spec, "-e", "nav_experience", "--passive", str(paper), "--db", str(passive)]
     first = cli(work, *args)
-    assert "stored 532 episodes" in first.stdout
+    assert f"stored {n} episodes" in first.stdout
     assert count(passive, "SELECT count(*) FROM episodes") == n
     assert count(passive, "SELECT count(*) FROM episodes WHERE status <> 'succeeded'") == 0
     assert count(passive, "SELECT count(*) FROM runs WHERE mode = 'passive'") == 1
-    expected = raw_by_index(active)
+    expected = raw_by_index(active, FIRST_ATTEMPT)
     assert_rows_close(raw_by_index(passive), expected)  # every float to 12 digits
     for table in TABLES:
         rows = abstract_by_index(passive, table)
         assert len(rows) == len(expected)
         # an angle between two positions a fraction of a mm apart (the first cycles of an
         # episode) amplifies their rounding to 12 digits by 1e4 and more
-        assert_rows_close(rows, abstract_by_index(active, table), rel=1e-6)
+        assert_rows_close(rows, abstract_by_index(active, table, FIRST_ATTEMPT), rel=1e-6)
     # parameters that a recorded stream does not tell are unknown, not invented
     assert count(passive, "SELECT count(*) FROM episodes WHERE param_rotation IS NOT NULL") == 0
     assert count(passive, "SELECT count(*) FROM episodes WHERE param_x_s = -5.0") == n

@@ -124,10 +124,16 @@ def test_killed_collection_keeps_whole_shards_and_resumes_to_the_uninterrupted_r
             "WHERE episode_id NOT IN (SELECT episode_id FROM episodes)"
         ).fetchone()
         assert orphans == (0,)
+        # one abstract row per raw step of an informative episode (a failed one has none;
+        # whether a stored shard holds one depends on the noise and where the kill came)
         for table in ("abstract_nav_experience__plain", "abstract_nav_experience__reflected"):
             mismatch = con.execute(
                 f"""
-                SELECT count(*) FROM raw_steps r FULL JOIN "{table}" a USING (episode_id, step)
+                SELECT count(*) FROM (
+                    SELECT r.* FROM raw_steps r JOIN episodes e USING (episode_id)
+                    WHERE e.informative
+                ) r
+                FULL JOIN "{table}" a USING (episode_id, step)
                 WHERE r.episode_id IS NULL OR a.episode_id IS NULL
                 """
             ).fetchone()
@@ -178,8 +184,15 @@ def test_random_kills_during_collection_and_resume_leave_the_uninterrupted_resul
     kills = 0
     for trial in range(4):
         db = tmp_path / f"trial{trial}.duckdb"
-        for _ in range(rng.randint(2, 4)):  # kills in this trial, the later ones in resumes
-            # after start-up (about a third of the run), before the last shard
+        # The first kill of a trial lands in a fresh collection: a run that finished first
+        # (a loaded machine runs slower or faster than the timed run) is tried again sooner.
+        scale = 1.0
+        while _kill_after(start(tmp_path, db), rng.uniform(0.4, 0.85) * took * scale):
+            db.unlink()
+            scale /= 2
+            assert scale > 0.01, "no kill landed before the collection finished"
+        kills += 1
+        for _ in range(rng.randint(1, 3)):  # the later kills of this trial, in resumes
             if _kill_after(start(tmp_path, db), rng.uniform(0.4, 0.85) * took):
                 break
             kills += 1

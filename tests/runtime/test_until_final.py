@@ -118,15 +118,21 @@ def test_a_collection_brakes_where_until_says_and_abstracts_the_final_state(
         assert stop == pytest.approx(expected, abs=1e-9)
     # and the physics: v0^2 / (2 decel) from where the brake began, less half a cycle at v0
     # (each cycle moves at its end speed), to within what the actuation noise adds up to
-    # (accelerations integrate it into the speed: 10-15 %)
+    # (accelerations integrate it into the speed: 10-15 %). The noise has a tail: with the
+    # seeds 0-5, zero to two of the 297 episodes strayed further (with the ziggurat draws of
+    # numpy's standard_normal as with the Box-Muller ones), and the median error is -1.5 %.
     stops = _rows(
         db,
         'SELECT e.param_decel, a.v0, a.stop_dist FROM "abstract_brake_experience__braking" a '
         "JOIN episodes e USING (episode_id) WHERE a.took = 0",
     )
+    errors, strays = [], 0
     for decel, v0, stop in stops:
         expected = v0 * v0 / (2 * decel) - v0 * 0.1 / 2
-        assert stop == pytest.approx(expected, rel=0.2, abs=0.05)
+        errors.append((stop - expected) / expected)
+        strays += stop != pytest.approx(expected, rel=0.2, abs=0.05)
+    assert strays <= len(stops) // 100
+    assert abs(float(np.median(errors))) < 0.05
 
 
 def test_the_kicked_ball_rolls_as_far_as_the_feature_says(tmp_path: Path) -> None:

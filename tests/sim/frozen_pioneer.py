@@ -2,6 +2,12 @@
 the ball were added; ``test_no_ball_unchanged.py`` checks that the simulator without a ball
 still behaves bit-identically to it.
 
+One amendment since it was frozen, and only this one: its standard normals are drawn by
+:class:`rpllearn.sim.noise.NormalDraws` (the Box-Muller transform that replaced
+``Generator.standard_normal`` in the simulator, issue 15), in the same places and numbers,
+so that the comparison goes on checking everything else bit for bit. The two calls are
+marked ``amended``.
+
 Vectorized simulator of Pioneer I differential-drive soccer robots.
 
 The simulator advances ``n`` independent robots ("lanes") by one control cycle per
@@ -44,6 +50,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from rpllearn.errors import SimError
+from rpllearn.sim.noise import NormalDraws
 
 __all__ = [
     "FAILURE_NONE",
@@ -449,7 +456,7 @@ class PioneerSim:
         # 5. Multiplicative wheel-speed noise, expressed as increments so that zero noise
         #    leaves v1, w1 bit-identical.
         noise = self._noise
-        self._rng.standard_normal(out=noise)
+        NormalDraws(noise.size).fill(self._rng, noise)  # amended
         np.multiply(noise, self._sigma, out=noise)
         np.multiply(w1, self._hb, out=s0)
         np.subtract(v1, s0, out=s1)  # left wheel speed
@@ -521,7 +528,7 @@ class PioneerSim:
     def observe(self) -> Percept:
         """Perceived state of every lane: true state plus Gaussian perception noise."""
         p = self._params
-        noise = self._rng.standard_normal((5, self._n))  # (5, n): x, y, theta, v, omega
+        noise = NormalDraws(5 * self._n).draw(self._rng).reshape(5, self._n)  # amended
         sig = np.array(
             [
                 p.perception_noise_xy,

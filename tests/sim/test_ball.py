@@ -11,6 +11,7 @@ import pytest
 
 from rpllearn.errors import SimError
 from rpllearn.sim import BallParams, Percept, PioneerParams, PioneerReference, PioneerSim
+from rpllearn.sim.noise import NormalDraws
 
 QUIET = PioneerParams(
     actuation_noise=0.0,
@@ -519,8 +520,8 @@ def test_observe_with_a_ball_draws_four_more_rows_after_the_robot() -> None:
     sim.teleport(np.ones(n, bool), sim.x, sim.y, sim.theta, ball_vx=bvx, ball_vy=bvy)
     p = sim.observe()
     twin = np.random.default_rng(7)
-    robot = twin.standard_normal((5, n))
-    ball = twin.standard_normal((4, n))
+    robot = NormalDraws(5 * n).draw(twin).reshape(5, n)
+    ball = NormalDraws(4 * n).draw(twin).reshape(4, n)
     np.testing.assert_array_equal(p.x, robot[0] * 0.005 + sim.x)
     sig = BALL.perception_noise
     for got, row, true in zip(
@@ -535,7 +536,7 @@ def test_observe_with_a_ball_draws_four_more_rows_after_the_robot() -> None:
     assert ((p.ball_bearing >= -math.pi) & (p.ball_bearing < math.pi)).all()
     np.testing.assert_allclose(np.cos(p.ball_bearing + p.theta), dx / p.ball_distance, atol=1e-12)
     np.testing.assert_allclose(np.sin(p.ball_bearing + p.theta), dy / p.ball_distance, atol=1e-12)
-    # The generator advanced by exactly the 9 n draws.
+    # The generator advanced by exactly the draws of the 9 n normals.
     assert sim.rng.bit_generator.state == twin.bit_generator.state
 
 

@@ -5,6 +5,8 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import math
+import sys
+from typing import Any
 
 import numpy as np
 import pytest
@@ -244,14 +246,22 @@ def test_default_speeds_are_bit_identical_to_a_reset_at_rest() -> None:
     assert _run_bytes(v=0.5) != base  # the keyword arguments do reach the simulator
 
 
-def test_default_reset_matches_the_expectation_recorded_before_speeds_existed() -> None:
-    # The digest was recorded with the code before `v`/`omega` were added. The scenario is
-    # free of sin/cos rounding (a robot reset at rest does not move for `latency` steps, and
-    # the draws and the theta wrap are exact), so it does not depend on numpy's SIMD paths;
-    # it covers the state after reset/teleport, the buffers and the random stream.
+def _rest_digest(mod: Any = None) -> str:
+    # Robots reset at rest do not move for `latency` steps, and the theta wrap is exact.
+    # Without perception noise (the Box-Muller draws go through log, cos and sin) nothing
+    # depends on the values drawn, only the generator's final state (integer arithmetic)
+    # depends on the number of draws; so the digest does not depend on numpy's SIMD paths.
+    mod = mod or sys.modules["rpllearn.sim.pioneer"]
     lat = 3
-    params = dataclasses.replace(PioneerParams(), latency_cycles=lat)
-    sim = PioneerSim(4, params, np.random.default_rng(2024))
+    params = dataclasses.replace(
+        mod.PioneerParams(),
+        latency_cycles=lat,
+        perception_noise_xy=0.0,
+        perception_noise_theta=0.0,
+        perception_noise_v=0.0,
+        perception_noise_omega=0.0,
+    )
+    sim = mod.PioneerSim(4, params, np.random.default_rng(2024))
     x = np.array([0.5, -1.25, 3.0, -4.5])
     th = np.array([4.0, -3.5, 0.25, 7.0 * np.pi])
     sim.reset(np.ones(4, bool), x, -0.75, th)
@@ -262,5 +272,19 @@ def test_default_reset_matches_the_expectation_recorded_before_speeds_existed() 
     sim.teleport(np.array([False, True, False, True]), 1.0, 2.0, -7.0)
     out += [a.tobytes() for a in sim.observe()]
     out += [a.tobytes() for a in _state(sim)]
-    digest = hashlib.sha256(b"".join(out)).hexdigest()
-    assert digest == "518c828d6460a09474d8aed5235a19ab54a61d7ad2a740ec77c9a9cb29b55051"
+    out.append(repr(sim.rng.bit_generator.state).encode())
+    return hashlib.sha256(b"".join(out)).hexdigest()
+
+
+def test_default_reset_matches_the_expectation_recorded_before_speeds_existed() -> None:
+    # The digest was recorded with the code before `v`/`omega` were added, then re-recorded
+    # (`python tests/sim/test_moving_start.py` prints it) when issue 15 changed the noise
+    # draws: perception noise off, the generator's state added. Its percepts and states are
+    # those of the code before the change byte for byte (they do not depend on the draws).
+    # It covers the state after reset/teleport, the buffers and the random stream.
+    digest = _rest_digest()
+    assert digest == "fde457ba3140461ab9a9675efa292d1c0bae56625137706f915dfc7259143dab"
+
+
+if __name__ == "__main__":
+    print(_rest_digest())

@@ -4,6 +4,13 @@ Two checks against the code before command modes and the ball existed: digests r
 with that code of scenarios free of ``sin``/``cos`` rounding (portable across machines), and
 a run side by side with a frozen copy of that code (``frozen_pioneer.py``), full noise and
 curves included, in the same process (so numpy's SIMD paths are the same for both).
+
+The noise draws changed once since (issue 15: Box-Muller instead of ``standard_normal``,
+in the frozen copy too). The Box-Muller normals go through ``log``, ``cos`` and ``sin``, so
+the digest scenarios now run without perception noise (as they always ran without actuation
+noise): their percepts and states do not depend on the values drawn, only the generator's
+state at the end does, and that is integer arithmetic. The digests were re-recorded from the
+frozen copy with ``python tests/sim/test_no_ball_unchanged.py``, which prints them.
 """
 
 from __future__ import annotations
@@ -50,13 +57,23 @@ def _state(sim: Any) -> list[np.ndarray]:
     ]
 
 
-def _trig_free_digest(lat: int) -> str:
+def _trig_free_digest(lat: int, mod: Any = None) -> str:
     # Drivers keep heading 0 and never turn (cos 0 = 1, sin 0 = 0 exactly); spinners never
-    # translate (their chord is exactly 0). The perception noise, the draws, the latency,
+    # translate (their chord is exactly 0). The number and order of the draws, the latency,
     # saturation, acceleration limits, failures, resets, teleports and select are all in.
+    # `mod` is the simulator module (default: the current one; the frozen copy to record).
+    mod = mod or sys.modules["rpllearn.sim.pioneer"]
     n = 8
-    params = dataclasses.replace(PioneerParams(), actuation_noise=0.0, latency_cycles=lat)
-    sim = PioneerSim(n, params, np.random.default_rng(77 + lat))
+    params = dataclasses.replace(
+        mod.PioneerParams(),
+        actuation_noise=0.0,
+        perception_noise_xy=0.0,
+        perception_noise_theta=0.0,
+        perception_noise_v=0.0,
+        perception_noise_omega=0.0,
+        latency_cycles=lat,
+    )
+    sim = mod.PioneerSim(n, params, np.random.default_rng(77 + lat))
     crng = np.random.default_rng(5)
     spin = np.arange(n) % 2 == 1
     sim.reset(
@@ -100,15 +117,15 @@ def _trig_free_digest(lat: int) -> str:
 @pytest.mark.parametrize(
     ("lat", "digest"),
     [
-        (0, "1ba7276d439d4afe1028201c47d4e8c4ce2d715c6c77041486261e7c66c80e4a"),
-        (1, "0bf0c68cf81d69d3ebd69d50dcda2eb7870c91c4a5a4a62d9c42eb9d430ae254"),
-        (3, "0048d45963a1d6ea2710e6e4f95d719019cf98b77a0cf5f7f2d22139b56188df"),
+        (0, "def1b4e7c0a232f0ecf036434e7c14a33997e419bb21efc6cf4bec6b3f0d0f34"),
+        (1, "fa8b84e8e796d53f9ca13f910e58ffde24d777b9a6f6c59c3f3188f4ddd1f6b6"),
+        (3, "edb8c40053d3d56bcea780f7ac85eb0a173f814215e10c8eeb6f4ce736476517"),
     ],
 )
 def test_matches_the_digest_recorded_before_modes_and_ball(lat: int, digest: str) -> None:
-    # The digests were recorded with the code before command modes and the ball existed;
-    # the run covers the state, the command buffers, the percepts and the generator's state
-    # at the end (so the number and order of the draws too).
+    # The digests were recorded with the code before command modes and the ball existed
+    # (the frozen copy); the run covers the state, the command buffers, the percepts and the
+    # generator's state at the end (so the number and order of the draws too).
     assert _trig_free_digest(lat) == digest
 
 
@@ -191,3 +208,9 @@ def test_percept_without_a_ball_iterates_like_before() -> None:
     np.testing.assert_array_equal(q.omega, p.omega[lanes])
     t = sim.truth()
     assert [a.tolist() for a in t] == [a.tolist() for a in _state(sim)[:5]]
+
+
+if __name__ == "__main__":
+    # Print the digests of the trig-free scenarios as the frozen copy computes them.
+    for latency in (0, 1, 3):
+        print(latency, _trig_free_digest(latency, _frozen()))
