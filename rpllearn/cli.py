@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING, Annotated, TypeVar
 import typer
 
 from rpllearn import __version__
-from rpllearn.defaults import DEFAULT_DB, LANES, SHARD_SIZE, Executor, ExportFormat
+from rpllearn.defaults import DEFAULT_DB, LANES, SHARD_SIZE, Executor, ExportFormat, StorageLayout
 from rpllearn.errors import RpllearnError, SpecError
 
 if TYPE_CHECKING:
@@ -398,6 +398,23 @@ def collect(
         typer.Option("--shard-steps", help="Ray: about this many robot-steps per shard."),
     ] = None,
     lanes: Annotated[int, typer.Option("--lanes", min=1, help="Robots simulated at once.")] = LANES,
+    layout: Annotated[
+        StorageLayout | None,
+        typer.Option(
+            "--layout",
+            help="Layout of a new database: single (episodes in the DuckDB file) or parquet "
+            "(a Parquet file per shard and table, written by the process that collected it) "
+            "[default: single; an existing database keeps its own].",
+        ),
+    ] = None,
+    data_dir: Annotated[
+        Path | None,
+        typer.Option(
+            "--data-dir",
+            help="Parquet layout: the directory of the files [default: <db>.data]; implies "
+            "--layout parquet.",
+        ),
+    ] = None,
 ) -> None:
     """Collect experiences into the episode database (active or passive), resumably.
 
@@ -415,7 +432,11 @@ def collect(
         from rpllearn.runtime.executor import CollectReport
 
         log = passive
-        found = _run(lambda: collect_passive(compiled, db, experience_class, log, overrides))
+        found = _run(
+            lambda: collect_passive(
+                compiled, db, experience_class, log, overrides, layout=layout, data_dir=data_dir
+            )
+        )
         why = found.detection.explain() if found.detection is not None else None
         if why is not None:  # not an error: a stream may hold no experience
             typer.echo(f"warning: {log}: nothing stored; {why}", err=True)
@@ -446,6 +467,8 @@ def collect(
                     executor=executor,
                     ray_address=address,
                     progress=progress,
+                    layout=layout,
+                    data_dir=data_dir,
                 )
             )
     status = ", ".join(f"{n} {k}" for k, n in sorted(report.status.items())) or "nothing new"

@@ -14,6 +14,7 @@ __all__ = [
     "SHARD_SIZE",
     "Executor",
     "ExportFormat",
+    "StorageLayout",
     "one_of",
 ]
 
@@ -34,6 +35,14 @@ class Executor(enum.StrEnum):
 
     local = "local"
     ray = "ray"
+
+
+class StorageLayout(enum.StrEnum):
+    """Where a database's episode rows live: in the DuckDB file itself, or in Parquet files
+    of a data directory that the database's views read (one file per shard and table)."""
+
+    single = "single"
+    parquet = "parquet"
 
 
 class ExportFormat(enum.StrEnum):

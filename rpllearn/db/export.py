@@ -14,7 +14,7 @@ from rpllearn.compiler.ddl import tables
 from rpllearn.compiler.pipeline import Compiled
 from rpllearn.db.batch import STATUSES
 from rpllearn.db.store import EpisodeStore
-from rpllearn.defaults import ExportFormat, one_of
+from rpllearn.defaults import ExportFormat, StorageLayout, one_of
 from rpllearn.errors import StorageError
 
 __all__ = ["Deleted", "delete_episodes", "export", "list_runs", "show_episode"]
@@ -97,23 +97,33 @@ def delete_episodes(
 ) -> Deleted:
     """Delete matching episodes with their raw and abstract rows, and the runs they leave
     without episodes (so that collecting such a run again starts it anew, with any
-    options); returns what was deleted."""
+    options); returns what was deleted.
+
+    In the Parquet layout the files of whole shards deleted leave the manifest, files of
+    shards partly deleted are rewritten without the rows (`EpisodeStore.drop_rows`), in
+    the same transaction; the files no longer named are removed after it commits (a kill
+    in between leaves them to the next opening for writing, which removes them).
+    """
     where, params = _where(run, status, experience_class)
     if not where:
         raise StorageError("give --run, --status or --experience-class to choose what to delete")
     _check_filter(store, run, status, experience_class)
     ids = f"SELECT episode_id FROM episodes{where}"
     n = store.query(f"SELECT count(*) FROM episodes{where}", params)[0][0]
+    obsolete: list[Path] = []
     with store.transaction():
         touched = {
             r[0] for r in store.query(f"SELECT DISTINCT run_id FROM episodes{where}", params)
         }
         if run is not None:
             touched.add(run)  # a run without episodes (killed before its first shard) too
-        for t in tables(store.ir):
-            if t.name.startswith("abstract_") or t.name == "raw_steps":
-                store.query(f'DELETE FROM "{t.name}" WHERE episode_id IN ({ids})', params)
-        store.query(f"DELETE FROM episodes{where}", params)
+        if store.layout is StorageLayout.parquet:
+            obsolete = store.drop_rows(where, params)
+        else:
+            for t in tables(store.ir):
+                if t.name.startswith("abstract_") or t.name == "raw_steps":
+                    store.query(f'DELETE FROM "{t.name}" WHERE episode_id IN ({ids})', params)
+            store.query(f"DELETE FROM episodes{where}", params)
         emptied = [
             str(r[0])
             for r in store.query(
@@ -124,6 +134,8 @@ def delete_episodes(
         ]
         for key in emptied:
             store.query("DELETE FROM runs WHERE run_id = ?", [key])
+    for path in obsolete:
+        path.unlink(missing_ok=True)
     return Deleted(int(n), emptied)
 
 

@@ -1,27 +1,43 @@
 """The episode database: raw and abstract experiences in a DuckDB file.
 
-One writer. Episodes of a shard are inserted in one explicit transaction with Arrow bulk
-inserts, so a collection killed at any moment leaves whole shards or nothing; rerunning
-the same command skips the parameterizations already stored.
+Two layouts. In the single-file layout (the default) the episode rows live in the DuckDB
+file: one writer inserts the episodes of a shard in one explicit transaction with Arrow
+bulk inserts. In the Parquet layout every shard is a set of Parquet files (one a table)
+in a data directory, written by whichever process collected it; the database holds the
+runs, a manifest of the published files, and views of the episode tables over them, so
+that every query reads the same tables in both layouts. A file becomes visible only with
+its manifest row, committed in one small transaction. Either way a collection killed at
+any moment leaves whole shards or nothing; rerunning the same command skips the
+parameterizations already stored.
 """
 
 from __future__ import annotations
 
 import contextlib
 import re
+import uuid
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
 from rpllearn import __version__
-from rpllearn.compiler.ddl import SCHEMA_VERSION, tables
+from rpllearn.compiler.ddl import SCHEMA_VERSION, Column, Table, tables
 from rpllearn.compiler.ir import ProjectIR
 from rpllearn.db.batch import EpisodeBatch
-from rpllearn.defaults import DEFAULT_DB
+from rpllearn.db.shards import (
+    TMP_MARK,
+    ShardFiles,
+    abstract_columns,
+    arrow_table,
+    episode_columns,
+    publish,
+    raw_columns,
+    write_shard,
+)
+from rpllearn.defaults import DEFAULT_DB, StorageLayout
 from rpllearn.errors import StorageError
 
 
@@ -42,9 +58,41 @@ try:
 except ImportError:
     duckdb = pa = _NoDatabase()  # type: ignore[assignment]
 
-__all__ = ["DEFAULT_DB", "EpisodeStore", "run_key"]
+__all__ = ["DEFAULT_DB", "EpisodeStore", "default_data_dir", "run_key"]
 
-_EPISODE_BITS = 32  # episode_id = run ordinal << 32 | parameterization index
+
+#: The tables of the Parquet layout, beside the project's: where the files are, and which
+#: files are published (one row per shard and table; a file without a row is not read).
+_STORAGE = Table(
+    "storage",
+    (
+        Column("layout", "VARCHAR", False),
+        Column("data_dir", "VARCHAR", False, "absolute path of the data directory"),
+        Column("store_id", "VARCHAR", False, "this database's directory in it"),
+    ),
+)
+_MANIFEST = Table(
+    "shard_files",
+    (
+        Column("run_id", "VARCHAR", False),
+        Column("shard", "BIGINT", False),
+        Column("table_name", "VARCHAR", False),
+        Column("path", "VARCHAR", False, "relative to the database's directory"),
+        Column("rows", "BIGINT", False),
+    ),
+    ("table_name", "run_id", "shard"),
+)
+_LAYOUT_TABLES = (_STORAGE, _MANIFEST)
+
+
+def default_data_dir(db: Path) -> Path:
+    """The data directory of the Parquet layout unless one is named: next to the database."""
+    return db.with_name(db.name + ".data")
+
+
+def _episode_tables(ir: ProjectIR) -> list[Table]:
+    """The tables that hold episode rows (views over files in the Parquet layout)."""
+    return [t for t in tables(ir) if t.name not in ("schema_version", "runs")]
 
 
 def run_key(experience_class: str, distribution: str, seed: int, mode: str = "active") -> str:
@@ -134,12 +182,30 @@ class EpisodeStore:
     DuckDB database, a damaged one, one of other contents than rpllearn's tables or with
     tables of other specs is refused and left as it is. A missing or 0-byte file (left by
     a failed first creation) is no database yet; opening it for writing creates one.
+
+    `layout` chooses the layout of a database this opening creates (the single-file one
+    unless told; `data_dir` implies the Parquet layout, in that directory rather than
+    `<db>.data`); a database keeps the layout it was created with, and asking an existing
+    one for the other layout (or another data directory) is refused. Opening a database of
+    the Parquet layout for writing removes the files of its directory that no manifest row
+    names: temporary files, and files of a process killed before its commit.
     """
 
-    def __init__(self, path: Path, ir: ProjectIR, *, read_only: bool = False) -> None:
+    def __init__(
+        self,
+        path: Path,
+        ir: ProjectIR,
+        *,
+        read_only: bool = False,
+        layout: StorageLayout | str | None = None,
+        data_dir: Path | None = None,
+    ) -> None:
         self.path = path
         self.ir = ir
         self._open = False  # a batch transaction is open (begin_batch .. commit_batch)
+        self.layout = StorageLayout.single
+        self.root: Path | None = None  # Parquet layout: the directory of this database's files
+        wanted = _layout(layout, data_dir)
         state = _file_state(path)
         if read_only and state != "duckdb":
             empty = " (an empty file left by a failed first creation)" if state == "empty" else ""
@@ -161,9 +227,12 @@ class EpisodeStore:
             if not read_only:
                 # Bulk inserts may then run in parallel; every read orders explicitly.
                 self.con.execute("SET preserve_insertion_order = false")
-                if present != {t.name for t in tables(self.ir)}:
-                    self._ensure_schema()
+                if not {t.name for t in tables(self.ir)} <= present:
+                    self._ensure_schema(wanted if not present else None, data_dir)
             self._check_version(self.con)
+            self._read_layout(wanted, data_dir)
+            if not read_only and self.layout is StorageLayout.parquet:
+                self._clean()
         except BaseException:
             self.con.close()
             raise
@@ -264,7 +333,15 @@ class EpisodeStore:
                 self._check_size(con, present)
         except duckdb.Error as exc:
             raise self._error(exc, "cannot read the episode database") from None
-        extra = [o for o in objects if not (o[0] == "table" and o[1] == "main" and o[2] in present)]
+        views = {t.name for t in _episode_tables(self.ir)} if "storage" in present else set()
+        extra = [
+            o
+            for o in objects
+            if not (
+                o[1] == "main"
+                and ((o[0] == "table" and o[2] in present) or (o[0] == "view" and o[2] in views))
+            )
+        ]
         theirs = [
             o for o in extra if o[0] == "table" and o[1] == "main" and o[2].startswith("abstract_")
         ]
@@ -294,7 +371,13 @@ class EpisodeStore:
         if row is None or row[0] is None:
             return
         last = -1
-        for table in sorted(present):
+        stored = {
+            str(r[0])
+            for r in con.execute(
+                "SELECT table_name FROM duckdb_tables() WHERE database_name = current_database()"
+            ).fetchall()
+        }
+        for table in sorted(present & stored):  # a view's rows lie in its files
             used = con.execute(
                 "SELECT max(block_id) FROM pragma_storage_info(?)", [f"main.{table}"]
             ).fetchone()
@@ -307,19 +390,113 @@ class EpisodeStore:
 
     # --- schema ---------------------------------------------------------------------------
 
-    def _ensure_schema(self) -> None:
+    def _ensure_schema(self, layout: StorageLayout | None, data_dir: Path | None) -> None:
+        """Create the missing tables; `layout` is the layout of a database created now."""
         from rpllearn.compiler.ddl import render_ddl
 
         try:
             with self.transaction():
-                self.con.execute(render_ddl(self.ir, "-- rpllearn episode database"))
+                parquet = self._has_table("storage")
+                if parquet:  # the episode tables are views (refreshed below), not tables
+                    for t in tables(self.ir):
+                        if t not in _episode_tables(self.ir):
+                            self.con.execute(_create_table(t))
+                else:
+                    self.con.execute(render_ddl(self.ir, "-- rpllearn episode database"))
                 n = self.con.execute("SELECT count(*) FROM schema_version").fetchone()
                 if n is not None and n[0] == 0:
                     self.con.execute(
                         "INSERT INTO schema_version VALUES (?, ?)", [SCHEMA_VERSION, self.ir.sha256]
                     )
+                if layout is StorageLayout.parquet and not parquet:
+                    for t in _episode_tables(self.ir):
+                        self.con.execute(f'DROP TABLE "{t.name}"')
+                    for t in _LAYOUT_TABLES:
+                        self.con.execute(_create_table(t))
+                    where = (data_dir or default_data_dir(self.path)).resolve()
+                    self.con.execute(
+                        "INSERT INTO storage VALUES (?, ?, ?)",
+                        [str(StorageLayout.parquet), str(where), uuid.uuid4().hex[:16]],
+                    )
+                    parquet = True
+                if parquet:
+                    self._read_layout(StorageLayout.parquet, None)
+                    self._refresh_views()
         except duckdb.Error as exc:
             raise self._error(exc, "cannot create the schema in") from None
+
+    def _has_table(self, name: str) -> bool:
+        row = self.con.execute(
+            "SELECT count(*) FROM duckdb_tables() WHERE database_name = current_database() "
+            "AND schema_name = 'main' AND table_name = ?",
+            [name],
+        ).fetchone()
+        return row is not None and row[0] > 0
+
+    def _read_layout(self, wanted: StorageLayout | None, data_dir: Path | None) -> None:
+        """This database's layout (and data directory), checked against what was asked."""
+        try:
+            rows = (
+                self.con.execute("SELECT data_dir, store_id FROM storage").fetchall()
+                if self._has_table("storage")
+                else []
+            )
+        except duckdb.Error as exc:
+            raise self._error(exc, "cannot read the episode database") from None
+        if not rows:
+            if wanted is StorageLayout.parquet:
+                raise StorageError(
+                    f"the episode database {self.path} keeps its episodes in the database "
+                    "file (the single-file layout); collect into a new --db for the Parquet "
+                    "layout"
+                )
+            return
+        recorded = Path(str(rows[0][0]))
+        if wanted is StorageLayout.single:
+            raise StorageError(
+                f"the episode database {self.path} keeps its episodes in Parquet files under "
+                f"{recorded} (the Parquet layout); collect into a new --db for the single-file "
+                "layout"
+            )
+        if data_dir is not None and data_dir.resolve() != recorded:
+            raise StorageError(
+                f"the episode database {self.path} keeps its Parquet files under {recorded}, "
+                f"not {data_dir}: give --data-dir {recorded} or none"
+            )
+        self.layout = StorageLayout.parquet
+        self.root = recorded / str(rows[0][1])
+
+    def _refresh_views(self) -> None:
+        """(Re)create the views of the episode tables over the published files."""
+        assert self.root is not None
+        files: dict[str, list[str]] = {}
+        for table, rel in self.con.execute(
+            "SELECT table_name, path FROM shard_files ORDER BY table_name, run_id, shard"
+        ).fetchall():
+            files.setdefault(str(table), []).append(_lit(str(self.root / str(rel))))
+        for t in _episode_tables(self.ir):
+            paths = files.get(t.name)
+            if paths:
+                cols = ", ".join(f'CAST("{c.name}" AS {c.type}) AS "{c.name}"' for c in t.columns)
+                source = f" FROM read_parquet([{', '.join(paths)}])"
+            else:
+                cols = ", ".join(f'CAST(NULL AS {c.type}) AS "{c.name}"' for c in t.columns)
+                source = " WHERE false"
+            self.con.execute(f'CREATE OR REPLACE VIEW "{t.name}" AS SELECT {cols}{source}')
+
+    def _clean(self) -> None:
+        """Remove the files of this database's directory that no manifest row names."""
+        assert self.root is not None
+        if not self.root.is_dir():
+            return
+        known = {str(r[0]) for r in self._sql("SELECT path FROM shard_files")}
+        for f in self.root.rglob("*"):
+            if not f.is_file():
+                continue
+            rel = f.relative_to(self.root).as_posix()
+            if TMP_MARK in f.name or (f.suffix == ".parquet" and rel not in known):
+                with contextlib.suppress(FileNotFoundError):
+                    f.unlink()
 
     def _check_version(self, con: duckdb.DuckDBPyConnection) -> None:
         try:
@@ -340,7 +517,7 @@ class EpisodeStore:
         Returns the names of the schema's tables that exist. A `schema_version` of other
         columns is not rpllearn's: it is left out, so the database counts as foreign.
         """
-        expected = {t.name: t.column_names for t in tables(self.ir)}
+        expected = {t.name: t.column_names for t in (*tables(self.ir), *_LAYOUT_TABLES)}
         have: dict[str, list[str]] = {}
         for table, column in con.execute(
             "SELECT table_name, column_name FROM duckdb_columns() "
@@ -430,27 +607,121 @@ class EpisodeStore:
 
     # --- writing --------------------------------------------------------------------------
 
-    def write_batch(self, key: str, ordinal: int, batch: EpisodeBatch) -> int:
+    def write_batch(self, key: str, ordinal: int, batch: EpisodeBatch, shard: int = 0) -> int:
         """Store a batch in one transaction; returns the number of episodes stored."""
         self.begin_batch(key, ordinal, batch)
-        return self.commit_batch(key, ordinal, batch)
+        return self.commit_batch(key, ordinal, batch, shard)
 
     def begin_batch(self, key: str, ordinal: int, batch: EpisodeBatch) -> None:
         """Open the batch's transaction and insert its episodes and raw steps.
 
         The abstract experiences may still be computed meanwhile: `commit_batch` inserts
-        them and commits, `rollback` drops everything since `begin_batch`.
+        them and commits, `rollback` drops everything since `begin_batch`. (In the Parquet
+        layout `commit_batch` writes all of the batch's files, then commits their manifest.)
         """
         if self._open:
             raise StorageError("a batch is already being stored on this connection")
+        if self.layout is StorageLayout.parquet:
+            self._open = True
+            return
         self._guard(key, lambda: self._begin(key, ordinal, batch))
 
-    def commit_batch(self, key: str, ordinal: int, batch: EpisodeBatch) -> int:
-        """Insert the batch's abstract experiences and commit; returns the episodes stored."""
+    def commit_batch(self, key: str, ordinal: int, batch: EpisodeBatch, shard: int = 0) -> int:
+        """Insert the batch's abstract experiences and commit; returns the episodes stored.
+
+        `shard` is the batch's shard index: it names the batch's files in the Parquet layout.
+        """
         if not self._open:
             raise StorageError("commit_batch without begin_batch")
+        if self.layout is StorageLayout.parquet:
+            assert self.root is not None
+            self._open = False
+            files = write_shard(self.ir, self.root, key, ordinal, shard, batch)
+            return self.commit_files(key, files)
         self._guard(key, lambda: self._commit(ordinal, batch))
         return batch.n_episodes
+
+    def commit_files(self, key: str, files: ShardFiles) -> int:
+        """Parquet layout: publish a shard's written files by their manifest rows, in one
+        transaction with the views that read them; returns the episodes stored."""
+        if self.layout is not StorageLayout.parquet:
+            raise StorageError(f"{self.path} keeps its episodes in the database file")
+
+        def step() -> None:
+            self.con.execute("BEGIN TRANSACTION")
+            self._open = True
+            for table, rel, rows in files.files:
+                self.con.execute(
+                    "INSERT INTO shard_files VALUES (?, ?, ?, ?, ?)",
+                    [key, files.shard, table, rel, rows],
+                )
+            self._refresh_views()
+            self.con.execute("COMMIT")
+            self._open = False
+
+        self._guard(key, step)
+        return files.episodes
+
+    def drop_rows(self, where: str, params: Sequence[Any]) -> list[Path]:
+        """Parquet layout, within a transaction: leave out the episodes matching `where`
+        (a WHERE clause over episodes' columns) with all their rows; returns the files the
+        manifest no longer names, to be removed once the transaction is committed.
+
+        A shard all of whose episodes match loses its manifest rows; the files of a shard
+        partly matched are rewritten without the matching rows, under new names.
+        """
+        assert self.root is not None
+        root = self.root
+        manifest = self._sql("SELECT run_id, shard, table_name, path, rows FROM shard_files")
+        episodes = {str(m[3]): m for m in manifest if m[2] == "episodes"}
+        if not episodes:
+            return []
+        listed = ", ".join(_lit(str(root / rel)) for rel in episodes)
+        matched = self._sql(
+            f"SELECT filename, count(*) FROM read_parquet([{listed}], filename = true){where} "
+            "GROUP BY filename",
+            params,
+        )
+        obsolete: list[Path] = []
+        for filename, count in matched:
+            run, shard, _, rel, total = episodes[Path(str(filename)).relative_to(root).as_posix()]
+            group = [m for m in manifest if m[0] == run and m[1] == shard]
+            obsolete += [root / str(m[3]) for m in group]
+            if count == total:
+                self._sql("DELETE FROM shard_files WHERE run_id = ? AND shard = ?", [run, shard])
+                continue
+            ids = f"SELECT episode_id FROM read_parquet({_lit(str(root / rel))}){where}"
+            for _, _, table, path, _ in group:
+                kept = self._arrow(
+                    f"SELECT * FROM read_parquet({_lit(str(root / str(path)))}) "
+                    f"WHERE episode_id NOT IN ({ids})",
+                    params,
+                )
+                if kept.num_rows == 0:
+                    self._sql(
+                        "DELETE FROM shard_files WHERE run_id = ? AND shard = ? AND table_name = ?",
+                        [run, shard, table],
+                    )
+                    continue
+                new = (
+                    Path(str(path))
+                    .with_name(f"shard-{int(shard):08d}.{uuid.uuid4().hex[:12]}.parquet")
+                    .as_posix()
+                )
+                publish(root, new, kept)
+                self._sql(
+                    "UPDATE shard_files SET path = ?, rows = ? "
+                    "WHERE run_id = ? AND shard = ? AND table_name = ?",
+                    [new, kept.num_rows, run, shard, table],
+                )
+        self._refresh_views()
+        return obsolete
+
+    def _arrow(self, sql: str, params: Sequence[Any]) -> Any:
+        try:
+            return self.con.execute(sql, list(params)).to_arrow_table()
+        except duckdb.Error as exc:
+            raise self._error(exc, "cannot use the episode database") from None
 
     def rollback(self) -> None:
         """Drop an open batch transaction, if there is one."""
@@ -470,65 +741,23 @@ class EpisodeStore:
                 raise self._error(exc, "cannot store episodes in") from None
             raise
 
-    def _ids(self, ordinal: int, batch: EpisodeBatch) -> NDArray[np.int64]:
-        ids: NDArray[np.int64] = (np.int64(ordinal) << _EPISODE_BITS) | batch.episodes[
-            "param_index"
-        ]
-        return ids
-
     def _begin(self, key: str, ordinal: int, batch: EpisodeBatch) -> None:
         self.con.execute("BEGIN TRANSACTION")
         self._open = True
         if batch.n_episodes == 0:
             return
-        ids = self._ids(ordinal, batch)
-        episodes_table = next(t for t in tables(self.ir) if t.name == "episodes")
-        params = [c for c in episodes_table.column_names if c.startswith("param_")]
-        n = batch.n_episodes
-        episode_cols: dict[str, Any] = {
-            "episode_id": ids,
-            "run_id": [key] * n,
-            "experience_class": [batch.experience_class] * n,
-            "param_index": batch.episodes["param_index"],
-        }
-        for p in params:
-            # A parameter the run does not know (passive mode, another class) is NULL.
-            values = np.asarray(batch.episodes.get(p, np.full(n, np.nan)), np.float64)
-            episode_cols[p] = pa.array(values, from_pandas=True)
-        for c in ("status", "failure", "attempts", "informative", "n_steps", "duration"):
-            episode_cols[c] = batch.episodes[c]
-        self._insert("episodes", episode_cols)
-        self._insert(
-            "raw_steps",
-            {
-                "episode_id": ids[batch.raw["episode"]],
-                "step": batch.raw["step"],
-                "t": batch.raw["t"],
-                **{c: batch.raw[c] for c in self.ir.raw_columns},
-            },
-        )
+        self._insert("episodes", episode_columns(self.ir, key, ordinal, batch))
+        self._insert("raw_steps", raw_columns(self.ir, ordinal, batch))
 
     def _commit(self, ordinal: int, batch: EpisodeBatch) -> None:
         if batch.n_episodes:
-            ids = self._ids(ordinal, batch)
-            cls = self.ir.experience_class(batch.experience_class)
-            for ab in cls.abstractions:
-                cols = batch.abstract.get(ab.name)
-                if cols is None or len(cols["episode"]) == 0:
-                    continue
-                data = {
-                    "episode_id": ids[cols["episode"]],
-                    "step": cols["step"],
-                    **{e.name: cols[e.name] for e in ab.elements},
-                }
-                self._insert(cls.abstract_table(ab.name), data)
+            for table, data in abstract_columns(self.ir, ordinal, batch).items():
+                self._insert(table, data)
         self.con.execute("COMMIT")
         self._open = False
 
     def _insert(self, table: str, columns: dict[str, Any]) -> None:
-        arrow = pa.table(
-            {k: v if isinstance(v, pa.Array) else pa.array(v) for k, v in columns.items()}
-        )
+        arrow = arrow_table(columns)
         # Row-group sized record batches let DuckDB scan (and insert) them in parallel.
         arrow = pa.Table.from_batches(arrow.to_batches(max_chunksize=122_880), arrow.schema)
         self.con.register("_rpllearn_batch", arrow)
@@ -558,3 +787,29 @@ class EpisodeStore:
         except duckdb.Error as exc:
             raise self._error(exc, "query failed on") from None
         return {name: table.column(name).to_numpy() for name in table.column_names}
+
+
+def _layout(layout: StorageLayout | str | None, data_dir: Path | None) -> StorageLayout | None:
+    """The layout asked for: None when neither a layout nor a data directory is named."""
+    if layout is None:
+        return StorageLayout.parquet if data_dir is not None else None
+    try:
+        chosen = StorageLayout(layout)
+    except ValueError:
+        from rpllearn.defaults import one_of
+
+        raise StorageError(f"unknown layout '{layout}' ({one_of(StorageLayout)})") from None
+    if data_dir is not None and chosen is not StorageLayout.parquet:
+        raise StorageError("a data directory is for the Parquet layout (--layout parquet)")
+    return chosen
+
+
+def _lit(text: str) -> str:
+    return "'" + text.replace("'", "''") + "'"
+
+
+def _create_table(table: Table) -> str:
+    cols = [f'"{c.name}" {c.type}{"" if c.nullable else " NOT NULL"}' for c in table.columns]
+    if table.primary_key:
+        cols.append(f"PRIMARY KEY ({', '.join(table.primary_key)})")
+    return f'CREATE TABLE IF NOT EXISTS "{table.name}" ({", ".join(cols)})'

@@ -1,4 +1,9 @@
-"""Executors of a collection run: shards collected locally (or on Ray), one writer stores."""
+"""Executors of a collection run: shards collected locally or on Ray, and stored.
+
+In the single-file layout one writer thread of this process stores every shard. In the
+Parquet layout the process that collected a shard writes its files (a Ray worker, or this
+process's writer thread), and this process commits the shard's manifest rows.
+"""
 
 from __future__ import annotations
 
@@ -12,8 +17,9 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from rpllearn.compiler.pipeline import Compiled
+from rpllearn.db.shards import ShardFiles
 from rpllearn.db.store import EpisodeStore, run_key
-from rpllearn.defaults import SHARD_SIZE, Executor, one_of
+from rpllearn.defaults import SHARD_SIZE, Executor, StorageLayout, one_of
 from rpllearn.errors import StorageError
 from rpllearn.runtime.collect import (
     CollectOptions,
@@ -76,6 +82,13 @@ def _account(report: CollectReport, batch: EpisodeBatch, stored: int) -> None:
     report.robot_steps += batch.robot_steps
 
 
+def _account_files(report: CollectReport, files: ShardFiles, stored: int) -> None:
+    report.stored += stored
+    report.status.update(files.status)
+    report.restarted += files.restarted
+    report.robot_steps += files.robot_steps
+
+
 def _same_specs(store: EpisodeStore, key: str, compiled: Compiled, db: Path) -> None:
     """A run is resumed only from the specs it was made from: its episodes, parameters and
     abstractions follow from them, and one run must not mix two projects' episodes."""
@@ -109,14 +122,22 @@ def collect(
     executor: Executor | str = Executor.local,
     ray_address: str | None = None,
     progress: Progress | None = None,
+    layout: StorageLayout | str | None = None,
+    data_dir: Path | None = None,
 ) -> CollectReport:
-    """Collect the distribution's experiences into `db`, resuming a previous run."""
+    """Collect the distribution's experiences into `db`, resuming a previous run.
+
+    `layout` and `data_dir` choose the layout of a database created now (`EpisodeStore`);
+    an existing database is collected into in its own layout. With the Parquet layout and
+    the Ray executor, the workers write their shards' files and this process commits only
+    their manifest rows.
+    """
     executor = _executor(executor)
     options = options or CollectOptions()
     size = compiled.ir.distribution(distribution).size
     compiled.ir.experience_class(experience_class)  # a clear error for an unknown class
     key = run_key(experience_class, distribution, seed)
-    with EpisodeStore(db, compiled.ir) as store:
+    with EpisodeStore(db, compiled.ir, layout=layout, data_dir=data_dir) as store:
         described = (
             f"--shard-size {shard_size} --lanes {options.lanes} "
             f"max_episode_steps={options.max_episode_steps} "
@@ -127,6 +148,29 @@ def collect(
         todo, done = pending_shards(store, key, size, shard_size, seed)
         report = CollectReport(key, size, skipped=done)
         start = time.perf_counter()
+        if executor is Executor.ray and store.layout is StorageLayout.parquet:
+            from rpllearn.runtime.ray_executor import ray_shard_files
+
+            assert store.root is not None
+            if progress is not None:
+                progress(report)
+            for files in ray_shard_files(
+                compiled,
+                experience_class,
+                distribution,
+                todo,
+                options,
+                ray_address,
+                key=key,
+                ordinal=ordinal,
+                root=store.root,
+            ):
+                _account_files(report, files, store.commit_files(key, files))
+                report.seconds = time.perf_counter() - start
+                if progress is not None:
+                    progress(report)
+            report.seconds = time.perf_counter() - start
+            return report
         batches: Iterable[EpisodeBatch]
         if executor is Executor.local:
             batches = (
@@ -164,7 +208,7 @@ def collect(
                 if progress is not None:
                     progress(report)
 
-            for batch in batches:
+            for sh, batch in zip(todo, batches, strict=True):
                 settle()
                 begun = writer.submit(store.begin_batch, key, ordinal, batch)
                 if executor is Executor.local:
@@ -175,7 +219,7 @@ def collect(
                             begun.result()
                         writer.submit(store.rollback).result()
                         raise
-                committed = writer.submit(store.commit_batch, key, ordinal, batch)
+                committed = writer.submit(store.commit_batch, key, ordinal, batch, sh.index)
                 pending = (begun, committed, batch)
             settle()
     # Closing checkpoints the database: part of storing, so part of the time.
@@ -197,6 +241,9 @@ def collect_passive(
     experience_class: str,
     log: Path,
     overrides: dict[str, float] | None = None,
+    *,
+    layout: StorageLayout | str | None = None,
+    data_dir: Path | None = None,
 ) -> PassiveReport:
     """Run the critic over a recorded log and store the recognised episodes (once per log).
 
@@ -213,7 +260,7 @@ def collect_passive(
         raise StorageError(f"cannot read log {log}: {exc.strerror}") from None
     key = f"passive:{experience_class}/{log.name}/sha256={digest}"
     start = time.perf_counter()
-    with EpisodeStore(db, compiled.ir) as store:
+    with EpisodeStore(db, compiled.ir, layout=layout, data_dir=data_dir) as store:
         _same_specs(store, key, compiled, db)
         done = store.stored_indices(key)
         if done:

@@ -1,4 +1,4 @@
-"""The Ray executor: shards as Ray tasks, the driver as the single DuckDB writer.
+"""The Ray executor: shards as Ray tasks; the driver stores them, or commits their files.
 
 The driver puts its compiled plan package (the IR and the verified generated text) into
 Ray's object store once; each task runs it from memory (nothing is recompiled, no spec or
@@ -6,20 +6,27 @@ build directory is read on the worker's machine) with the vectorized simulator, 
 abstraction on its shard with the shard's spawned seed, so the episodes equal those of the
 local executor row for row. Ray retries a task whose worker died; a shard reaches the
 database whole or not at all.
+
+In the single-file layout each task returns its shard's columns and the driver inserts
+them. In the Parquet layout each task writes its shard's files itself (into the data
+directory, which every worker must see at the same path) and returns only their names
+and the shard's counts, so the driver's work per shard does not grow with the shard.
 """
 
 from __future__ import annotations
 
 import os
 from collections.abc import Iterator, Sequence
+from pathlib import Path
 from typing import Any
 
 from rpllearn.compiler.pipeline import Compiled
+from rpllearn.db.shards import ShardFiles, write_shard
 from rpllearn.errors import RpllearnError
 from rpllearn.runtime.collect import CollectOptions, EpisodeBatch
 from rpllearn.runtime.generator import Shard
 
-__all__ = ["ray_batches"]
+__all__ = ["ray_batches", "ray_shard_files"]
 
 
 def _collect_task(
@@ -33,6 +40,20 @@ def _collect_task(
     from rpllearn.runtime.collect import collect_shard
 
     return collect_shard(compiled, experience_class, distribution, shard, options)
+
+
+def _files_task(
+    compiled: Compiled,
+    experience_class: str,
+    distribution: str,
+    shard: Shard,
+    options: CollectOptions,
+    key: str,
+    ordinal: int,
+    root: str,
+) -> ShardFiles:
+    batch = _collect_task(compiled, experience_class, distribution, shard, options)
+    return write_shard(compiled.ir, Path(root), key, ordinal, shard.index, batch)
 
 
 CHAOS_ENV = "RPLLEARN_CHAOS_KILL_ONCE"
@@ -52,6 +73,21 @@ def _chaos(shard: Shard) -> None:
     os._exit(1)
 
 
+def _ray(address: str | None, num_cpus: int | None) -> tuple[Any, bool]:
+    """The ray module, initialized (by this call when it says True)."""
+    try:
+        import ray
+    except ImportError:
+        raise RpllearnError("the Ray executor needs Ray: pip install 'rpllearn[ray]'") from None
+    if ray.is_initialized():
+        return ray, False
+    kwargs: dict[str, Any] = {"include_dashboard": False, "log_to_driver": False}
+    if address is None:
+        kwargs["num_cpus"] = num_cpus
+    ray.init(address=address, **kwargs)
+    return ray, True
+
+
 def ray_batches(
     compiled: Compiled,
     experience_class: str,
@@ -64,22 +100,44 @@ def ray_batches(
     max_retries: int = 3,
 ) -> Iterator[EpisodeBatch]:
     """Collect `shards` as Ray tasks; yield their batches in shard order."""
-    try:
-        import ray
-    except ImportError:
-        raise RpllearnError("the Ray executor needs Ray: pip install 'rpllearn[ray]'") from None
-    started = False
-    if not ray.is_initialized():
-        kwargs: dict[str, Any] = {"include_dashboard": False, "log_to_driver": False}
-        if address is None:
-            kwargs["num_cpus"] = num_cpus
-        ray.init(address=address, **kwargs)
-        started = True
+    ray, started = _ray(address, num_cpus)
     try:
         task = ray.remote(max_retries=max_retries)(_collect_task)
         package = ray.put(compiled)  # once, not once per task
         refs = [
             task.remote(package, experience_class, distribution, shard, options) for shard in shards
+        ]
+        for ref in refs:
+            yield ray.get(ref)
+    finally:
+        if started:
+            ray.shutdown()
+
+
+def ray_shard_files(
+    compiled: Compiled,
+    experience_class: str,
+    distribution: str,
+    shards: Sequence[Shard],
+    options: CollectOptions,
+    address: str | None,
+    *,
+    key: str,
+    ordinal: int,
+    root: Path,
+    num_cpus: int | None = None,
+    max_retries: int = 3,
+) -> Iterator[ShardFiles]:
+    """Collect `shards` as Ray tasks that publish their files under `root`; yield what each
+    wrote, in shard order, for the driver to commit."""
+    ray, started = _ray(address, num_cpus)
+    try:
+        task = ray.remote(max_retries=max_retries)(_files_task)
+        package = ray.put(compiled)
+        where = str(root.resolve())
+        refs = [
+            task.remote(package, experience_class, distribution, s, options, key, ordinal, where)
+            for s in shards
         ]
         for ref in refs:
             yield ray.get(ref)
