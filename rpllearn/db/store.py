@@ -719,7 +719,7 @@ class EpisodeStore:
 
     def _arrow(self, sql: str, params: Sequence[Any]) -> Any:
         try:
-            return self.con.execute(sql, list(params)).to_arrow_table()
+            return self.con.sql(sql, params=list(params)).to_arrow_table()
         except duckdb.Error as exc:
             raise self._error(exc, "cannot use the episode database") from None
 
