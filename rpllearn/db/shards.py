@@ -12,6 +12,7 @@ opening for writing removes it, as it removes every temporary file.
 from __future__ import annotations
 
 import os
+import socket
 import uuid
 from collections import Counter
 from dataclasses import dataclass, field
@@ -28,6 +29,7 @@ from rpllearn.errors import StorageError
 
 __all__ = [
     "TMP_MARK",
+    "WRITER_KEY",
     "ShardFiles",
     "abstract_columns",
     "arrow_table",
@@ -40,6 +42,8 @@ __all__ = [
 EPISODE_BITS = 32  # episode_id = run ordinal << 32 | parameterization index
 #: Part of the name of every file being written; such a file is never published.
 TMP_MARK = ".tmp-"
+#: Key of a file's metadata naming the process that wrote it (host:pid).
+WRITER_KEY = b"rpllearn.writer"
 
 
 def episode_ids(ordinal: int, batch: EpisodeBatch) -> NDArray[np.int64]:
@@ -187,8 +191,9 @@ def write_shard(
         parts["raw_steps"] = raw_columns(ir, ordinal, batch)
         parts.update(abstract_columns(ir, ordinal, batch))
     out = ShardFiles(shard, episodes=batch.n_episodes, robot_steps=batch.robot_steps)
+    writer = f"{socket.gethostname()}:{os.getpid()}".encode()
     for name, cols in parts.items():
-        table = arrow_table(cols, by_name[name])
+        table = arrow_table(cols, by_name[name]).replace_schema_metadata({WRITER_KEY: writer})
         if table.num_rows == 0:
             continue
         rel = shard_path(ordinal, shard, name)
