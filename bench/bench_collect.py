@@ -1,6 +1,6 @@
 """End-to-end collection throughput: ``python bench/bench_collect.py [options]``.
 
-Options: ``--quick`` (a coarser grid), ``--one-core``, ``--ray``.
+Options: ``--quick`` (a coarser grid), ``--one-core``, ``--ray``, ``--layouts``.
 
 Collects a dense variant of the AGILO navigation distribution (``medium_curves`` at a
 tenfold finer grid, 16,441 parameterizations) and reports robot-steps per second of
@@ -11,6 +11,11 @@ tenfold finer grid, 16,441 parameterizations) and reports robot-steps per second
   commit, close), the rate storage allows however fast the rest is,
 * ``collect`` into a DuckDB file: the above plus Arrow bulk inserts (end to end),
 * with ``--ray``: the Ray executor with 1 and 2 workers (one writer), against the local one,
+* with ``--layouts`` (instead of the above): the storage layouts in one run, all with the
+  same shards: local into the single-file layout, local into the Parquet layout, Ray with
+  2 workers into the single-file layout (the driver stores every shard) and Ray with 2
+  workers writing their own shards (Parquet layout; the driver commits manifests), each
+  with the driver's time per shard spent storing or committing,
 
 with ratios against the baseline measured in the same run. The local cases run after a
 warm-up collection and report the median of five runs. ``--one-core`` first restricts the
@@ -36,6 +41,7 @@ sys.path.insert(0, str(ROOT))
 
 from rpllearn.compiler.pipeline import Compiled, ensure_compiled  # noqa: E402
 from rpllearn.db.store import EpisodeStore, run_key  # noqa: E402
+from rpllearn.defaults import StorageLayout  # noqa: E402
 from rpllearn.runtime.binding import pioneer_params  # noqa: E402
 from rpllearn.runtime.collect import CollectOptions, EpisodeBatch, collect_shard  # noqa: E402
 from rpllearn.runtime.executor import collect  # noqa: E402
@@ -80,10 +86,113 @@ def _median(measure: Callable[[], float]) -> float:
     return statistics.median(measure() for _ in range(REPEAT))
 
 
+class _DriverClock:
+    """Seconds the collecting process spends in the store's per-shard writing calls."""
+
+    NAMES = ("begin_batch", "commit_batch", "commit_files")
+
+    def __init__(self) -> None:
+        self.seconds = 0.0
+        self.calls = 0
+        self._saved = {n: getattr(EpisodeStore, n) for n in self.NAMES}
+        for name, method in self._saved.items():
+            setattr(EpisodeStore, name, self._timed(method, name != "begin_batch"))
+
+    def _timed(self, method: Callable[..., object], counts: bool) -> Callable[..., object]:
+        def timed(*args: object, **kw: object) -> object:
+            t0 = time.perf_counter()
+            try:
+                return method(*args, **kw)
+            finally:
+                self.seconds += time.perf_counter() - t0
+                self.calls += counts
+
+        return timed
+
+    def restore(self) -> None:
+        for name, method in self._saved.items():
+            setattr(EpisodeStore, name, method)
+
+
+def _layouts(compiled: Compiled, work: Path, size: int, rows: list[tuple[str, float]]) -> None:
+    """The storage layouts and executors in one run, with the same shards."""
+    import ray
+
+    shard = (size + 3) // 4  # four shards: two for each of two workers
+    per_shard: list[tuple[str, float]] = []
+
+    def rate(name: str, executor: str, layout: StorageLayout) -> None:
+        n = 0
+
+        def once() -> float:
+            nonlocal n
+            n += 1
+            db = work / f"{executor}_{layout}_{n}.duckdb"
+            report = collect(
+                compiled,
+                db,
+                "nav_experience",
+                "dense_curves",
+                shard_size=shard,
+                options=CollectOptions(lanes=shard),
+                executor=executor,
+                layout=layout,
+            )
+            return report.steps_per_second
+
+        once()  # warm-up: worker processes, first connection, page faults
+        clock = _DriverClock()
+        try:
+            rows.append((f"{name}, shards of {shard}", _median(once)))
+        finally:
+            clock.restore()
+        per_shard.append((name, clock.seconds / max(1, clock.calls)))
+
+    rate("local, single-file layout", "local", StorageLayout.single)
+    rate("local, Parquet layout", "local", StorageLayout.parquet)
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    try:
+        rate("Ray 2 workers, single-file layout (driver stores)", "ray", StorageLayout.single)
+        rate("Ray 2 workers writing their shards (Parquet)", "ray", StorageLayout.parquet)
+    finally:
+        ray.shutdown()
+    print("driver (collecting process) time per shard in the store's writing calls:")
+    for name, seconds in per_shard:
+        print(f"  {name}: {seconds * 1e3:.1f} ms")
+    _commit_cost(compiled, work / f"local_{StorageLayout.parquet}_1.duckdb")
+
+
+def _commit_cost(compiled: Compiled, db: Path) -> None:
+    """The driver's commit of one shard's manifest rows with many shards already published
+    (its views list every published file): synthetic shards naming the files of the first."""
+    from rpllearn.db.shards import ShardFiles
+
+    key = run_key("nav_experience", "dense_curves", 0)
+    with EpisodeStore(db, compiled.ir) as store:
+        first = store.query("SELECT table_name, path, rows FROM shard_files WHERE shard = 0")
+        files = [(str(t), str(p), int(r)) for t, p, r in first]
+        print("driver commit of one shard's manifest, with N shards published:")
+        done = len(store.query("SELECT DISTINCT shard FROM shard_files"))
+        for target in (10, 100, 1000, 4000):
+            while done < target:
+                store.commit_files(key, ShardFiles(1000 + done, files))
+                done += 1
+            took = []
+            for _ in range(REPEAT):
+                t0 = time.perf_counter()
+                store.commit_files(key, ShardFiles(1000 + done, files))
+                took.append(time.perf_counter() - t0)
+                done += 1
+            print(f"  N = {target}: {statistics.median(took) * 1e3:.1f} ms (median of {REPEAT})")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="a coarser grid (fewer episodes)")
     ap.add_argument("--ray", action="store_true", help="also measure the Ray executor")
+    ap.add_argument(
+        "--layouts", action="store_true", help="the storage layouts and Ray workers writing"
+    )
     ap.add_argument("--one-core", action="store_true", help="run the process on one CPU only")
     args = ap.parse_args()
     if args.one_core:
@@ -100,6 +209,10 @@ def main() -> None:
         # A warm-up collection first: imports, page faults and DuckDB's first connection are
         # not what this measures. Then each case is run REPEAT times; the median is reported.
         collect(compiled, work / "warmup.duckdb", "nav_experience", "medium_curves")
+        if args.layouts:
+            _layouts(compiled, work, size, rows)
+            _print(rows, base)
+            return
         sh = shards(size, size, 0)[0]
 
         def shard_rate() -> float:
@@ -160,7 +273,6 @@ def main() -> None:
                         shard_size=ray_shard,
                         options=CollectOptions(lanes=ray_shard),
                         executor="ray",
-                        spec_paths=[Path("agilo")],
                     )
                     rows.append(
                         (
@@ -171,13 +283,17 @@ def main() -> None:
                 finally:
                     ray.shutdown()
 
-        width = max(len(name) for name, _ in rows)
-        print(f"{'case':<{width}}  {'robot-steps/s':>14}  {'x baseline':>10}")
-        for name, value in rows:
-            print(f"{name:<{width}}  {value:>14,.0f}  {value / base:>10.3f}")
+        _print(rows, base)
     finally:
         os.chdir(ROOT)
         shutil.rmtree(work, ignore_errors=True)
+
+
+def _print(rows: list[tuple[str, float]], base: float) -> None:
+    width = max(len(name) for name, _ in rows)
+    print(f"{'case':<{width}}  {'robot-steps/s':>14}  {'x baseline':>10}")
+    for name, value in rows:
+        print(f"{name:<{width}}  {value:>14,.0f}  {value / base:>10.3f}")
 
 
 if __name__ == "__main__":

@@ -83,6 +83,7 @@ _MANIFEST = Table(
     ("table_name", "run_id", "shard"),
 )
 _LAYOUT_TABLES = (_STORAGE, _MANIFEST)
+_FILE_COLUMN = "_rpllearn_file"  # the path of the file a row was read from
 
 
 def default_data_dir(db: Path) -> Path:
@@ -467,18 +468,26 @@ class EpisodeStore:
         self.root = recorded / str(rows[0][1])
 
     def _refresh_views(self) -> None:
-        """(Re)create the views of the episode tables over the published files."""
+        """(Re)create the views of the episode tables over the published files.
+
+        A table's view reads the Parquet files of its directories that a manifest row
+        names (a file without one, left by a process killed before its commit, is never
+        read), so committing a shard changes no view; only a table that gains its first
+        file or loses its last one needs a new view (DuckDB refuses a glob that matches
+        nothing: a table without files is an empty view).
+        """
         assert self.root is not None
-        files: dict[str, list[str]] = {}
-        for table, rel in self.con.execute(
-            "SELECT table_name, path FROM shard_files ORDER BY table_name, run_id, shard"
-        ).fetchall():
-            files.setdefault(str(table), []).append(_lit(str(self.root / str(rel))))
+        root = str(self.root)
+        have = {str(r[0]) for r in self._sql("SELECT DISTINCT table_name FROM shard_files")}
         for t in _episode_tables(self.ir):
-            paths = files.get(t.name)
-            if paths:
+            if t.name in have:
                 cols = ", ".join(f'CAST("{c.name}" AS {c.type}) AS "{c.name}"' for c in t.columns)
-                source = f" FROM read_parquet([{', '.join(paths)}])"
+                pattern = _lit(f"{root}/*/{t.name}/*.parquet")
+                source = (
+                    f" FROM read_parquet({pattern}, filename = '{_FILE_COLUMN}') "
+                    f"WHERE {_FILE_COLUMN} IN (SELECT {_lit(root + '/')} || path "
+                    f"FROM shard_files WHERE table_name = {_lit(t.name)})"
+                )
             else:
                 cols = ", ".join(f'CAST(NULL AS {c.type}) AS "{c.name}"' for c in t.columns)
                 source = " WHERE false"
@@ -650,12 +659,20 @@ class EpisodeStore:
         def step() -> None:
             self.con.execute("BEGIN TRANSACTION")
             self._open = True
+            first = False  # a table's first file: its view reads files from now on
             for table, rel, rows in files.files:
+                first = (
+                    first
+                    or not self.con.execute(
+                        "SELECT 1 FROM shard_files WHERE table_name = ? LIMIT 1", [table]
+                    ).fetchall()
+                )
                 self.con.execute(
                     "INSERT INTO shard_files VALUES (?, ?, ?, ?, ?)",
                     [key, files.shard, table, rel, rows],
                 )
-            self._refresh_views()
+            if first:
+                self._refresh_views()
             self.con.execute("COMMIT")
             self._open = False
 
