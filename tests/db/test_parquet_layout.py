@@ -189,3 +189,26 @@ def test_a_database_keeps_its_layout(compiled: Compiled, work: Path) -> None:
     with pytest.raises(StorageError, match=f"--data-dir {elsewhere}"):
         run(compiled, parquet, data_dir=work / "other")
     assert run(compiled, parquet, data_dir=elsewhere).skipped == 533
+
+
+def test_collect_and_delete_on_the_command_line(work: Path) -> None:
+    from typer.testing import CliRunner
+
+    from rpllearn.cli import app
+
+    db, data = work / "e.duckdb", work / "shards"
+    options = ["--db", str(db), "--shard-size", str(SHARD), "--data-dir", str(data)]
+    collected = CliRunner().invoke(
+        app, ["collect", str(AGILO), "-e", "nav_experience", "-d", "medium_curves_fast", *options]
+    )
+    assert collected.exit_code == 0, collected.output
+    assert "stored 533 episodes" in collected.output
+    assert len(list(data.rglob("*.parquet"))) == 24
+    listed = CliRunner().invoke(app, ["experiences", "list", str(AGILO), "--db", str(db)])
+    assert listed.exit_code == 0 and "533" in listed.output
+    deleted = CliRunner().invoke(
+        app, ["experiences", "delete", str(AGILO), "--db", str(db), "--run", RUN]
+    )
+    assert deleted.exit_code == 0, deleted.output
+    assert "deleted 533 episodes" in deleted.output
+    assert list(data.rglob("*.parquet")) == []
