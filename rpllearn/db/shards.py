@@ -160,6 +160,7 @@ def _fsync_dir(path: Path) -> None:
 
 def publish(root: Path, rel: str, table: Any) -> None:
     """Write an Arrow table to `root/rel` atomically: temporary name, fsync, rename."""
+    import pyarrow as pa
     import pyarrow.parquet as pq
 
     final = root / rel
@@ -167,7 +168,12 @@ def publish(root: Path, rel: str, table: Any) -> None:
     tmp = final.with_name(f"{final.name}{TMP_MARK}{os.getpid()}-{uuid.uuid4().hex[:8]}")
     try:
         with tmp.open("wb") as fh:
-            pq.write_table(table, fh, compression="snappy", row_group_size=122_880)
+            # Dictionaries for the text columns only: on floats they cost more than half of
+            # the writing time and save nothing (bench/README.md).
+            strings = [f.name for f in table.schema if pa.types.is_string(f.type)]
+            pq.write_table(
+                table, fh, compression="snappy", row_group_size=122_880, use_dictionary=strings
+            )
             fh.flush()
             os.fsync(fh.fileno())
         os.replace(tmp, final)
