@@ -466,6 +466,22 @@ class EpisodeStore:
             )
         self.layout = StorageLayout.parquet
         self.root = recorded / str(rows[0][1])
+        self._check_files()
+
+    def _check_files(self) -> None:
+        """Every file the manifest names is there: a view would skip a missing one."""
+        assert self.root is not None
+        missing = [
+            (str(run), str(rel))
+            for run, rel in self._sql("SELECT run_id, path FROM shard_files ORDER BY path")
+            if not (self.root / str(rel)).is_file()
+        ]
+        if missing:
+            raise _damaged(
+                self.path,
+                f"{len(missing)} of its Parquet files under {self.root} are missing, "
+                f"{missing[0][1]} of run {missing[0][0]} first",
+            )
 
     def _refresh_views(self) -> None:
         """(Re)create the views of the episode tables over the published files.

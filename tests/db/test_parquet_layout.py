@@ -22,7 +22,7 @@ from rpllearn.defaults import StorageLayout
 from rpllearn.errors import StorageError
 from rpllearn.learn.problem import select_training_set
 from rpllearn.runtime.collect import CollectOptions
-from rpllearn.runtime.executor import CollectReport, collect
+from rpllearn.runtime.executor import CollectReport, collect, collect_passive
 
 AGILO = Path(__file__).resolve().parents[2] / "specs" / "agilo"
 RUN = "active:nav_experience/medium_curves_fast/seed=0"
@@ -212,3 +212,35 @@ def test_collect_and_delete_on_the_command_line(work: Path) -> None:
     assert deleted.exit_code == 0, deleted.output
     assert "deleted 533 episodes" in deleted.output
     assert list(data.rglob("*.parquet")) == []
+
+
+def test_passive_collection_into_the_parquet_layout_stores_the_single_file_rows(
+    compiled: Compiled, work: Path
+) -> None:
+    active = work / "active.duckdb"
+    run(compiled, active)
+    with EpisodeStore(active, compiled.ir, read_only=True) as store:
+        (log,) = export(compiled, store, work / "logs", "jsonl")
+    single, parquet = work / "single.duckdb", work / "parquet.duckdb"
+    a = collect_passive(compiled, single, "nav_experience", log)
+    b = collect_passive(compiled, parquet, "nav_experience", log, layout="parquet")
+    assert a.stored == b.stored > 0
+    assert dump(compiled, parquet) == dump(compiled, single)
+    assert len(manifest(compiled, parquet)) == 4  # one batch: shard 0, four tables
+    again = collect_passive(compiled, parquet, "nav_experience", log)
+    assert again.stored == 0 and again.skipped == b.stored
+
+
+def test_a_database_with_missing_parquet_files_is_refused(compiled: Compiled, work: Path) -> None:
+    db = work / "parquet.duckdb"
+    run(compiled, db, layout="parquet")
+    (gone,) = [
+        f for f in files(db) if "raw_steps" in f.parts and f.name.startswith("shard-00000003")
+    ]
+    gone.unlink()
+    for read_only in (True, False):  # without it the views would skip its rows
+        with pytest.raises(StorageError, match=r"1 of its Parquet files .* are missing"):
+            EpisodeStore(db, compiled.ir, read_only=read_only)
+    shutil.rmtree(default_data_dir(db))
+    with pytest.raises(StorageError, match=r"24 of its Parquet files .* are missing"):
+        EpisodeStore(db, compiled.ir, read_only=True)
