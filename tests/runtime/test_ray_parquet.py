@@ -7,6 +7,10 @@ written by the workers, and hold the rows of the local executor, row for row.
 from __future__ import annotations
 
 import os
+import signal
+import subprocess
+import sys
+import textwrap
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -24,6 +28,7 @@ pq = pytest.importorskip("pyarrow.parquet")
 pytestmark = [pytest.mark.ray, pytest.mark.slow]
 
 SHARD = 128
+AGILO = Path(__file__).resolve().parents[2] / "specs" / "agilo"
 
 
 def dump(compiled: Compiled, db: Path) -> dict[str, list[tuple[object, ...]]]:
@@ -79,3 +84,71 @@ def test_ray_workers_write_their_shards_with_the_rows_of_the_local_executor(
     )
     assert again.stored == 0 and again.skipped == 861
     assert dump(compiled, remote) == dump(compiled, local)
+
+
+DRIVER = textwrap.dedent(
+    """
+    import sys
+    from pathlib import Path
+    import ray
+    from rpllearn.compiler.pipeline import ensure_compiled
+    from rpllearn.runtime.executor import collect
+
+    spec, db = Path(sys.argv[1]), Path(sys.argv[2])
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    compiled = ensure_compiled([spec])
+
+    def progress(report):
+        print(f"stored {report.stored + report.skipped}", flush=True)
+
+    collect(compiled, db, "nav_experience", "medium_curves_fast", shard_size=10,
+            executor="ray", progress=progress, layout="parquet")
+    print("finished", flush=True)
+    """
+)
+
+
+def test_killed_ray_driver_resumes_to_the_local_result_without_duplicates(
+    local_ray: Path, compiled: Compiled, work: Path
+) -> None:
+    killed = work / "killed.duckdb"
+    env = {k: v for k, v in os.environ.items() if k != CHAOS_ENV}
+    proc = subprocess.Popen(
+        [sys.executable, "-c", DRIVER, str(AGILO), str(killed)],
+        cwd=work,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env,
+    )
+    assert proc.stdout is not None
+    for line in proc.stdout:
+        if line.startswith("stored") and int(line.split()[1]) >= 50:
+            os.kill(proc.pid, signal.SIGKILL)
+            break
+        if line.startswith("finished"):
+            break
+    proc.wait(timeout=60)
+    proc.stdout.close()
+    if proc.stderr:
+        proc.stderr.close()
+    assert proc.returncode == -signal.SIGKILL, "the driver finished before it could be killed"
+    with EpisodeStore(killed, compiled.ir, read_only=True) as store:
+        ((n,),) = store.query("SELECT count(*) FROM episodes")
+    assert 50 <= n < 533 and n % 10 == 0
+    resumed = collect(
+        compiled,
+        killed,
+        "nav_experience",
+        "medium_curves_fast",
+        shard_size=10,
+        executor="ray",
+    )
+    assert resumed.skipped == n and resumed.stored == 533 - n
+    whole = work / "whole.duckdb"
+    collect(compiled, whole, "nav_experience", "medium_curves_fast", shard_size=10)
+    assert dump(compiled, killed) == dump(compiled, whole)
+    (root,) = default_data_dir(killed).iterdir()
+    with EpisodeStore(killed, compiled.ir, read_only=True) as store:
+        named = {root / str(r[0]) for r in store.query("SELECT path FROM shard_files")}
+    assert {p for p in root.rglob("*") if p.is_file()} == named
