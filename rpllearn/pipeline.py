@@ -17,7 +17,7 @@ import numpy as np
 
 from rpllearn.compiler.codegen import write_package
 from rpllearn.compiler.pipeline import Compiled, check_package, compile_project
-from rpllearn.defaults import LANES, SHARD_SIZE, Executor
+from rpllearn.defaults import LANES, SHARD_SIZE, Executor, StorageLayout
 from rpllearn.evaluate import EvalReport, evaluable_tasks, evaluate, problems_of
 from rpllearn.fileio import write_atomic
 from rpllearn.learn.problem import LearnedRoutine, learn_problem, select_training_set
@@ -70,6 +70,8 @@ class RunOptions:
     lanes: int = LANES
     executor: Executor = Executor.local
     ray_address: str | None = None
+    layout: StorageLayout | None = None  # of a database created now (None: single)
+    data_dir: Path | None = None  # Parquet layout: its files (None: <db>.data)
     problems: Sequence[str] | None = None
     models: Path | None = None  # None: <out>/models
     n_tasks: int | None = None
@@ -230,6 +232,8 @@ def _collect(
             executor=opts.executor,
             ray_address=opts.ray_address,
             progress=on_shard,
+            layout=opts.layout,
+            data_dir=opts.data_dir,
         )
     see.collected(report)
     return report

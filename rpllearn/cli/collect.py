@@ -10,10 +10,12 @@ import typer
 from rpllearn.cli.common import SpecsArg, _run, app
 from rpllearn.cli.options import (
     AddressOpt,
+    DataDirOpt,
     DbOpt,
     DistributionOpt,
     ExecutorOpt,
     LanesOpt,
+    LayoutOpt,
     ParamOpt,
     PassiveOpt,
     SeedOpt,
@@ -21,7 +23,7 @@ from rpllearn.cli.options import (
     ShardStepsOpt,
     _parse_params,
 )
-from rpllearn.defaults import DEFAULT_DB, LANES, SHARD_SIZE, Executor
+from rpllearn.defaults import DEFAULT_DB, LANES, SHARD_SIZE, Executor, StorageLayout
 
 if TYPE_CHECKING:
     from rpllearn.compiler.pipeline import Compiled
@@ -45,6 +47,8 @@ def collect(
     shard_size: ShardSizeOpt = SHARD_SIZE,
     shard_steps: ShardStepsOpt = None,
     lanes: LanesOpt = LANES,
+    layout: LayoutOpt = None,
+    data_dir: DataDirOpt = None,
 ) -> None:
     """Collect experiences into the episode database (active or passive), resumably.
 
@@ -58,7 +62,8 @@ def collect(
     compiled = _run(lambda: ensure_compiled(paths))
     overrides = _parse_params(param)  # a usage error, reported by typer (exit 2)
     if passive is not None:
-        report = _collect_passive(compiled, db, experience_class, passive, overrides)
+        storage = (layout, data_dir)
+        report = _collect_passive(compiled, db, experience_class, passive, overrides, storage)
     else:
         from rpllearn.pipeline import RunOptions
 
@@ -69,17 +74,29 @@ def collect(
             lanes=lanes,
             executor=executor,
             ray_address=address,
+            layout=layout,
+            data_dir=data_dir,
         )
         report = _collect_active(compiled, db, experience_class, distribution, options)
     typer.echo(collect_summary(report, db))
 
 
 def _collect_passive(
-    compiled: Compiled, db: Path, experience_class: str, log: Path, overrides: dict[str, float]
+    compiled: Compiled,
+    db: Path,
+    experience_class: str,
+    log: Path,
+    overrides: dict[str, float],
+    storage: tuple[StorageLayout | None, Path | None],
 ) -> CollectReport:
     from rpllearn.runtime.executor import collect_passive
 
-    found = _run(lambda: collect_passive(compiled, db, experience_class, log, overrides))
+    layout, data_dir = storage
+    found = _run(
+        lambda: collect_passive(
+            compiled, db, experience_class, log, overrides, layout=layout, data_dir=data_dir
+        )
+    )
     why = found.detection.explain() if found.detection is not None else None
     if why is not None:  # not an error: a stream may hold no experience
         typer.echo(f"warning: {log}: nothing stored; {why}", err=True)
@@ -123,5 +140,7 @@ def _collect_active(
                 executor=opts.executor,
                 ray_address=opts.ray_address,
                 progress=progress,
+                layout=opts.layout,
+                data_dir=opts.data_dir,
             )
         )

@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING, Annotated
 import typer
 
 from rpllearn.cli.common import _help
-from rpllearn.defaults import Executor
+from rpllearn.defaults import Executor, StorageLayout
 
 if TYPE_CHECKING:
     pass
@@ -26,6 +26,29 @@ SeedOpt = Annotated[
     ),
 ]
 LanesOpt = Annotated[int, typer.Option("--lanes", min=1, help="Robots simulated at once.")]
+LayoutOpt = Annotated[
+    StorageLayout | None,
+    typer.Option(
+        "--layout",
+        help=_help(
+            "Layout of a new database: single (episodes in the DuckDB file) or parquet "
+            "(a Parquet file per shard and table, written by the process that collected it).",
+            default="single; an existing database keeps its own",
+        ),
+        show_default=False,
+    ),
+]
+DataDirOpt = Annotated[
+    Path | None,
+    typer.Option(
+        "--data-dir",
+        help=_help(
+            "Parquet layout: the directory of the files; implies --layout parquet.",
+            default="<db>.data",
+        ),
+        show_default=False,
+    ),
+]
 ShardSizeOpt = Annotated[
     int,
     typer.Option(

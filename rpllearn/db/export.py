@@ -22,7 +22,7 @@ from rpllearn.compiler.ir import ProjectIR
 from rpllearn.compiler.pipeline import Compiled
 from rpllearn.db.batch import STATUSES
 from rpllearn.db.store import EpisodeStore, command, episode_id, episode_label
-from rpllearn.defaults import ExportFormat, one_of
+from rpllearn.defaults import ExportFormat, StorageLayout, one_of
 from rpllearn.errors import StorageError
 from rpllearn.logio import SIGNIFICANT_DIGITS
 
@@ -399,7 +399,13 @@ def delete_episodes(
     """Delete matching episodes with their raw and abstract rows, and the runs they leave
     without episodes (so that collecting such a run again starts it anew, with any
     options); returns what was deleted. A dry run returns what would be, and deletes
-    nothing. `run` is a run's key or number."""
+    nothing. `run` is a run's key or number.
+
+    In the Parquet layout the files of whole shards deleted leave the manifest, files of
+    shards partly deleted are rewritten without the rows (`EpisodeStore.drop_rows`), in
+    the same transaction; the files no longer named are removed after it commits (a kill
+    in between leaves them to the next opening for writing, which removes them).
+    """
     if run is None and status is None and experience_class is None:
         raise StorageError("give --run, --status or --experience-class to choose what to delete")
     run = _check_filter(store, run, status, experience_class, "nothing deleted")
@@ -409,14 +415,20 @@ def delete_episodes(
         plan.dry_run = True
         return plan
     ids = f"SELECT episode_id FROM episodes{where}"
+    obsolete: list[Path] = []
     with store.transaction():
         plan = _plan(store, where, params, run)
-        for t in tables(store.ir):
-            if t.name.startswith("abstract_") or t.name == "raw_steps":
-                store.query(f'DELETE FROM "{t.name}" WHERE episode_id IN ({ids})', params)
-        store.query(f"DELETE FROM episodes{where}", params)
+        if store.layout is StorageLayout.parquet:
+            obsolete = store.drop_rows(where, params)
+        else:
+            for t in tables(store.ir):
+                if t.name.startswith("abstract_") or t.name == "raw_steps":
+                    store.query(f'DELETE FROM "{t.name}" WHERE episode_id IN ({ids})', params)
+            store.query(f"DELETE FROM episodes{where}", params)
         for key in plan.runs:
             store.query("DELETE FROM runs WHERE run_id = ?", [key])
+    for path in obsolete:
+        path.unlink(missing_ok=True)
     return plan
 
 

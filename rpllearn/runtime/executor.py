@@ -1,4 +1,9 @@
-"""Executors of a collection run: shards collected locally (or on Ray), one writer stores."""
+"""Executors of a collection run: shards collected locally or on Ray, and stored.
+
+In the single-file layout one writer thread of this process stores every shard. In the
+Parquet layout the process that collected a shard writes its files (a Ray worker, or this
+process's writer thread), and this process commits the shard's manifest rows.
+"""
 
 from __future__ import annotations
 
@@ -13,8 +18,9 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from rpllearn.compiler.pipeline import Compiled
+from rpllearn.db.shards import ShardFiles
 from rpllearn.db.store import EpisodeStore, run_key
-from rpllearn.defaults import SHARD_SIZE, Executor, one_of
+from rpllearn.defaults import SHARD_SIZE, Executor, StorageLayout, one_of
 from rpllearn.errors import SimError, StorageError
 from rpllearn.runtime.collect import (
     CollectOptions,
@@ -90,6 +96,13 @@ def _account(report: CollectReport, batch: EpisodeBatch, stored: int) -> None:
     report.robot_steps += batch.robot_steps
 
 
+def _account_files(report: CollectReport, files: ShardFiles, stored: int) -> None:
+    report.stored += stored
+    report.status.update(files.status)
+    report.restarted += files.restarted
+    report.robot_steps += files.robot_steps
+
+
 def _same_specs(store: EpisodeStore, key: str, compiled: Compiled, db: Path) -> None:
     """A run is resumed only from the specs it was made from: its episodes, parameters and
     abstractions follow from them, and one run must not mix two projects' episodes."""
@@ -162,9 +175,14 @@ class _Writer:
             self.progress(self.report)
 
     def submit(
-        self, pool: ThreadPoolExecutor, batch: EpisodeBatch, abstract: Callable[[], None] | None
+        self,
+        pool: ThreadPoolExecutor,
+        batch: EpisodeBatch,
+        shard: int,
+        abstract: Callable[[], None] | None,
     ) -> None:
-        """Start storing `batch`; `abstract` computes its abstract experiences meanwhile."""
+        """Start storing `batch`, shard `shard`; `abstract` computes its abstract experiences
+        meanwhile."""
         self.settle()
         store = self.store
         begun = pool.submit(store.begin_batch, self.key, self.ordinal, batch)
@@ -176,8 +194,44 @@ class _Writer:
                     begun.result()
                 pool.submit(store.rollback).result()
                 raise
-        committed = pool.submit(store.commit_batch, self.key, self.ordinal, batch)
+        committed = pool.submit(store.commit_batch, self.key, self.ordinal, batch, shard)
         self.pending = (begun, committed, batch)
+
+
+def _ray_shard_files(
+    compiled: Compiled,
+    experience_class: str,
+    distribution: str,
+    todo: list[Shard],
+    options: CollectOptions,
+    ray_address: str | None,
+    store: EpisodeStore,
+    key: str,
+    ordinal: int,
+    report: CollectReport,
+    start: float,
+    progress: Progress | None,
+) -> None:
+    """Parquet layout on Ray: the workers write their shards' files; this process commits
+    each shard's manifest rows as its files arrive."""
+    from rpllearn.runtime.ray_executor import ray_shard_files
+
+    assert store.root is not None
+    for files in ray_shard_files(
+        compiled,
+        experience_class,
+        distribution,
+        todo,
+        options,
+        ray_address,
+        key=key,
+        ordinal=ordinal,
+        root=store.root,
+    ):
+        _account_files(report, files, store.commit_files(key, files))
+        report.seconds = time.perf_counter() - start
+        if progress is not None:
+            progress(report)
 
 
 def _described(shard_size: int, options: CollectOptions) -> str:
@@ -202,18 +256,24 @@ def collect(
     ray_address: str | None = None,
     progress: Progress | None = None,
     max_shards: int | None = None,
+    layout: StorageLayout | str | None = None,
+    data_dir: Path | None = None,
 ) -> CollectReport:
     """Collect the distribution's experiences into `db`, resuming a previous run.
 
     With `max_shards`, at most that many of the shards not yet stored are collected (the
-    first ones); running the same collection again continues with the rest.
+    first ones); running the same collection again continues with the rest. `layout` and
+    `data_dir` choose the layout of a database created now (`EpisodeStore`); an existing
+    database is collected into in its own layout. With the Parquet layout and the Ray
+    executor, the workers write their shards' files and this process commits only their
+    manifest rows.
     """
     executor = _executor(executor)
     options = options or CollectOptions()
     size = compiled.ir.distribution(distribution).size
     compiled.ir.experience_class(experience_class)  # a clear error for an unknown class
     key = run_key(experience_class, distribution, seed)
-    with EpisodeStore(db, compiled.ir) as store:
+    with EpisodeStore(db, compiled.ir, layout=layout, data_dir=data_dir) as store:
         _same_specs(store, key, compiled, db)
         described = _described(shard_size, options)
         ordinal = store.run_ordinal(key, experience_class, distribution, seed, options=described)
@@ -222,17 +282,33 @@ def collect(
             todo = todo[: max(0, max_shards)]
         report = CollectReport(key, size, skipped=done)
         start = time.perf_counter()
+        if progress is not None:
+            progress(report)
+        if executor is Executor.ray and store.layout is StorageLayout.parquet:
+            _ray_shard_files(
+                compiled,
+                experience_class,
+                distribution,
+                todo,
+                options,
+                ray_address,
+                store,
+                key,
+                ordinal,
+                report,
+                start,
+                progress,
+            )
+            return report
         batches = _batches(
             compiled, experience_class, distribution, todo, options, executor, ray_address
         )
-        if progress is not None:
-            progress(report)
         writer = _Writer(store, key, ordinal, report, start, progress)
         with ThreadPoolExecutor(max_workers=1, thread_name_prefix="rpllearn-writer") as pool:
-            for batch in batches:
+            for sh, batch in zip(todo, batches, strict=True):
                 local = executor is Executor.local
                 abstract = partial(abstract_episodes, compiled, batch) if local else None
-                writer.submit(pool, batch, abstract)
+                writer.submit(pool, batch, sh.index, abstract)
             writer.settle()
     # Closing checkpoints the database: part of storing, so part of the time.
     report.seconds = time.perf_counter() - start
@@ -253,6 +329,9 @@ def collect_passive(
     experience_class: str,
     log: Path,
     overrides: dict[str, float] | None = None,
+    *,
+    layout: StorageLayout | str | None = None,
+    data_dir: Path | None = None,
 ) -> PassiveReport:
     """Run the critic over a recorded log and store the recognised episodes (once per log).
 
@@ -269,7 +348,7 @@ def collect_passive(
         raise StorageError(f"cannot read log {log}: {exc.strerror}") from None
     key = f"passive:{experience_class}/{log.name}/sha256={digest}"
     start = time.perf_counter()
-    with EpisodeStore(db, compiled.ir) as store:
+    with EpisodeStore(db, compiled.ir, layout=layout, data_dir=data_dir) as store:
         _same_specs(store, key, compiled, db)
         done = store.stored_indices(key)
         if done:
