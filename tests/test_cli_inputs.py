@@ -121,8 +121,8 @@ def test_a_run_is_resumed_only_from_the_specs_it_was_made_from(work: Path) -> No
     assert other.exit_code == 2, other.output
     assert "was made from other specs" in other.output
     assert (
-        "rpllearn experiences delete --run 'active:nav_experience/medium_curves_fast/seed=0'"
-        in _text(other)
+        "rpllearn experiences delete ../agilo --db ../e.duckdb "
+        "--run active:nav_experience/medium_curves_fast/seed=0" in _text(other)
     )
     assert _episodes(work / "e.duckdb") == stored
 

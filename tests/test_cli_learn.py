@@ -38,7 +38,8 @@ def test_no_selected_experiences_is_a_train_error_naming_the_collect_command(
         learn_problem(compiled, fast_only, "variant_1")
     message = str(err.value)
     assert "no experiences selected for learning problem 'variant_1'" in message
-    assert "rpllearn collect <specs> -e nav_experience -d medium_curves" in message
+    advice = f"rpllearn collect {AGILO} --db {fast_only} -e nav_experience -d medium_curves"
+    assert advice in message
     assert not message.endswith("medium_curves_fast")
 
 
@@ -66,7 +67,8 @@ def test_learn_on_a_database_with_only_the_schema_exits_2(compiled: Compiled, wo
         pass
     result = CliRunner().invoke(app, ["learn", str(AGILO), "-p", "variant_3", "--db", str(db)])
     assert result.exit_code == 2
-    assert "rpllearn collect <specs> -e nav_experience -d medium_curves_fast" in result.output
+    assert "-e nav_experience -d medium_curves_fast" in result.output
+    assert "rpllearn collect <specs>" not in result.output
     assert "Traceback" not in result.output
 
 

@@ -26,7 +26,7 @@ from rpllearn import __version__
 from rpllearn.compiler.codegen import python_header
 from rpllearn.compiler.ir import AbstractionIR, ProjectIR
 from rpllearn.compiler.pipeline import Compiled
-from rpllearn.db.store import EpisodeStore
+from rpllearn.db.store import EpisodeStore, command
 from rpllearn.defaults import DEFAULT_DB
 from rpllearn.errors import TrainError
 from rpllearn.learn import TrainedNet
@@ -98,10 +98,11 @@ def select_training_set(
         rows = store.arrays(sql, params)
     n = len(rows[ab.inputs[0]]) if rows else 0
     if n == 0:
+        run = command(ir, db, ["collect"], ["-e", lp.experience_class, "-d", lp.distribution])
         raise TrainError(
             f"no experiences selected for learning problem '{problem}' (class "
             f"'{lp.experience_class}', distribution '{lp.distribution}') in {db}; collect them "
-            f"first: rpllearn collect <specs> -e {lp.experience_class} -d {lp.distribution}"
+            f"first: {run}"
         )
     x = np.column_stack([np.asarray(rows[c], np.float64) for c in ab.inputs])
     y = np.column_stack([np.asarray(rows[c], np.float64) for c in ab.outputs])

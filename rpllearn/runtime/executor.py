@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING
 
 from rpllearn.compiler.pipeline import Compiled
 from rpllearn.db.shards import ShardFiles
-from rpllearn.db.store import EpisodeStore, run_key
+from rpllearn.db.store import EpisodeStore, command, run_key
 from rpllearn.defaults import SHARD_SIZE, Executor, StorageLayout, one_of
 from rpllearn.errors import SimError, StorageError
 from rpllearn.runtime.collect import (
@@ -84,7 +84,8 @@ def pending_shards(
             raise StorageError(
                 f"run {key} has shard {sh.index} only partly stored ({have} of {sh.size}): "
                 f"resume with the --shard-size the run started with; if episodes of the run "
-                f"were deleted, delete the whole run (--run '{key}') to collect it again"
+                f"were deleted, delete the whole run to collect it again: "
+                f"{command(store.ir, store.path, ['experiences', 'delete'], ['--run', key])}"
             )
     return todo, sum(stored.values())
 
@@ -111,8 +112,8 @@ def _same_specs(store: EpisodeStore, key: str, compiled: Compiled, db: Path) -> 
         raise StorageError(
             f"run {key} in {db} was made from other specs (sha256 {str(row[0])[:12]}, these "
             f"are {compiled.ir.sha256[:12]}), so it cannot be resumed from them: collect "
-            f"with another --seed or --db, or delete the run first: rpllearn experiences "
-            f"delete --run '{key}'"
+            f"with another --seed or --db, or delete the run first: "
+            f"{command(compiled.ir, db, ['experiences', 'delete'], ['--run', key])}"
         )
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import shlex
 import subprocess
 import sys
 from collections.abc import Callable
@@ -448,12 +449,16 @@ def test_collect_after_deleting_part_of_a_run_explains_what_to_do(
     proc = cli(work, *again_cmd, "--db", str(db))
     assert proc.returncode == 2
     assert "only partly stored" in proc.stderr
-    assert f"--run '{RUN}'" in proc.stderr
+    advice = suggested(proc.stderr, "delete the whole run to collect it again: ")
+    assert advice.endswith(f"--run {RUN}")
     assert "Traceback" not in proc.stderr
-    # deleting the whole run lets the same command collect it again, identically
+    # deleting the whole run, as the message says, lets the same command collect it again,
+    # identically
     with contextlib.closing(duckdb.connect(str(db), read_only=True)) as con:
         kept = con.execute("SELECT * FROM raw_steps ORDER BY ALL").fetchall()
-    experiences(work, "delete", spec, db, "--run", RUN, "--yes")
+    words = shlex.split(advice)
+    assert words[0] == "rpllearn"
+    ok(cli(work, *words[1:], "--yes"))
     ok(cli(work, *again_cmd, "--db", str(db)))
     assert counts(db)["episodes"] == 533
     with contextlib.closing(duckdb.connect(str(db), read_only=True)) as con:

@@ -239,7 +239,7 @@ def test_no_selected_experience_names_the_collect_command(
     db = tmp_path / "empty.duckdb"
     with EpisodeStore(db, compiled.ir):
         pass
-    with pytest.raises(TrainError, match=r"rpllearn collect <specs> -e nav_experience -d "):
+    with pytest.raises(TrainError, match=r"rpllearn collect \S+ --db \S+ -e nav_experience -d "):
         select_training_set(compiled, db, "probe_best")
 
 
