@@ -29,19 +29,14 @@ The model of one control cycle, shared exactly with :mod:`rpllearn.sim.reference
 6. The pose is integrated exactly for constant ``(v, omega)`` over the cycle (an arc, or a
    straight line when ``omega == 0``) and ``theta`` is wrapped into ``[-pi, pi)``.
 
-With a ball (:attr:`PioneerParams.ball`, a :class:`BallParams`), every lane has one, and
-after the robot's pose is integrated the ball is advanced as :mod:`rpllearn.sim.ball`
-describes (kick, rolling, walls, push).
+With a ball (:attr:`PioneerParams.ball`), every lane has one, advanced after the robot's
+pose as :mod:`rpllearn.sim.ball` describes (kick, rolling, walls, push).
 
-Random draws, in this order, all from the one generator given to the constructor and all
-standard normals drawn by :class:`rpllearn.sim.noise.NormalDraws` (the Box-Muller
-transform, twice as fast as ``standard_normal``), filling a ``(rows, n)`` array: ``step``
-draws ``2 n`` (row 0 left wheel, row 1 right wheel) and ``observe`` draws ``5 n`` (rows x,
-y, theta, v, omega), then, with a ball only, ``4 n`` (rows ball x, y, vx, vy). The draws
-happen whatever the noise parameters and whichever lanes have failed, so the stream of one
-lane never depends on another lane's fate. The ball's dynamics draw nothing. Without a ball
-and with both commands in ``"velocity"`` mode, the simulator is bit-identical to the one
-before command modes and the ball existed (given the same draws).
+Random draws, in this order, from the constructor's generator, standard normals by
+:class:`rpllearn.sim.noise.NormalDraws` into a ``(rows, n)`` array: ``step`` draws ``2 n``
+(left, right wheel), ``observe`` ``5 n`` (x, y, theta, v, omega) and, with a ball, ``4 n``
+(ball x, y, vx, vy). They happen whatever the noise parameters and whichever lanes have
+failed, so one lane's stream never depends on another lane's fate; the ball draws nothing.
 """
 
 from __future__ import annotations

@@ -232,10 +232,8 @@ class PioneerReference:
         # Multiplicative wheel noise as increments.
         nl, nr = self._normal_wheels.values(self.rng)
         sigma = float(p.actuation_noise)
-        nl = float(nl) * sigma
-        nr = float(nr) * sigma
-        el = (v1 - w1 * hb) * nl
-        er = (v1 + w1 * hb) * nr
+        el = (v1 - w1 * hb) * (float(nl) * sigma)
+        er = (v1 + w1 * hb) * (float(nr) * sigma)
         v1 = v1 + (el + er) * 0.5
         w1 = w1 + (er - el) / b
 
