@@ -120,11 +120,43 @@ def test_a_run_is_resumed_only_from_the_specs_it_was_made_from(work: Path) -> No
     other = _invoke("collect", "../agilo", *args, "--db", "../e.duckdb")
     assert other.exit_code == 2, other.output
     assert "was made from other specs" in other.output
+    # it says what changed: the two distributions edited, and the other files unchanged
+    text = _text(other)
+    assert (
+        "../agilo/distributions.yaml: Distribution 'medium_curves' changed, "
+        "Distribution 'medium_curves_fast' changed; ../agilo/experience.yaml, "
+    ) in text
+    assert "and 1 more unchanged), so it cannot be resumed" in text
     assert (
         "rpllearn experiences delete ../agilo --db ../e.duckdb "
         "--run active:nav_experience/medium_curves_fast/seed=0" in _text(other)
     )
     assert _episodes(work / "e.duckdb") == stored
+
+
+def test_a_database_without_recorded_spec_digests_still_refuses_other_specs(work: Path) -> None:
+    """A database whose runs recorded no digests (an earlier version's) refuses a resume
+    from other specs as before, by the hash alone; deleting the run lets it start anew."""
+    spec = work / "agilo"
+    shutil.copytree(AGILO, spec)
+    args = ["collect", "agilo", "-e", "nav_experience", "-d", "medium_curves_fast"]
+    assert _invoke(*args, "--db", "e.duckdb").exit_code == 0
+    con = duckdb.connect(str(work / "e.duckdb"))
+    try:
+        assert con.execute("SELECT count(*) FROM run_specs").fetchone() == (1,)
+        con.execute("DROP TABLE run_specs")
+    finally:
+        con.close()
+    dist = spec / "distributions.yaml"
+    dist.write_text(dist.read_text().replace("step: 0.05}}", "step: 0.1}}"))
+    other = _invoke(*args, "--db", "e.duckdb")
+    assert other.exit_code == 2, other.output
+    text = _text(other)
+    assert "was made from other specs" in text and "unchanged" not in text
+    run = "active:nav_experience/medium_curves_fast/seed=0"
+    deleted = _invoke("experiences", "delete", "agilo", "--db", "e.duckdb", "--run", run, "-y")
+    assert deleted.exit_code == 0, deleted.output
+    assert _invoke(*args, "--db", "e.duckdb").exit_code == 0  # the run made anew, recorded
 
 
 # --- output directories -----------------------------------------------------------------

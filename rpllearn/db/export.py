@@ -426,7 +426,7 @@ def delete_episodes(
                     store.query(f'DELETE FROM "{t.name}" WHERE episode_id IN ({ids})', params)
             store.query(f"DELETE FROM episodes{where}", params)
         for key in plan.runs:
-            store.query("DELETE FROM runs WHERE run_id = ?", [key])
+            store.forget_run(key)
     for path in obsolete:
         path.unlink(missing_ok=True)
     return plan

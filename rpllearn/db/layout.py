@@ -23,6 +23,7 @@ from rpllearn.errors import StorageError
 
 __all__ = [
     "LAYOUT_TABLES",
+    "RUN_SPECS",
     "check_files",
     "clean",
     "create_table",
@@ -58,6 +59,18 @@ _MANIFEST = Table(
     ("table_name", "run_id", "shard"),
 )
 LAYOUT_TABLES = (_STORAGE, _MANIFEST)
+
+#: Beside `runs`, in every layout: the digests of the specs a run was made from (sha256 per
+#: spec file and document, as JSON), so that resuming from other specs says what changed.
+#: Created with a run's first row; a database of an earlier version lacks it (and says less).
+RUN_SPECS = Table(
+    "run_specs",
+    (
+        Column("run_id", "VARCHAR", False),
+        Column("digests", "VARCHAR", False, "sha256 per spec file and document, JSON"),
+    ),
+    ("run_id",),
+)
 _FILE_COLUMN = "_rpllearn_file"  # the path of the file a row was read from
 
 

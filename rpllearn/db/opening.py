@@ -15,7 +15,7 @@ from pathlib import Path
 from rpllearn.compiler.ddl import SCHEMA_VERSION, tables
 from rpllearn.compiler.ir import ProjectIR
 from rpllearn.db.connection import connect, damaged, duckdb, storage_error
-from rpllearn.db.layout import LAYOUT_TABLES, episode_tables
+from rpllearn.db.layout import LAYOUT_TABLES, RUN_SPECS, episode_tables
 from rpllearn.errors import StorageError
 
 __all__ = [
@@ -229,7 +229,7 @@ def check_tables(con: duckdb.DuckDBPyConnection, path: Path, ir: ProjectIR) -> s
     Returns the names of the schema's tables that exist. A `schema_version` of other
     columns is not rpllearn's: it is left out, so the database counts as foreign.
     """
-    expected = {t.name: t.column_names for t in (*tables(ir), *LAYOUT_TABLES)}
+    expected = {t.name: t.column_names for t in (*tables(ir), *LAYOUT_TABLES, RUN_SPECS)}
     have: dict[str, list[str]] = {}
     for table, column in con.execute(
         "SELECT table_name, column_name FROM duckdb_columns() "

@@ -33,6 +33,7 @@ from rpllearn.db.batch import EpisodeBatch
 from rpllearn.db.connection import duckdb, pa, run_sql, storage_error
 from rpllearn.db.layout import (
     LAYOUT_TABLES,
+    RUN_SPECS,
     check_files,
     clean,
     create_table,
@@ -246,8 +247,10 @@ class EpisodeStore:
         mode: str = "active",
         source: str | None = None,
         options: str | None = None,
+        digests: str | None = None,
     ) -> int:
-        """The ordinal of run `key`, creating the run (with its provenance) if new.
+        """The ordinal of run `key`, creating the run (with its provenance and the `digests`
+        of its specs, see `RUN_SPECS`) if new.
 
         A run's episodes depend on its collection options (shard size, lanes); resuming
         with other options would mix episodes of two different runs, so it is refused.
@@ -279,7 +282,23 @@ class EpisodeStore:
                 options,
             ],
         )
+        if digests is not None:
+            self._sql(create_table(RUN_SPECS))
+            self._sql("INSERT INTO run_specs VALUES (?, ?)", [key, digests])
         return ordinal
+
+    def forget_run(self, key: str) -> None:
+        """Remove run `key`'s row and the digests of its specs (its episodes are gone)."""
+        self._sql("DELETE FROM runs WHERE run_id = ?", [key])
+        if has_table(self.con, "run_specs"):
+            self._sql("DELETE FROM run_specs WHERE run_id = ?", [key])
+
+    def run_digests(self, key: str) -> str | None:
+        """The digests of the specs run `key` was made from (see `RUN_SPECS`), if recorded."""
+        if not has_table(self.con, "run_specs"):
+            return None
+        rows = self._sql("SELECT digests FROM run_specs WHERE run_id = ?", [key])
+        return str(rows[0][0]) if rows else None
 
     def stored_indices(self, key: str) -> set[int]:
         """Parameterization indices of run `key` already in the database."""

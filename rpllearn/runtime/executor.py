@@ -8,6 +8,7 @@ process's writer thread), and this process commits the shard's manifest rows.
 from __future__ import annotations
 
 import contextlib
+import json
 import time
 from collections import Counter
 from collections.abc import Callable, Iterable
@@ -29,6 +30,7 @@ from rpllearn.runtime.collect import (
     collect_shard,
 )
 from rpllearn.runtime.generator import Shard, shards
+from rpllearn.spec.check.digest import SpecDigests, describe_changes
 
 if TYPE_CHECKING:
     from rpllearn.runtime.passive import Detection
@@ -109,12 +111,33 @@ def _same_specs(store: EpisodeStore, key: str, compiled: Compiled, db: Path) -> 
     abstractions follow from them, and one run must not mix two projects' episodes."""
     row = store.con.execute("SELECT spec_sha256 FROM runs WHERE run_id = ?", [key]).fetchone()
     if row is not None and row[0] != compiled.ir.sha256:
+        changed = _changes(store.run_digests(key), compiled)
         raise StorageError(
             f"run {key} in {db} was made from other specs (sha256 {str(row[0])[:12]}, these "
-            f"are {compiled.ir.sha256[:12]}), so it cannot be resumed from them: collect "
+            f"are {compiled.ir.sha256[:12]}{changed}), so it cannot be resumed from them: collect "
             f"with another --seed or --db, or delete the run first: "
             f"{command(compiled.ir, db, ['experiences', 'delete'], ['--run', key])}"
         )
+
+
+def _changes(stored: str | None, compiled: Compiled) -> str:
+    """What differs between the specs a run recorded (`RUN_SPECS`) and these, as `: ...`
+    to append to a message; empty when the run recorded nothing."""
+    new = compiled.spec.digests
+    try:
+        old = SpecDigests.from_json(json.loads(stored)) if stored is not None else None
+    except json.JSONDecodeError:
+        old = None
+    if old is None or new is None:
+        return ""
+    items = describe_changes(old, new)
+    return f": {'; '.join(items)}" if items else ""
+
+
+def run_digests(compiled: Compiled) -> str | None:
+    """The digests of the specs of `compiled`, as a run records them."""
+    digests = compiled.spec.digests
+    return json.dumps(digests.to_json(), sort_keys=True) if digests is not None else None
 
 
 def _executor(name: Executor | str) -> Executor:
@@ -277,7 +300,14 @@ def collect(
     with EpisodeStore(db, compiled.ir, layout=layout, data_dir=data_dir) as store:
         _same_specs(store, key, compiled, db)
         described = _described(shard_size, options)
-        ordinal = store.run_ordinal(key, experience_class, distribution, seed, options=described)
+        ordinal = store.run_ordinal(
+            key,
+            experience_class,
+            distribution,
+            seed,
+            options=described,
+            digests=run_digests(compiled),
+        )
         todo, done = pending_shards(store, key, size, shard_size, seed)
         if max_shards is not None:
             todo = todo[: max(0, max_shards)]
@@ -357,7 +387,9 @@ def collect_passive(
         found = detect_episodes(compiled, experience_class, read_log(compiled, log), overrides)
         report = PassiveReport(key, found.n_episodes, detection=found)
         if found.batch is not None and found.n_episodes:
-            ordinal = store.run_ordinal(key, experience_class, "-", 0, "passive", str(log))
+            ordinal = store.run_ordinal(
+                key, experience_class, "-", 0, "passive", str(log), digests=run_digests(compiled)
+            )
             stored = store.write_batch(key, ordinal, found.batch)
             _account(report, found.batch, stored)
     report.seconds = time.perf_counter() - start

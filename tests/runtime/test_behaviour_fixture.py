@@ -40,7 +40,7 @@ def _tables(db: Path) -> dict[str, Any]:
             for r in con.execute("SELECT table_name FROM duckdb_tables() ORDER BY 1").fetchall()
         ]
         for name in names:
-            if name == "runs":
+            if name in ("runs", "run_specs"):  # provenance, not behaviour
                 continue
             cols = con.execute(
                 "SELECT column_name, data_type FROM duckdb_columns() WHERE table_name = ? "

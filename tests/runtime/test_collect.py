@@ -200,6 +200,7 @@ def test_same_seed_gives_the_same_database_and_another_seed_other_raw_steps(work
     assert set(da) == {
         "schema_version",
         "runs",
+        "run_specs",
         "episodes",
         "raw_steps",
         "abstract_spin_experience__by_turn",
