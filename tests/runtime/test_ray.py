@@ -9,7 +9,6 @@ import signal
 import subprocess
 import sys
 import textwrap
-from collections.abc import Iterator
 from pathlib import Path
 
 import duckdb
@@ -33,22 +32,6 @@ def dump(db: Path) -> dict[str, list[tuple[object, ...]]]:
         return {
             t: con.execute(f'SELECT * FROM "{t}" ORDER BY ALL').fetchall() for t in sorted(tables)
         }
-
-
-@pytest.fixture(scope="module")
-def local_ray(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
-    """A local Ray instance with 2 CPUs; the worker of shard 1 dies once (chaos marker)."""
-    marker = tmp_path_factory.mktemp("chaos") / "killed"
-    ray.init(
-        num_cpus=2,
-        include_dashboard=False,
-        log_to_driver=False,
-        runtime_env={"env_vars": {CHAOS_ENV: str(marker)}},
-    )
-    try:
-        yield marker
-    finally:
-        ray.shutdown()
 
 
 def test_ray_equals_local_and_survives_a_dead_worker(

@@ -11,7 +11,6 @@ import signal
 import subprocess
 import sys
 import textwrap
-from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
@@ -37,22 +36,6 @@ def dump(compiled: Compiled, db: Path) -> dict[str, list[tuple[object, ...]]]:
             t.name: store.query(f'SELECT * FROM "{t.name}" ORDER BY ALL')
             for t in tables(compiled.ir)
         }
-
-
-@pytest.fixture(scope="module")
-def local_ray(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
-    """A local Ray instance with 2 CPUs; the worker of shard 1 dies once (chaos marker)."""
-    marker = tmp_path_factory.mktemp("chaos") / "killed"
-    ray.init(
-        num_cpus=2,
-        include_dashboard=False,
-        log_to_driver=False,
-        runtime_env={"env_vars": {CHAOS_ENV: str(marker)}},
-    )
-    try:
-        yield marker
-    finally:
-        ray.shutdown()
 
 
 def test_ray_workers_write_their_shards_with_the_rows_of_the_local_executor(
