@@ -134,7 +134,7 @@ def _changes(stored: str | None, compiled: Compiled) -> str:
     return f": {'; '.join(items)}" if items else ""
 
 
-def run_digests(compiled: Compiled) -> str | None:
+def _digests_json(compiled: Compiled) -> str | None:
     """The digests of the specs of `compiled`, as a run records them."""
     digests = compiled.spec.digests
     return json.dumps(digests.to_json(), sort_keys=True) if digests is not None else None
@@ -306,7 +306,7 @@ def collect(
             distribution,
             seed,
             options=described,
-            digests=run_digests(compiled),
+            digests=_digests_json(compiled),
         )
         todo, done = pending_shards(store, key, size, shard_size, seed)
         if max_shards is not None:
@@ -388,7 +388,7 @@ def collect_passive(
         report = PassiveReport(key, found.n_episodes, detection=found)
         if found.batch is not None and found.n_episodes:
             ordinal = store.run_ordinal(
-                key, experience_class, "-", 0, "passive", str(log), digests=run_digests(compiled)
+                key, experience_class, "-", 0, "passive", str(log), digests=_digests_json(compiled)
             )
             stored = store.write_batch(key, ordinal, found.batch)
             _account(report, found.batch, stored)
