@@ -38,6 +38,9 @@ import re
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 
+import numpy as np
+from numpy.typing import NDArray
+
 from rpllearn.sexpr import (
     NUMBER,
     Form,
@@ -57,6 +60,7 @@ __all__ = [
     "RawStep",
     "lisp_key",
     "log_number",
+    "log_numbers",
     "parse_jsonl",
     "parse_log",
     "parse_paper",
@@ -81,6 +85,15 @@ def log_number(value: float) -> float:
     """The value a written log holds for `value`: rounded to 12 significant digits, which
     drops the round-off of sums (`0.1 + 0.2`) and keeps every digit a sensor gives."""
     return float(f"{float(value):.{SIGNIFICANT_DIGITS}g}")
+
+
+def log_numbers(values: NDArray[np.float64]) -> NDArray[np.float64]:
+    """`log_number` of every value of an array, formatting each distinct value once (a
+    grid's parameters repeat a few hundred values over thousands of episodes)."""
+    distinct, inverse = np.unique(values, return_inverse=True)
+    rounded = np.array([log_number(v) for v in distinct.tolist()], np.float64)
+    out: NDArray[np.float64] = rounded[inverse.reshape(values.shape)]
+    return out
 
 
 @dataclass(frozen=True)

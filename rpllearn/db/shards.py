@@ -15,6 +15,7 @@ import os
 import socket
 import uuid
 from collections import Counter
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -26,7 +27,7 @@ from rpllearn.compiler.ddl import Table, tables
 from rpllearn.compiler.ir import ProjectIR
 from rpllearn.db.batch import EpisodeBatch
 from rpllearn.errors import StorageError
-from rpllearn.logio import log_number
+from rpllearn.logio import log_numbers
 
 __all__ = [
     "TMP_MARK",
@@ -72,8 +73,7 @@ def episode_columns(ir: ProjectIR, key: str, ordinal: int, batch: EpisodeBatch) 
         # values are stored as the spec declares them: rounded as a log writes numbers,
         # which drops the round-off of enumeration and unit conversion (0.30000000000000004).
         values = np.asarray(batch.episodes.get(p, np.full(n, np.nan)), np.float64)
-        values = np.array([log_number(v) for v in values.tolist()], np.float64)
-        cols[p] = pa.array(values, from_pandas=True)
+        cols[p] = pa.array(log_numbers(values), from_pandas=True)
     for c in ("status", "failure", "attempts", "informative", "n_steps", "duration"):
         cols[c] = batch.episodes[c]
     return cols
@@ -202,13 +202,17 @@ def write_shard(
         parts.update(abstract_columns(ir, ordinal, batch))
     out = ShardFiles(shard, episodes=batch.n_episodes, robot_steps=batch.robot_steps)
     writer = f"{socket.gethostname()}:{os.getpid()}".encode()
+    published: list[tuple[str, str, Any]] = []
     for name, cols in parts.items():
         table = arrow_table(cols, by_name[name]).replace_schema_metadata({WRITER_KEY: writer})
-        if table.num_rows == 0:
-            continue
-        rel = shard_path(ordinal, shard, name)
-        publish(root, rel, table)
-        out.files.append((name, rel, int(table.num_rows)))
+        if table.num_rows:
+            published.append((name, shard_path(ordinal, shard, name), table))
+    # The tables are encoded, written and synced side by side: pyarrow and the file system
+    # release the GIL, so a shard's files take about the time of its largest.
+    with ThreadPoolExecutor(max_workers=max(1, len(published))) as pool:
+        for done in [pool.submit(publish, root, rel, table) for _, rel, table in published]:
+            done.result()
+    out.files = [(name, rel, int(table.num_rows)) for name, rel, table in published]
     if batch.n_episodes:
         out.status.update(batch.episodes["status"])
         out.restarted = int((np.asarray(batch.episodes["attempts"]) > 1).sum())

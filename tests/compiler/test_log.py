@@ -6,11 +6,12 @@ import re
 from types import ModuleType
 from typing import Any
 
+import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from rpllearn.logio import log_number
+from rpllearn.logio import log_number, log_numbers
 
 SETTINGS = settings(max_examples=80, deadline=None)
 finite = st.floats(allow_nan=False, allow_infinity=False)
@@ -61,6 +62,22 @@ def written(exp: Any) -> Any:
         ],
         params={k: log_number(v) for k, v in exp.params.items()},
     )
+
+
+@given(
+    st.lists(
+        st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.sampled_from([0.1, 0.3])),
+        max_size=60,
+    )
+)
+def test_log_numbers_round_every_value_as_log_number(values: list[float]) -> None:
+    # Repeated values (a grid's parameters) are formatted once; every value, NaN and the
+    # infinities included, ends up as log_number gives it.
+    arr = np.array(values + values[:5], np.float64)
+    got = log_numbers(arr)
+    want = np.array([log_number(v) for v in arr.tolist()], np.float64)
+    assert got.shape == arr.shape
+    np.testing.assert_array_equal(got, want)
 
 
 @SETTINGS
