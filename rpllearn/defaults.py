@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import enum
 from pathlib import Path
-from typing import Final
+from typing import Final, TypeVar
+
+from rpllearn.errors import StorageError
 
 __all__ = [
     "DEFAULT_DB",
@@ -15,6 +17,7 @@ __all__ = [
     "Executor",
     "ExportFormat",
     "StorageLayout",
+    "choose",
     "one_of",
 ]
 
@@ -57,3 +60,15 @@ def one_of(choices: type[enum.StrEnum]) -> str:
     """The values of a choice as a message lists them: `parquet, jsonl or paper`."""
     values = [str(c) for c in choices]
     return ", ".join(values[:-1]) + " or " + values[-1] if len(values) > 1 else "".join(values)
+
+
+_Choice = TypeVar("_Choice", bound=enum.StrEnum)
+
+
+def choose(choices: type[_Choice], value: _Choice | str, what: str) -> _Choice:
+    """The choice of a name, as callers outside the command line give it; an unknown name
+    is a `StorageError` listing the choices: `unknown layout 'x' (single or parquet)`."""
+    try:
+        return choices(value)
+    except ValueError:
+        raise StorageError(f"unknown {what} '{value}' ({one_of(choices)})") from None

@@ -22,7 +22,7 @@ from rpllearn.compiler.ir import ProjectIR
 from rpllearn.compiler.pipeline import Compiled
 from rpllearn.db.batch import STATUSES
 from rpllearn.db.store import EpisodeStore, command, episode_id, episode_label
-from rpllearn.defaults import ExportFormat, StorageLayout, one_of
+from rpllearn.defaults import ExportFormat, StorageLayout, choose
 from rpllearn.errors import StorageError
 from rpllearn.logio import SIGNIFICANT_DIGITS
 
@@ -447,14 +447,6 @@ def format_deleted(deleted: Deleted, db: Path) -> list[str]:
 # --- export -----------------------------------------------------------------------------
 
 
-def _export_format(name: ExportFormat | str) -> ExportFormat:
-    """The export format of a name, as callers outside the command line give it."""
-    try:
-        return ExportFormat(name)
-    except ValueError:
-        raise StorageError(f"unknown export format '{name}' ({one_of(ExportFormat)})") from None
-
-
 def export(
     compiled: Compiled,
     store: EpisodeStore,
@@ -470,7 +462,7 @@ def export(
     Parquet fields carry the column's `unit` and `description` as field metadata, and each
     file its table's `description`; `run` is a run's key or number.
     """
-    fmt = _export_format(fmt)
+    fmt = choose(ExportFormat, fmt, "export format")
     run = _check_filter(store, run, status, experience_class, "nothing exported")
     where, params = _where(run, status, experience_class)
     out.mkdir(parents=True, exist_ok=True)

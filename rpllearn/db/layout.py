@@ -18,7 +18,7 @@ from rpllearn.compiler.ddl import Column, Table, tables
 from rpllearn.compiler.ir import ProjectIR
 from rpllearn.db.connection import damaged, duckdb, run_sql, storage_error
 from rpllearn.db.shards import TMP_MARK, publish
-from rpllearn.defaults import StorageLayout
+from rpllearn.defaults import StorageLayout, choose
 from rpllearn.errors import StorageError
 
 __all__ = [
@@ -90,12 +90,7 @@ def wanted_layout(
     """The layout asked for: None when neither a layout nor a data directory is named."""
     if layout is None:
         return StorageLayout.parquet if data_dir is not None else None
-    try:
-        chosen = StorageLayout(layout)
-    except ValueError:
-        from rpllearn.defaults import one_of
-
-        raise StorageError(f"unknown layout '{layout}' ({one_of(StorageLayout)})") from None
+    chosen = choose(StorageLayout, layout, "layout")
     if data_dir is not None and chosen is not StorageLayout.parquet:
         raise StorageError("a data directory is for the Parquet layout (--layout parquet)")
     return chosen

@@ -285,7 +285,8 @@ def _trajectory_key(how: _Courses, curves: bool, goals: Sequence[Goal]) -> list[
     from matplotlib.lines import Line2D
 
     def mark(label: str, color: str, **style: Any) -> Any:
-        return Line2D([], [], color=color, label=label, **({"ls": "none"} | style))
+        drawn: dict[str, Any] = {"ls": "none", **style}
+        return Line2D([], [], color=color, label=label, **drawn)
 
     keys = []
     if curves:

@@ -21,7 +21,7 @@ from typing import TYPE_CHECKING
 from rpllearn.compiler.pipeline import Compiled
 from rpllearn.db.shards import ShardFiles
 from rpllearn.db.store import EpisodeStore, command, run_key
-from rpllearn.defaults import SHARD_SIZE, Executor, StorageLayout, one_of
+from rpllearn.defaults import SHARD_SIZE, Executor, StorageLayout, choose
 from rpllearn.errors import SimError, StorageError
 from rpllearn.runtime.collect import (
     CollectOptions,
@@ -138,14 +138,6 @@ def _digests_json(compiled: Compiled) -> str | None:
     """The digests of the specs of `compiled`, as a run records them."""
     digests = compiled.spec.digests
     return json.dumps(digests.to_json(), sort_keys=True) if digests is not None else None
-
-
-def _executor(name: Executor | str) -> Executor:
-    """The executor of a name, as callers outside the command line give it."""
-    try:
-        return Executor(name)
-    except ValueError:
-        raise StorageError(f"unknown executor '{name}' ({one_of(Executor)})") from None
 
 
 def _batches(
@@ -292,7 +284,7 @@ def collect(
     executor, the workers write their shards' files and this process commits only their
     manifest rows.
     """
-    executor = _executor(executor)
+    executor = choose(Executor, executor, "executor")
     options = options or CollectOptions()
     size = compiled.ir.distribution(distribution).size
     compiled.ir.experience_class(experience_class)  # a clear error for an unknown class
