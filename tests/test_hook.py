@@ -120,7 +120,7 @@ from rpllearn.runtime import ray_executor
 out["plots"] = error(figure.pyplot)
 out["fit"] = error(lambda: report._plot(None, None, None))
 out["gym"] = error(lambda: __import__("rpllearn.sim.gym"))
-out["ray"] = error(lambda: next(ray_executor.ray_batches(None, "", "", [], None, None)))
+out["ray"] = error(lambda: next(ray_executor.ray_batches(None, [], None)))
 """
     result = _without_heavy(code, tmp_path)
     assert result["collect"] == [

@@ -30,6 +30,7 @@ from rpllearn.sim.pioneer import PioneerSim
 __all__ = [
     "CollectOptions",
     "EpisodeBatch",
+    "ShardJob",
     "abstract_episodes",
     "collect_shard",
 ]
@@ -42,6 +43,27 @@ class CollectOptions:
     lanes: int = LANES  # robots simulated at once
     max_episode_steps: int = MAX_EPISODE_STEPS  # cycles an episode may record (too_long)
     max_setup_steps: int = MAX_SETUP_STEPS  # cycles it may wait to start (never_started)
+
+
+@dataclass(frozen=True)
+class ShardJob:
+    """What every shard of a collection is collected with."""
+
+    compiled: Compiled
+    experience_class: str
+    distribution: str
+    options: CollectOptions = CollectOptions()
+
+    def collect(self, shard: Shard, *, abstract: bool = True) -> EpisodeBatch:
+        """The shard's episodes (`collect_shard`)."""
+        return collect_shard(
+            self.compiled,
+            self.experience_class,
+            self.distribution,
+            shard,
+            self.options,
+            abstract=abstract,
+        )
 
 
 def collect_shard(

@@ -23,12 +23,7 @@ from rpllearn.db.shards import ShardFiles
 from rpllearn.db.store import EpisodeStore, command, run_key
 from rpllearn.defaults import SHARD_SIZE, Executor, StorageLayout, choose
 from rpllearn.errors import SimError, StorageError
-from rpllearn.runtime.collect import (
-    CollectOptions,
-    EpisodeBatch,
-    abstract_episodes,
-    collect_shard,
-)
+from rpllearn.runtime.collect import CollectOptions, EpisodeBatch, ShardJob, abstract_episodes
 from rpllearn.runtime.generator import Shard, shards
 from rpllearn.spec.check.digest import SpecDigests, describe_changes
 
@@ -141,24 +136,15 @@ def _digests_json(compiled: Compiled) -> str | None:
 
 
 def _batches(
-    compiled: Compiled,
-    experience_class: str,
-    distribution: str,
-    todo: list[Shard],
-    options: CollectOptions,
-    executor: Executor,
-    ray_address: str | None,
+    job: ShardJob, todo: list[Shard], executor: Executor, ray_address: str | None
 ) -> Iterable[EpisodeBatch]:
     """The batches of the shards `todo`, in shard order, collected by `executor`. A local
     batch comes without its abstract experiences (the writer loop computes them)."""
     if executor is Executor.local:
-        return (
-            collect_shard(compiled, experience_class, distribution, sh, options, abstract=False)
-            for sh in todo
-        )
+        return (job.collect(sh, abstract=False) for sh in todo)
     from rpllearn.runtime.ray_executor import ray_batches
 
-    return ray_batches(compiled, experience_class, distribution, todo, options, ray_address)
+    return ray_batches(job, todo, ray_address)
 
 
 @dataclass
@@ -186,6 +172,14 @@ class _Writer:
         self.pending = None
         begun.result()  # the first error, if storing failed
         _account(self.report, batch, committed.result())
+        self._progressed()
+
+    def commit_files(self, files: ShardFiles) -> None:
+        """Parquet layout: commit the manifest rows of a shard another process wrote."""
+        _account_files(self.report, files, self.store.commit_files(self.key, files))
+        self._progressed()
+
+    def _progressed(self) -> None:
         self.report.seconds = time.perf_counter() - self.start
         if self.progress is not None:
             self.progress(self.report)
@@ -212,42 +206,6 @@ class _Writer:
                 raise
         committed = pool.submit(store.commit_batch, self.key, self.ordinal, batch, shard)
         self.pending = (begun, committed, batch)
-
-
-def _ray_shard_files(
-    compiled: Compiled,
-    experience_class: str,
-    distribution: str,
-    todo: list[Shard],
-    options: CollectOptions,
-    ray_address: str | None,
-    store: EpisodeStore,
-    key: str,
-    ordinal: int,
-    report: CollectReport,
-    start: float,
-    progress: Progress | None,
-) -> None:
-    """Parquet layout on Ray: the workers write their shards' files; this process commits
-    each shard's manifest rows as its files arrive."""
-    from rpllearn.runtime.ray_executor import ray_shard_files
-
-    assert store.root is not None
-    for files in ray_shard_files(
-        compiled,
-        experience_class,
-        distribution,
-        todo,
-        options,
-        ray_address,
-        key=key,
-        ordinal=ordinal,
-        root=store.root,
-    ):
-        _account_files(report, files, store.commit_files(key, files))
-        report.seconds = time.perf_counter() - start
-        if progress is not None:
-            progress(report)
 
 
 def _described(shard_size: int, options: CollectOptions) -> str:
@@ -307,26 +265,19 @@ def collect(
         start = time.perf_counter()
         if progress is not None:
             progress(report)
-        if executor is Executor.ray and store.layout is StorageLayout.parquet:
-            _ray_shard_files(
-                compiled,
-                experience_class,
-                distribution,
-                todo,
-                options,
-                ray_address,
-                store,
-                key,
-                ordinal,
-                report,
-                start,
-                progress,
-            )
-            return report
-        batches = _batches(
-            compiled, experience_class, distribution, todo, options, executor, ray_address
-        )
+        job = ShardJob(compiled, experience_class, distribution, options)
         writer = _Writer(store, key, ordinal, report, start, progress)
+        if executor is Executor.ray and store.layout is StorageLayout.parquet:
+            # The workers write their shards' files; this process commits their manifests.
+            from rpllearn.runtime.ray_executor import ray_shard_files
+
+            assert store.root is not None
+            for files in ray_shard_files(
+                job, todo, ray_address, key=key, ordinal=ordinal, root=store.root
+            ):
+                writer.commit_files(files)
+            return report
+        batches = _batches(job, todo, executor, ray_address)
         with ThreadPoolExecutor(max_workers=1, thread_name_prefix="rpllearn-writer") as pool:
             for sh, batch in zip(todo, batches, strict=True):
                 local = executor is Executor.local

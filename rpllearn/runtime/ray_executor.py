@@ -16,14 +16,14 @@ and the shard's counts, so the driver's work per shard does not grow with the sh
 from __future__ import annotations
 
 import os
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
 from rpllearn.compiler.pipeline import Compiled
 from rpllearn.db.shards import ShardFiles, write_shard
 from rpllearn.errors import RpllearnError
-from rpllearn.runtime.collect import CollectOptions, EpisodeBatch
+from rpllearn.runtime.collect import CollectOptions, EpisodeBatch, ShardJob
 from rpllearn.runtime.generator import Shard
 
 __all__ = ["ray_batches", "ray_shard_files"]
@@ -31,9 +31,9 @@ __all__ = ["ray_batches", "ray_shard_files"]
 
 def _collect_task(
     compiled: Compiled,
+    shard: Shard,
     experience_class: str,
     distribution: str,
-    shard: Shard,
     options: CollectOptions,
 ) -> EpisodeBatch:
     _chaos(shard)
@@ -44,15 +44,15 @@ def _collect_task(
 
 def _files_task(
     compiled: Compiled,
+    shard: Shard,
     experience_class: str,
     distribution: str,
-    shard: Shard,
     options: CollectOptions,
     key: str,
     ordinal: int,
     root: str,
 ) -> ShardFiles:
-    batch = _collect_task(compiled, experience_class, distribution, shard, options)
+    batch = _collect_task(compiled, shard, experience_class, distribution, options)
     return write_shard(compiled.ir, Path(root), key, ordinal, shard.index, batch)
 
 
@@ -88,25 +88,24 @@ def _ray(address: str | None, num_cpus: int | None) -> tuple[Any, bool]:
     return ray, True
 
 
-def ray_batches(
-    compiled: Compiled,
-    experience_class: str,
-    distribution: str,
+def _results(
+    fn: Callable[..., Any],
+    job: ShardJob,
     shards: Sequence[Shard],
-    options: CollectOptions,
     address: str | None,
-    *,
-    num_cpus: int | None = None,
-    max_retries: int = 3,
-) -> Iterator[EpisodeBatch]:
-    """Collect `shards` as Ray tasks; yield their batches in shard order."""
+    num_cpus: int | None,
+    max_retries: int,
+    *extra: object,
+) -> Iterator[Any]:
+    """Run `fn(package, shard, class, distribution, options, *extra)` as a Ray task for each
+    shard (the package crosses to the workers through the object store once); yield the
+    results in shard order."""
     ray, started = _ray(address, num_cpus)
     try:
-        task = ray.remote(max_retries=max_retries)(_collect_task)
-        package = ray.put(compiled)  # once, not once per task
-        refs = [
-            task.remote(package, experience_class, distribution, shard, options) for shard in shards
-        ]
+        task = ray.remote(max_retries=max_retries)(fn)
+        package = ray.put(job.compiled)
+        common = (job.experience_class, job.distribution, job.options, *extra)
+        refs = [task.remote(package, shard, *common) for shard in shards]
         for ref in refs:
             yield ray.get(ref)
     finally:
@@ -114,12 +113,21 @@ def ray_batches(
             ray.shutdown()
 
 
-def ray_shard_files(
-    compiled: Compiled,
-    experience_class: str,
-    distribution: str,
+def ray_batches(
+    job: ShardJob,
     shards: Sequence[Shard],
-    options: CollectOptions,
+    address: str | None,
+    *,
+    num_cpus: int | None = None,
+    max_retries: int = 3,
+) -> Iterator[EpisodeBatch]:
+    """Collect `shards` as Ray tasks; yield their batches in shard order."""
+    yield from _results(_collect_task, job, shards, address, num_cpus, max_retries)
+
+
+def ray_shard_files(
+    job: ShardJob,
+    shards: Sequence[Shard],
     address: str | None,
     *,
     key: str,
@@ -130,17 +138,7 @@ def ray_shard_files(
 ) -> Iterator[ShardFiles]:
     """Collect `shards` as Ray tasks that publish their files under `root`; yield what each
     wrote, in shard order, for the driver to commit."""
-    ray, started = _ray(address, num_cpus)
-    try:
-        task = ray.remote(max_retries=max_retries)(_files_task)
-        package = ray.put(compiled)
-        where = str(root.resolve())
-        refs = [
-            task.remote(package, experience_class, distribution, s, options, key, ordinal, where)
-            for s in shards
-        ]
-        for ref in refs:
-            yield ray.get(ref)
-    finally:
-        if started:
-            ray.shutdown()
+    where = str(root.resolve())
+    yield from _results(
+        _files_task, job, shards, address, num_cpus, max_retries, key, ordinal, where
+    )
