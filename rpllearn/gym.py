@@ -56,6 +56,7 @@ import gymnasium
 import numpy as np
 from numpy.typing import NDArray
 
+from rpllearn.arrays import BoolArray, FloatArray
 from rpllearn.compiler.ir import ControlTaskIR, EvaluationIR
 from rpllearn.compiler.pipeline import Compiled, compile_project
 from rpllearn.errors import SimError, TrainError
@@ -75,8 +76,6 @@ __all__ = [
     "spec_task",
 ]
 
-FloatArray = NDArray[np.float64]
-BoolArray = NDArray[np.bool_]
 #: A spec project: its directory (or files), or the project compiled already.
 Specs = str | os.PathLike[str] | Sequence[str | os.PathLike[str]] | Compiled
 

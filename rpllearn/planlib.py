@@ -14,9 +14,10 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
 from rpllearn.angles import wrapped
+from rpllearn.arrays import BoolArray, FloatArray
 
 __all__ = [
     "MetricSpec",
@@ -29,9 +30,6 @@ __all__ = [
     "values",
     "wrap_angle",
 ]
-
-FloatArray = NDArray[np.float64]
-BoolArray = NDArray[np.bool_]
 
 
 def mask(value: BoolArray | bool, t: FloatArray) -> BoolArray:

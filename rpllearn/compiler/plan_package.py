@@ -15,10 +15,8 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping
 from typing import Any, Protocol
 
-import numpy as np
-from numpy.typing import NDArray
-
 from rpllearn import logio
+from rpllearn.arrays import BoolArray, FloatArray
 from rpllearn.planlib import RobotLimits, Step, TaskSpec
 
 __all__ = [
@@ -32,9 +30,6 @@ __all__ = [
     "TasksModule",
     "experience_module",
 ]
-
-FloatArray = NDArray[np.float64]
-BoolArray = NDArray[np.bool_]
 
 #: The modules of every package, besides one `experience_<class>` per experience class.
 MODULES = ("state", "features", "distributions", "tasks", "log")

@@ -16,6 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rpllearn.angles import wrap_angle
+from rpllearn.arrays import BoolArray, FloatArray
 from rpllearn.control.base import Commands, Roles, Routine
 from rpllearn.control.bezier import BezierRoutine
 from rpllearn.runtime.steering import pure_pursuit, turn_rate
@@ -29,9 +30,6 @@ __all__ = [
     "SequenceRoutine",
     "TurnRoutine",
 ]
-
-FloatArray = NDArray[np.float64]
-BoolArray = NDArray[np.bool_]
 
 
 @dataclass(frozen=True)

@@ -42,6 +42,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rpllearn.angles import wrap_angle
+from rpllearn.arrays import FloatArray, IntArray
 from rpllearn.fit.logs import LATENCY_MAX, LogSet
 from rpllearn.fit.model import Limits, arc_step, predict, targets, wheels
 
@@ -62,9 +63,6 @@ __all__ = [
     "residuals",
     "transitions",
 ]
-
-FloatArray = NDArray[np.float64]
-IntArray = NDArray[np.int64]
 
 #: The fitted parameters, named as in :class:`rpllearn.sim.pioneer.PioneerParams` (SI).
 PARAMETERS = (

@@ -48,6 +48,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from rpllearn import catalog
+from rpllearn.arrays import BoolArray, FloatArray
 from rpllearn.errors import SimError
 from rpllearn.sim.pioneer import FAILURE_REASONS, Percept, PioneerParams, PioneerSim
 
@@ -72,9 +73,6 @@ __all__ = [
     "commanded_roles",
     "observed_roles",
 ]
-
-FloatArray = NDArray[np.float64]
-BoolArray = NDArray[np.bool_]
 
 #: Without a task, a fixed goal counts as reached closer than this by default (m).
 GOAL_RADIUS = 0.1
