@@ -14,19 +14,7 @@ from collections.abc import Mapping
 
 from rpllearn.compiler.ir import AbstractionIR, LearningProblemIR, ProjectIR
 from rpllearn.errors import CompileError
-from rpllearn.spec.expr import (
-    Binary,
-    BoolOp,
-    Call,
-    Compare,
-    Expr,
-    IfExp,
-    Name,
-    Not,
-    Num,
-    Unary,
-    parse_expr,
-)
+from rpllearn.spec.expr import parse_expr, tree
 from rpllearn.spec.units import parse_unit, si_factor
 
 __all__ = ["expr_to_sql", "selection_sql"]
@@ -48,36 +36,36 @@ def _num(value: float) -> str:
     return text if "e" in text else text + "e0"
 
 
-def expr_to_sql(expr: Expr, columns: Mapping[str, str]) -> str:
+def expr_to_sql(expr: tree.Expr, columns: Mapping[str, str]) -> str:
     """SQL for an expression; `columns` maps each name to SQL of its SI value."""
 
-    def go(e: Expr) -> str:
-        if isinstance(e, Num):
+    def go(e: tree.Expr) -> str:
+        if isinstance(e, tree.Num):
             factor = 1.0 if e.unit is None else si_factor(parse_unit(e.unit))
             return _num(e.value * factor)
-        if isinstance(e, Name):
+        if isinstance(e, tree.Name):
             if e.id not in columns:
                 raise CompileError(f"'{e.id}' is not a column of the selection")
             return columns[e.id]
-        if isinstance(e, Unary):
+        if isinstance(e, tree.Unary):
             # The space keeps "-" from joining an operand's leading "-" into a "--" comment.
             return f"({e.op} {go(e.operand)})"
-        if isinstance(e, Binary):
+        if isinstance(e, tree.Binary):
             if e.op == "**":
                 return f"power({go(e.left)}, {go(e.right)})"
             return f"({go(e.left)} {e.op} {go(e.right)})"
-        if isinstance(e, Compare):
+        if isinstance(e, tree.Compare):
             ops = [go(o) for o in e.operands]
             sql_op = {"==": "=", "!=": "<>"}
             parts = [f"({ops[i]} {sql_op.get(op, op)} {ops[i + 1]})" for i, op in enumerate(e.ops)]
             return "(" + " AND ".join(parts) + ")"
-        if isinstance(e, BoolOp):
+        if isinstance(e, tree.BoolOp):
             return "(" + f" {e.op.upper()} ".join(go(v) for v in e.values) + ")"
-        if isinstance(e, Not):
+        if isinstance(e, tree.Not):
             return f"(NOT {go(e.operand)})"
-        if isinstance(e, IfExp):
+        if isinstance(e, tree.IfExp):
             return f"(CASE WHEN {go(e.test)} THEN {go(e.body)} ELSE {go(e.orelse)} END)"
-        if isinstance(e, Call):
+        if isinstance(e, tree.Call):
             a = [go(x) for x in e.args]
             simple = {
                 "abs": "abs", "sqrt": "sqrt", "sin": "sin", "cos": "cos", "tan": "tan",

@@ -15,32 +15,19 @@ from typing import Final
 import pint
 
 from rpllearn.errors import ExprError
+from rpllearn.spec.expr import tree
 from rpllearn.spec.expr.functions import EPISODE_FUNCTIONS, FUNCTIONS, check_arity
 from rpllearn.spec.expr.limits import MAX_EXPONENT, MAX_EXPONENT_DENOMINATOR
 from rpllearn.spec.expr.rules import as_unit, describe, in_text
-from rpllearn.spec.expr.tree import (
-    Binary,
-    BoolOp,
-    Call,
-    Compare,
-    Expr,
-    ExprType,
-    IfExp,
-    Name,
-    Node,
-    Not,
-    Num,
-    Unary,
-)
 from rpllearn.spec.units import dimensionless, is_compatible, parse_unit
 
 __all__ = ["check_condition", "check_expr", "check_quantity", "const_exponent"]
 
 
-_BOOL: Final = ExprType(True, None)
+_BOOL: Final = tree.ExprType(True, None)
 
 
-def check_expr(expr: Expr, env: Mapping[str, pint.Unit]) -> ExprType:
+def check_expr(expr: tree.Expr, env: Mapping[str, pint.Unit]) -> tree.ExprType:
     """Dimension-check ``expr``; ``env`` maps every visible name to its unit.
 
     Returns whether the expression is a condition or a quantity, and the quantity's unit.
@@ -49,7 +36,7 @@ def check_expr(expr: Expr, env: Mapping[str, pint.Unit]) -> ExprType:
     return _Checker(env).check(expr)
 
 
-def check_condition(expr: Expr, env: Mapping[str, pint.Unit]) -> ExprType:
+def check_condition(expr: tree.Expr, env: Mapping[str, pint.Unit]) -> tree.ExprType:
     """Like :func:`check_expr`, and the expression must be a condition (E110 otherwise)."""
     typ = check_expr(expr, env)
     if not typ.is_bool:
@@ -64,8 +51,8 @@ def check_condition(expr: Expr, env: Mapping[str, pint.Unit]) -> ExprType:
 
 
 def check_quantity(
-    expr: Expr, env: Mapping[str, pint.Unit], expected: pint.Unit | None = None
-) -> ExprType:
+    expr: tree.Expr, env: Mapping[str, pint.Unit], expected: pint.Unit | None = None
+) -> tree.ExprType:
     """Like :func:`check_expr`; the expression must be a quantity compatible with ``expected``."""
     typ = check_expr(expr, env)
     if typ.is_bool or typ.unit is None:
@@ -89,7 +76,7 @@ class _Checker:
     def __init__(self, env: Mapping[str, pint.Unit]) -> None:
         self.env = env
 
-    def quantity(self, expr: Expr, context: Node) -> pint.Unit:
+    def quantity(self, expr: tree.Expr, context: tree.Node) -> pint.Unit:
         typ = self.check(expr)
         if typ.is_bool or typ.unit is None:
             raise ExprError(
@@ -100,7 +87,7 @@ class _Checker:
             )
         return typ.unit
 
-    def condition(self, expr: Expr, context: Node) -> None:
+    def condition(self, expr: tree.Expr, context: tree.Node) -> None:
         typ = self.check(expr)
         if not typ.is_bool:
             unit = typ.unit if typ.unit is not None else dimensionless
@@ -111,7 +98,9 @@ class _Checker:
                 expr.length,
             )
 
-    def compatible(self, left: pint.Unit, right: pint.Unit, node: Expr, context: Node) -> None:
+    def compatible(
+        self, left: pint.Unit, right: pint.Unit, node: tree.Expr, context: tree.Node
+    ) -> None:
         if not is_compatible(left, right):
             raise ExprError(
                 "E108",
@@ -120,35 +109,35 @@ class _Checker:
                 node.length,
             )
 
-    def check(self, expr: Expr) -> ExprType:
-        if isinstance(expr, Num):
+    def check(self, expr: tree.Expr) -> tree.ExprType:
+        if isinstance(expr, tree.Num):
             if expr.unit is None:
-                return ExprType(False, dimensionless)
+                return tree.ExprType(False, dimensionless)
             try:
-                return ExprType(False, parse_unit(expr.unit))
+                return tree.ExprType(False, parse_unit(expr.unit))
             except ExprError as exc:
                 raise ExprError("E109", exc.message, expr.offset, expr.length) from None
-        if isinstance(expr, Name):
-            return ExprType(False, self.name(expr))
-        if isinstance(expr, Unary):
-            return ExprType(False, self.quantity(expr.operand, expr))
-        if isinstance(expr, Binary):
-            return ExprType(False, self.binary(expr))
-        if isinstance(expr, Compare):
+        if isinstance(expr, tree.Name):
+            return tree.ExprType(False, self.name(expr))
+        if isinstance(expr, tree.Unary):
+            return tree.ExprType(False, self.quantity(expr.operand, expr))
+        if isinstance(expr, tree.Binary):
+            return tree.ExprType(False, self.binary(expr))
+        if isinstance(expr, tree.Compare):
             units = [self.quantity(o, expr) for o in expr.operands]
             for i in range(1, len(units)):
                 self.compatible(units[i - 1], units[i], expr.operands[i], expr)
             return _BOOL
-        if isinstance(expr, BoolOp):
+        if isinstance(expr, tree.BoolOp):
             for value in expr.values:
                 self.condition(value, expr)
             return _BOOL
-        if isinstance(expr, Not):
+        if isinstance(expr, tree.Not):
             self.condition(expr.operand, expr)
             return _BOOL
-        if isinstance(expr, Call):
-            return ExprType(False, self.call(expr))
-        if isinstance(expr, IfExp):
+        if isinstance(expr, tree.Call):
+            return tree.ExprType(False, self.call(expr))
+        if isinstance(expr, tree.IfExp):
             self.condition(expr.test, expr)
             body = self.check(expr.body)
             orelse = self.check(expr.orelse)
@@ -164,7 +153,7 @@ class _Checker:
             return body
         raise TypeError(f"not an expression node: {type(expr).__name__}")
 
-    def name(self, expr: Name) -> pint.Unit:
+    def name(self, expr: tree.Name) -> pint.Unit:
         unit = self.env.get(expr.id)
         if unit is not None:
             return unit
@@ -175,7 +164,7 @@ class _Checker:
             hint = f"; did you mean '{close[0]}'?" if close else ""
         raise ExprError("E107", f"unknown name '{expr.id}'{hint}", expr.offset, expr.length)
 
-    def binary(self, expr: Binary) -> pint.Unit:
+    def binary(self, expr: tree.Binary) -> pint.Unit:
         left = self.quantity(expr.left, expr)
         if expr.op == "**":
             exponent = const_exponent(expr.right)
@@ -190,12 +179,12 @@ class _Checker:
             return as_unit(left / right)
         raise ExprError("E104", f"operator '{expr.op}' is not allowed", expr.offset, expr.length)
 
-    def call(self, expr: Call) -> pint.Unit:
+    def call(self, expr: tree.Call) -> pint.Unit:
         fdef = FUNCTIONS.get(expr.func)
         if fdef is None:
             raise ExprError("E105", f"unknown function '{expr.func}'", expr.offset, expr.length)
         check_arity(fdef, (expr.offset, expr.length), [(a.offset, a.length) for a in expr.args])
-        if expr.func in EPISODE_FUNCTIONS and not isinstance(expr.args[0], Name):
+        if expr.func in EPISODE_FUNCTIONS and not isinstance(expr.args[0], tree.Name):
             arg = expr.args[0]
             raise ExprError(
                 "E104", f"the argument of {expr.func}() must be a name", arg.offset, arg.length
@@ -204,16 +193,16 @@ class _Checker:
         return fdef.unit_rule(expr, units)
 
 
-def const_exponent(expr: Expr) -> float:
+def const_exponent(expr: tree.Expr) -> float:
     """The value of a constant exponent (``2``, ``-1``, ``1/2``), or E111."""
 
-    def value(node: Expr) -> float:
-        if isinstance(node, Num) and node.unit is None:
+    def value(node: tree.Expr) -> float:
+        if isinstance(node, tree.Num) and node.unit is None:
             return node.value
-        if isinstance(node, Unary):
+        if isinstance(node, tree.Unary):
             inner = value(node.operand)
             return -inner if node.op == "-" else inner
-        if isinstance(node, Binary) and node.op == "/":
+        if isinstance(node, tree.Binary) and node.op == "/":
             num, den = value(node.left), value(node.right)
             if den == 0.0:
                 raise ExprError("E111", "division by zero in an exponent", node.offset, node.length)

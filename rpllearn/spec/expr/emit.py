@@ -13,28 +13,16 @@ from typing import Final
 import pint
 
 from rpllearn.errors import ExprError
+from rpllearn.spec.expr import tree
 from rpllearn.spec.expr.dimensions import check_expr, const_exponent
 from rpllearn.spec.expr.functions import EPISODE_FUNCTIONS, FUNCTIONS
 from rpllearn.spec.expr.kernels import nest
-from rpllearn.spec.expr.tree import (
-    Binary,
-    BoolOp,
-    Call,
-    Compare,
-    Expr,
-    IfExp,
-    Name,
-    Node,
-    Not,
-    Num,
-    Unary,
-)
 from rpllearn.spec.units import parse_unit, si_factor
 
 __all__ = ["emit_numpy", "si_value"]
 
 
-def si_value(num: Num) -> float:
+def si_value(num: tree.Num) -> float:
     """A literal's value in SI; E111 when the conversion overflows."""
     factor = 1.0 if num.unit is None else si_factor(parse_unit(num.unit))
     value = num.value * factor
@@ -49,7 +37,9 @@ _TARGET_RE: Final = re.compile(
 )
 
 
-def emit_numpy(expr: Expr, env_units: Mapping[str, pint.Unit], names: Mapping[str, str]) -> str:
+def emit_numpy(
+    expr: tree.Expr, env_units: Mapping[str, pint.Unit], names: Mapping[str, str]
+) -> str:
     """Lower ``expr`` to a fully parenthesised Python/numpy source expression in SI units.
 
     ``env_units`` is the environment of :func:`check_expr` (the expression is checked again,
@@ -72,44 +62,44 @@ class _Emitter:
     def __init__(self, names: Mapping[str, str]) -> None:
         self.names = names
 
-    def target(self, key: str, node: Node) -> str:
+    def target(self, key: str, node: tree.Node) -> str:
         target = self.names.get(key)
         if target is None:
             raise ExprError("E107", f"no generated name for '{key}'", node.offset, node.length)
         return target
 
-    def emit(self, expr: Expr) -> str:
-        if isinstance(expr, Num):
+    def emit(self, expr: tree.Expr) -> str:
+        if isinstance(expr, tree.Num):
             text = repr(si_value(expr))
             return f"({text})" if text.startswith("-") else text
-        if isinstance(expr, Name):
+        if isinstance(expr, tree.Name):
             return self.target(expr.id, expr)
-        if isinstance(expr, Unary):
+        if isinstance(expr, tree.Unary):
             return f"({expr.op}{self.emit(expr.operand)})"
-        if isinstance(expr, Binary):
+        if isinstance(expr, tree.Binary):
             left = self.emit(expr.left)
             if expr.op == "**":
                 return f"np.power({left}, {const_exponent(expr.right)!r})"
             return f"({left} {expr.op} {self.emit(expr.right)})"
-        if isinstance(expr, Compare):
+        if isinstance(expr, tree.Compare):
             operands = [self.emit(o) for o in expr.operands]
             parts = [f"({operands[i]} {op} {operands[i + 1]})" for i, op in enumerate(expr.ops)]
             return parts[0] if len(parts) == 1 else "(" + " & ".join(parts) + ")"
-        if isinstance(expr, BoolOp):
+        if isinstance(expr, tree.BoolOp):
             func = "np.logical_and" if expr.op == "and" else "np.logical_or"
             return nest(func)([self.emit(v) for v in expr.values])
-        if isinstance(expr, Not):
+        if isinstance(expr, tree.Not):
             return f"np.logical_not({self.emit(expr.operand)})"
-        if isinstance(expr, Call):
+        if isinstance(expr, tree.Call):
             if expr.func in EPISODE_FUNCTIONS:
                 arg = expr.args[0]
-                key = f"{expr.func}({arg.id})" if isinstance(arg, Name) else ""
+                key = f"{expr.func}({arg.id})" if isinstance(arg, tree.Name) else ""
                 return self.target(key, expr)
             fdef = FUNCTIONS[expr.func]
             if fdef.emit is None:  # pragma: no cover - only initial() has no lowering
                 raise TypeError(f"no numpy lowering for {expr.func}()")
             return fdef.emit([self.emit(a) for a in expr.args])
-        if isinstance(expr, IfExp):
+        if isinstance(expr, tree.IfExp):
             test, body, orelse = (self.emit(e) for e in (expr.test, expr.body, expr.orelse))
             return f"np.where({test}, {body}, {orelse})"
         raise TypeError(f"not an expression node: {type(expr).__name__}")

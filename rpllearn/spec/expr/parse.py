@@ -17,21 +17,10 @@ from collections.abc import Mapping, Sequence
 from typing import Any, Final
 
 from rpllearn.errors import ExprError
+from rpllearn.spec.expr import tree
 from rpllearn.spec.expr.functions import EPISODE_FUNCTIONS, FUNCTIONS, check_arity
 from rpllearn.spec.expr.limits import MAX_DEPTH, MAX_NODES
 from rpllearn.spec.expr.scan import QuantityLiteral, find_literals, prescan
-from rpllearn.spec.expr.tree import (
-    Binary,
-    BoolOp,
-    Call,
-    Compare,
-    Expr,
-    IfExp,
-    Name,
-    Not,
-    Num,
-    Unary,
-)
 from rpllearn.spec.units import parse_unit, si_factor
 
 __all__ = ["parse_expr"]
@@ -118,10 +107,10 @@ class _Converter:
             return start, max(1, end - start)
         return start + match.start(), max(1, match.end() - match.start())
 
-    def limits(self, tree: ast.AST) -> None:
+    def limits(self, root: ast.AST) -> None:
         """Enforce MAX_NODES and MAX_DEPTH without recursion (the tree may be deep)."""
         count = 0
-        stack: list[tuple[ast.AST, int]] = [(tree, 0)]
+        stack: list[tuple[ast.AST, int]] = [(root, 0)]
         while stack:
             node, depth = stack.pop()
             if isinstance(node, _MARKERS):
@@ -140,30 +129,30 @@ class _Converter:
                 )
             stack.extend((child, depth + 1) for child in ast.iter_child_nodes(node))
 
-    def convert(self, node: ast.expr) -> Expr:
+    def convert(self, node: ast.expr) -> tree.Expr:
         if isinstance(node, ast.Constant):
             return self.constant(node)
         if isinstance(node, ast.Name):
             return self.name(node)
         if isinstance(node, ast.UnaryOp):
             if isinstance(node.op, ast.Not):
-                return Not(self.convert(node.operand), **self.loc(node))
+                return tree.Not(self.convert(node.operand), **self.loc(node))
             if isinstance(node.op, ast.Invert):
                 raise ExprError("E104", "operator '~' is not allowed", self.span(node)[0], 1)
             op = "-" if isinstance(node.op, ast.USub) else "+"
-            return Unary(op, self.convert(node.operand), **self.loc(node))
+            return tree.Unary(op, self.convert(node.operand), **self.loc(node))
         if isinstance(node, ast.BinOp):
             return self.binop(node)
         if isinstance(node, ast.BoolOp):
             op = "and" if isinstance(node.op, ast.And) else "or"
             values = tuple(self.convert(v) for v in node.values)
-            return BoolOp(op, values, **self.loc(node))
+            return tree.BoolOp(op, values, **self.loc(node))
         if isinstance(node, ast.Compare):
             return self.compare(node)
         if isinstance(node, ast.Call):
             return self.call(node)
         if isinstance(node, ast.IfExp):
-            return IfExp(
+            return tree.IfExp(
                 test=self.convert(node.test),
                 body=self.convert(node.body),
                 orelse=self.convert(node.orelse),
@@ -181,7 +170,7 @@ class _Converter:
             return ExprError("E104", message, after, start + length - after)
         return self.fail("E104", message, node)
 
-    def constant(self, node: ast.Constant) -> Num:
+    def constant(self, node: ast.Constant) -> tree.Num:
         value = node.value
         if isinstance(value, str | bytes):
             raise self.fail("E104", "strings are not allowed", node)
@@ -191,25 +180,25 @@ class _Converter:
             raise self.fail("E104", f"the constant {value!r} is not allowed", node)
         return self.number(value, None, node)
 
-    def number(self, value: float | int, unit: str | None, node: ast.AST) -> Num:
+    def number(self, value: float | int, unit: str | None, node: ast.AST) -> tree.Num:
         try:
             magnitude = float(value)
         except OverflowError:
             magnitude = math.inf
         if not math.isfinite(magnitude):
             raise self.fail("E111", "number is out of range", node)
-        return Num(magnitude, unit, **self.loc(node))
+        return tree.Num(magnitude, unit, **self.loc(node))
 
-    def name(self, node: ast.Name) -> Expr:
+    def name(self, node: ast.Name) -> tree.Expr:
         start = self.span(node)[0]
         if node.id.startswith("_"):
             lit = self.literals.get(start)
             if lit is not None and node.id == "_" * lit.length:
                 return self.literal(lit, node)
             raise self.fail("E104", f"names starting with '_' are not allowed: '{node.id}'", node)
-        return Name(node.id, **self.loc(node))
+        return tree.Name(node.id, **self.loc(node))
 
-    def literal(self, lit: QuantityLiteral, node: ast.Name) -> Num:
+    def literal(self, lit: QuantityLiteral, node: ast.Name) -> tree.Num:
         try:
             unit = parse_unit(lit.unit)
         except ExprError as exc:
@@ -225,7 +214,7 @@ class _Converter:
             raise self.fail("E111", "quantity is out of range once converted to SI", node)
         return num
 
-    def binop(self, node: ast.BinOp) -> Expr:
+    def binop(self, node: ast.BinOp) -> tree.Expr:
         op_type = type(node.op)
         if op_type in _FORBIDDEN_BINOPS:
             symbol = _FORBIDDEN_BINOPS[op_type]
@@ -233,9 +222,9 @@ class _Converter:
             raise ExprError("E104", f"operator '{symbol}' is not allowed", start, length)
         left = self.convert(node.left)
         right = self.convert(node.right)
-        return Binary(_BINOPS[op_type], left, right, **self.loc(node))
+        return tree.Binary(_BINOPS[op_type], left, right, **self.loc(node))
 
-    def compare(self, node: ast.Compare) -> Compare:
+    def compare(self, node: ast.Compare) -> tree.Compare:
         operands = [node.left, *node.comparators]
         ops: list[str] = []
         for i, op in enumerate(node.ops):
@@ -246,9 +235,9 @@ class _Converter:
                 raise ExprError("E104", f"operator '{word}' is not allowed", start, length)
             ops.append(_CMPOPS[type(op)])
         converted = tuple(self.convert(o) for o in operands)
-        return Compare(tuple(ops), converted, **self.loc(node))
+        return tree.Compare(tuple(ops), converted, **self.loc(node))
 
-    def call(self, node: ast.Call) -> Call:
+    def call(self, node: ast.Call) -> tree.Call:
         if not isinstance(node.func, ast.Name):
             if isinstance(node.func, ast.Attribute | ast.Subscript):
                 raise self.forbidden(node.func)
@@ -272,10 +261,10 @@ class _Converter:
                 "E104", f"the argument of {name}() must be a name, e.g. {name}(x)", node.args[0]
             )
         args = tuple(self.convert(a) for a in node.args)
-        return Call(name, args, **self.loc(node))
+        return tree.Call(name, args, **self.loc(node))
 
 
-def parse_expr(source: str) -> Expr:
+def parse_expr(source: str) -> tree.Expr:
     """Parse an expression string into an :data:`Expr` tree, or raise :class:`ExprError`.
 
     Only syntax, allowed constructs, known functions and their arities, number ranges and the
@@ -298,7 +287,7 @@ def parse_expr(source: str) -> Expr:
         with warnings.catch_warnings():
             # e.g. "'is' with a literal"; such constructs are rejected below anyway.
             warnings.simplefilter("ignore")
-            tree = ast.parse(ptext, mode="eval")
+            parsed = ast.parse(ptext, mode="eval")
     except SyntaxError as exc:
         raise _syntax_error(exc, source) from None
     except (RecursionError, MemoryError):
@@ -306,8 +295,8 @@ def parse_expr(source: str) -> Expr:
     except ValueError as exc:
         raise ExprError("E103", f"invalid expression: {exc}", 0, len(source)) from None
     converter = _Converter(source, ptext, literals)
-    converter.limits(tree.body)
-    return converter.convert(tree.body)
+    converter.limits(parsed.body)
+    return converter.convert(parsed.body)
 
 
 def _syntax_error(exc: SyntaxError, source: str) -> ExprError:
