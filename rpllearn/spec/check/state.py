@@ -8,7 +8,7 @@ The units found here are the context of every expression of the other documents.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Final
 
 import pint
 
@@ -65,29 +65,27 @@ def _composites(ctx: CheckContext, doc: Checked[m.StateVariables]) -> None:
             ctx.var_ref(doc, ("composites", i, "of", j), part)
 
 
+#: Each vector of the document, the code of its error, what it is called and what each of
+#: its variables must be.
+_VECTORS: Final = (
+    ("percept_vector", "E032", "the percept vector", "observable"),
+    ("control_vector", "E033", "the control signal vector", "controllable"),
+)
+
+
 def _vectors(ctx: CheckContext, doc: Checked[m.StateVariables]) -> None:
     """The percept vector holds observable variables, the control vector controllable ones."""
-    sv = doc.model
-    for j, name in enumerate(sv.percept_vector):
-        pvar = ctx.var_ref(doc, ("percept_vector", j), name)
-        if pvar is not None and not pvar.observable:
-            ctx.err(
-                doc,
-                "E032",
-                f"'{name}' is in the percept vector but is not observable",
-                ("percept_vector", j),
-                length=len(name),
-            )
-    for j, name in enumerate(sv.control_vector):
-        cvar = ctx.var_ref(doc, ("control_vector", j), name)
-        if cvar is not None and not cvar.controllable:
-            ctx.err(
-                doc,
-                "E033",
-                f"'{name}' is in the control signal vector but is not controllable",
-                ("control_vector", j),
-                length=len(name),
-            )
+    for key, code, vector, needed in _VECTORS:
+        for j, name in enumerate(getattr(doc.model, key)):
+            var = ctx.var_ref(doc, (key, j), name)
+            if var is not None and not getattr(var, needed):
+                ctx.err(
+                    doc,
+                    code,
+                    f"'{name}' is in {vector} but is not {needed}",
+                    (key, j),
+                    length=len(name),
+                )
 
 
 def check_meaning(

@@ -38,16 +38,7 @@ def check_expr(expr: tree.Expr, env: Mapping[str, pint.Unit]) -> tree.ExprType:
 
 def check_condition(expr: tree.Expr, env: Mapping[str, pint.Unit]) -> tree.ExprType:
     """Like :func:`check_expr`, and the expression must be a condition (E110 otherwise)."""
-    typ = check_expr(expr, env)
-    if not typ.is_bool:
-        unit = typ.unit if typ.unit is not None else dimensionless
-        raise ExprError(
-            "E110",
-            f"expected a condition, got a quantity of unit {describe(unit)}{in_text(expr)}",
-            expr.offset,
-            expr.length,
-        )
-    return typ
+    return _Checker(env).condition(expr, expr)
 
 
 def check_quantity(
@@ -87,7 +78,7 @@ class _Checker:
             )
         return typ.unit
 
-    def condition(self, expr: tree.Expr, context: tree.Node) -> None:
+    def condition(self, expr: tree.Expr, context: tree.Node) -> tree.ExprType:
         typ = self.check(expr)
         if not typ.is_bool:
             unit = typ.unit if typ.unit is not None else dimensionless
@@ -97,6 +88,7 @@ class _Checker:
                 expr.offset,
                 expr.length,
             )
+        return typ
 
     def compatible(
         self, left: pint.Unit, right: pint.Unit, node: tree.Expr, context: tree.Node
