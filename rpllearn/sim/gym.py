@@ -334,7 +334,46 @@ def _goal_distance(sim: PioneerSim, goal: tuple[float, float]) -> FloatArray:
     return out
 
 
-class PioneerEnv(gymnasium.Env[NDArray[Any], NDArray[Any]]):
+class _Configured:
+    """What both environments are made of: the robot's parameters, a fixed goal or a task, the
+    episode length, the layout of the spaces, and the simulator once it is reset."""
+
+    metadata: dict[str, Any]
+
+    def _configure(
+        self,
+        lanes: int,
+        params: PioneerParams | None,
+        goal: tuple[float, float] | None,
+        max_episode_steps: int,
+        goal_radius: float,
+        task: EpisodeTask | None,
+    ) -> _Layout:
+        """Check and keep the arguments of ``__init__``; the single-robot layout of spaces."""
+        self.params = params if params is not None else PioneerParams()
+        self.params.validate()
+        self.goal = _check_goal(goal)
+        self.goal_radius = _check_task(task, goal, goal_radius)
+        self.task = task
+        self.max_episode_steps = _check_max_steps(max_episode_steps)
+        layout = _layout(self.params, task)
+        self.metadata = _metadata(type(self).metadata, layout)
+        self._obs_box = layout.observation
+        self._sim: PioneerSim | None = None
+        self._roles = observed_roles(self.params)
+        self._n_act = len(commanded_roles(self.params))
+        self._goal = np.zeros((lanes, len(task.goal_roles) if task else 0))  # (lanes, g)
+        return layout
+
+    @property
+    def sim(self) -> PioneerSim:
+        """The simulator behind the environment, one lane per robot (after the first reset)."""
+        if self._sim is None:
+            raise SimError("call reset() before using the environment")
+        return self._sim
+
+
+class PioneerEnv(_Configured, gymnasium.Env[NDArray[Any], NDArray[Any]]):
     """One Pioneer I robot as a Gymnasium environment; spaces SI (see the module doc).
 
     Without a task, the reward is ``0.0``, or the negative true distance (m) to ``goal``
@@ -356,29 +395,11 @@ class PioneerEnv(gymnasium.Env[NDArray[Any], NDArray[Any]]):
         task: EpisodeTask | None = None,
     ) -> None:
         """Create the environment; call :meth:`reset` before :meth:`step`."""
-        self.params = params if params is not None else PioneerParams()
-        self.params.validate()
-        self.goal = _check_goal(goal)
-        self.goal_radius = _check_task(task, goal, goal_radius)
-        self.task = task
-        self.max_episode_steps = _check_max_steps(max_episode_steps)
-        layout = _layout(self.params, task)
-        self.metadata = _metadata(type(self).metadata, layout)
-        self._obs_box = self.observation_space = layout.observation
+        layout = self._configure(1, params, goal, max_episode_steps, goal_radius, task)
+        self.observation_space = layout.observation
         self.action_space = layout.action
-        self._sim: PioneerSim | None = None
         self._steps = 0
         self._all = np.ones(1, dtype=np.bool_)
-        self._roles = observed_roles(self.params)
-        self._n_act = len(commanded_roles(self.params))
-        self._goal = np.zeros((1, len(task.goal_roles) if task else 0))  # (1, g)
-
-    @property
-    def sim(self) -> PioneerSim:
-        """The 1-lane simulator behind the environment (after the first reset)."""
-        if self._sim is None:
-            raise SimError("call reset() before using the environment")
-        return self._sim
 
     def _observation(self, percept: Percept) -> FloatArray:
         obs: FloatArray = _observe(percept, self._roles, self._goal, self._obs_box)[0]
@@ -433,7 +454,9 @@ class PioneerEnv(gymnasium.Env[NDArray[Any], NDArray[Any]]):
         return self._observation(percept), reward, terminated, truncated, info
 
 
-class PioneerVectorEnv(VectorEnv[NDArray[np.float64], NDArray[np.float64], NDArray[Any]]):
+class PioneerVectorEnv(
+    _Configured, VectorEnv[NDArray[np.float64], NDArray[np.float64], NDArray[Any]]
+):
     """``num_envs`` Pioneer I robots in one vectorized :class:`PioneerSim`; spaces SI.
 
     Same rewards, terminations and truncations per lane as :class:`PioneerEnv` (its info
@@ -462,31 +485,13 @@ class PioneerVectorEnv(VectorEnv[NDArray[np.float64], NDArray[np.float64], NDArr
         if isinstance(num_envs, bool) or int(num_envs) < 1:
             raise SimError(f"num_envs must be >= 1, got {num_envs!r}")
         self.num_envs = int(num_envs)
-        self.params = params if params is not None else PioneerParams()
-        self.params.validate()
-        self.goal = _check_goal(goal)
-        self.goal_radius = _check_task(task, goal, goal_radius)
-        self.task = task
-        self.max_episode_steps = _check_max_steps(max_episode_steps)
-        layout = _layout(self.params, task)
-        self.metadata = _metadata(type(self).metadata, layout)
-        self._obs_box = self.single_observation_space = layout.observation
+        layout = self._configure(self.num_envs, params, goal, max_episode_steps, goal_radius, task)
+        self.single_observation_space = layout.observation
         self.single_action_space = layout.action
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
-        self._sim: PioneerSim | None = None
         self._steps = np.zeros(self.num_envs, dtype=np.int64)  # (n,)
         self._prev_done = np.zeros(self.num_envs, dtype=np.bool_)  # (n,)
-        self._roles = observed_roles(self.params)
-        self._n_act = len(commanded_roles(self.params))
-        self._goal = np.zeros((self.num_envs, len(task.goal_roles) if task else 0))  # (n, g)
-
-    @property
-    def sim(self) -> PioneerSim:
-        """The simulator whose lanes are the sub-environments (after the first reset)."""
-        if self._sim is None:
-            raise SimError("call reset() before using the environment")
-        return self._sim
 
     def _start(self, mask: BoolArray, options: Mapping[str, Any]) -> None:
         """Start new episodes on the masked lanes: their starts and goals."""
