@@ -39,6 +39,7 @@ __all__ = [
     "FitError",
     "FitLogError",
     "LogSet",
+    "Signals",
     "bind_roles",
     "read_logs",
 ]
@@ -79,11 +80,10 @@ class FitLogError(FitError):
 
 
 @dataclass(frozen=True)
-class Episode:
-    """One recorded episode (or stream) in SI: time and the seven quantities, per step."""
+class Signals:
+    """Time, the perceived quantities (:data:`PERCEPT_ROLES`) and the commands given
+    (:data:`COMMAND_ROLES`), SI, one array each."""
 
-    file: str
-    line: int  # the line of its first step
     t: FloatArray
     x: FloatArray
     y: FloatArray
@@ -92,6 +92,14 @@ class Episode:
     omega: FloatArray
     cmd_v: FloatArray
     cmd_omega: FloatArray
+
+
+@dataclass(frozen=True)
+class Episode(Signals):
+    """One recorded episode (or stream): its signals per step, and where it was read."""
+
+    file: str
+    line: int  # the line of its first step
 
     @property
     def n(self) -> int:
@@ -228,7 +236,7 @@ def _episode(
         # The command given at t_k is the one in force at step k + 1.
         t = t[:-1]
         cols = {r: (a[1:] if r in COMMAND_ROLES else a[:-1]) for r, a in cols.items()}
-    return Episode(str(path), lines[0] if lines else 1, t, **cols)
+    return Episode(t=t, **cols, file=str(path), line=lines[0] if lines else 1)
 
 
 def _cycle(path: Path, ep: Episode, lines: list[int]) -> float:

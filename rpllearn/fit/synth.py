@@ -23,7 +23,7 @@ from numpy.typing import NDArray
 
 from rpllearn.angles import wrap_angle
 from rpllearn.compiler.ir import ProjectIR
-from rpllearn.fit.logs import bind_roles
+from rpllearn.fit.logs import PERCEPT_ROLES, Signals, bind_roles
 from rpllearn.fit.model import arc_step, targets, wheels
 from rpllearn.logio import LogKeys, RawExperience, RawStep, write_jsonl
 from rpllearn.sim.pioneer import PioneerParams, PioneerSim
@@ -42,17 +42,8 @@ FloatArray = NDArray[np.float64]
 
 
 @dataclass(frozen=True)
-class Trace:
+class Trace(Signals):
     """Perceived quantities and the commands given, shape ``(steps, lanes)`` each, SI."""
-
-    t: FloatArray
-    x: FloatArray
-    y: FloatArray
-    theta: FloatArray
-    v: FloatArray
-    omega: FloatArray
-    cmd_v: FloatArray
-    cmd_omega: FloatArray
 
 
 def random_params(rng: np.random.Generator, base: PioneerParams) -> PioneerParams:
@@ -113,7 +104,7 @@ def simulate_pioneer(
     steps, lanes = c_v.shape
     sim = PioneerSim(lanes, params, rng)
     sim.reset(np.ones(lanes, np.bool_), *_starts(rng, params, lanes))
-    rec = {q: np.empty((steps, lanes)) for q in ("x", "y", "theta", "v", "omega")}
+    rec = {q: np.empty((steps, lanes)) for q in PERCEPT_ROLES}
     for k in range(steps):
         p = sim.observe()
         for q, arr in rec.items():
@@ -138,7 +129,7 @@ def simulate_lag(
     x, y, th = _starts(rng, params, lanes)
     v, w = np.zeros(lanes), np.zeros(lanes)
     lat = params.latency_cycles
-    rec = {q: np.empty((steps, lanes)) for q in ("x", "y", "theta", "v", "omega")}
+    rec = {q: np.empty((steps, lanes)) for q in PERCEPT_ROLES}
     sig = (
         params.perception_noise_xy,
         params.perception_noise_xy,
