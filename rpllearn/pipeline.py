@@ -29,6 +29,7 @@ __all__ = [
     "RunObserver",
     "RunOptions",
     "RunResult",
+    "collect_stage",
     "compile_stage",
     "plot_training_sets",
     "run_all",
@@ -182,7 +183,7 @@ def run_all(
     chosen = [ir.problem(name) for name in opts.problems] if opts.problems else ir.problems
     needed = list(dict.fromkeys((p.experience_class, p.distribution) for p in chosen))
     for cls, dist in needed:
-        result.collected.append(_collect(compiled, db, cls, dist, opts, see))
+        result.collected.append(collect_stage(compiled, db, cls, dist, opts, see))
     models = opts.models or out / "models"
     for p in chosen:
         cycles = ir.element(p.learning_element).cycles
@@ -213,9 +214,11 @@ def run_all(
     return result
 
 
-def _collect(
+def collect_stage(
     compiled: Compiled, db: Path, cls: str, dist: str, opts: RunOptions, see: RunObserver
 ) -> CollectReport:
+    """Collect the distribution `dist` of the experience class `cls`, resumably, with the
+    collection options of `opts` (`see` is told when it starts and what it stored)."""
     size = opts.shard_size
     if opts.shard_steps is not None:
         size = shard_size_for_steps(compiled, cls, opts.shard_steps)

@@ -27,7 +27,6 @@ from rpllearn.defaults import DEFAULT_DB, LANES, SHARD_SIZE, Executor, StorageLa
 
 if TYPE_CHECKING:
     from rpllearn.compiler.pipeline import Compiled
-    from rpllearn.pipeline import RunOptions
     from rpllearn.runtime.executor import CollectReport
 
 
@@ -64,21 +63,25 @@ def collect(
     if passive is not None:
         storage = (layout, data_dir)
         report = _collect_passive(compiled, db, experience_class, passive, overrides, storage)
-    else:
-        from rpllearn.pipeline import RunOptions
+        typer.echo(collect_summary(report, db))
+        return
+    from rpllearn.pipeline import RunOptions, collect_stage
+    from rpllearn.progress import RunDisplay
 
-        options = RunOptions(
-            seed=seed,
-            shard_size=shard_size,
-            shard_steps=shard_steps,
-            lanes=lanes,
-            executor=executor,
-            ray_address=address,
-            layout=layout,
-            data_dir=data_dir,
-        )
-        report = _collect_active(compiled, db, experience_class, distribution, options)
-    typer.echo(collect_summary(report, db))
+    options = RunOptions(
+        seed=seed,
+        shard_size=shard_size,
+        shard_steps=shard_steps,
+        lanes=lanes,
+        executor=executor,
+        ray_address=address,
+        layout=layout,
+        data_dir=data_dir,
+    )
+    ir = compiled.ir
+    dist = distribution or _run(lambda: ir.experience_class(experience_class).distribution)
+    display = RunDisplay(db, typer.echo)  # the progress bar, then the summary line
+    _run(lambda: collect_stage(compiled, db, experience_class, dist, options, display))
 
 
 def _collect_passive(
@@ -106,41 +109,3 @@ def _collect_passive(
         if remark is not None:
             typer.echo(f"note: {remark}")
     return found
-
-
-def _collect_active(
-    compiled: Compiled,
-    db: Path,
-    experience_class: str,
-    distribution: str | None,
-    opts: RunOptions,
-) -> CollectReport:
-    from rpllearn.progress import collect_progress
-    from rpllearn.runtime.collect import CollectOptions
-    from rpllearn.runtime.executor import collect as run_collect
-    from rpllearn.runtime.executor import shard_size_for_steps
-
-    ir = compiled.ir
-    dist = distribution or _run(lambda: ir.experience_class(experience_class).distribution)
-    size = opts.shard_size
-    if opts.shard_steps is not None:
-        steps = opts.shard_steps
-        size = _run(lambda: shard_size_for_steps(compiled, experience_class, steps))
-    total = _run(lambda: ir.distribution(dist).size)
-    with collect_progress(f"collect {experience_class} / {dist}", total) as progress:
-        return _run(
-            lambda: run_collect(
-                compiled,
-                db,
-                experience_class,
-                dist,
-                seed=opts.seed,
-                shard_size=size,
-                options=CollectOptions(lanes=opts.lanes),
-                executor=opts.executor,
-                ray_address=opts.ray_address,
-                progress=progress,
-                layout=opts.layout,
-                data_dir=opts.data_dir,
-            )
-        )
