@@ -85,6 +85,12 @@ def _help(text: str, default: str | None = None) -> str:
     return text.replace("[", "\\[")
 
 
+def _described(*names: str, help: str, default: str, **kwargs: Any) -> Any:
+    """An option whose default depends on the project, the specs or other options: its help
+    ends in `[default: ...]` with `default` in words, in place of the value typer shows."""
+    return typer.Option(*names, help=_help(help, default=default), show_default=False, **kwargs)
+
+
 class CommandTiming(enum.StrEnum):
     """When a logged step's command was given: after its percept, or before it."""
 

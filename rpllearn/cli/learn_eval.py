@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING, Annotated
 
 import typer
 
-from rpllearn.cli.common import ExitCode, SpecsArg, _help, _output_dir, _run, app
+from rpllearn.cli.common import ExitCode, SpecsArg, _described, _output_dir, _run, app
 from rpllearn.cli.options import (
     MAX_SEED,
     AddressOpt,
@@ -77,28 +77,22 @@ def _check_models_parent(models: Path | None) -> None:
 
 ControlTaskOpt = Annotated[
     list[str] | None,
-    typer.Option(
+    _described(
         "--control-task",
         "-t",
-        help=_help(
-            "Control task to evaluate (repeatable).",
-            default="every task that declares an evaluation and uses a --problem",
-        ),
-        show_default=False,
+        help="Control task to evaluate (repeatable).",
+        default="every task that declares an evaluation and uses a --problem",
     ),
 ]
 EVALUATIONS = "runs/<project>/evaluations/<task>/<problems>-seed<k>-tasks<n>"
 ReportOutOpt = Annotated[
     Path | None,
-    typer.Option(
+    _described(
         "--out",
         "-o",
         callback=_output_dir,
-        help=_help(
-            "Report directory (with several control tasks, one directory per task in it).",
-            default=EVALUATIONS,
-        ),
-        show_default=False,
+        help="Report directory (with several control tasks, one directory per task in it).",
+        default=EVALUATIONS,
     ),
 ]
 
@@ -223,24 +217,17 @@ def _evaluate_one(
 
 RunOutOpt = Annotated[
     Path | None,
-    typer.Option(
+    _described(
         "--out",
         "-o",
-        help=_help(
-            "Output directory: the learned routines in models/ (unless --models), the report "
-            "in report/.",
-            default="runs/<project>",
-        ),
-        show_default=False,
+        help="Output directory: the learned routines in models/ (unless --models), the report "
+        "in report/.",
+        default="runs/<project>",
     ),
 ]
 RunModelsOpt = Annotated[
     Path | None,
-    typer.Option(
-        "--models",
-        help=_help("Directory of learned routines.", default="<out>/models"),
-        show_default=False,
-    ),
+    _described("--models", help="Directory of learned routines.", default="<out>/models"),
 ]
 
 

@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING, Annotated
 
 import typer
 
-from rpllearn.cli.common import _help
+from rpllearn.cli.common import _described, _help
 from rpllearn.defaults import Executor, StorageLayout
 
 if TYPE_CHECKING:
@@ -28,25 +28,19 @@ SeedOpt = Annotated[
 LanesOpt = Annotated[int, typer.Option("--lanes", min=1, help="Robots simulated at once.")]
 LayoutOpt = Annotated[
     StorageLayout | None,
-    typer.Option(
+    _described(
         "--layout",
-        help=_help(
-            "Layout of a new database: single (episodes in the DuckDB file) or parquet "
-            "(a Parquet file per shard and table, written by the process that collected it).",
-            default="single; an existing database keeps its own",
-        ),
-        show_default=False,
+        help="Layout of a new database: single (episodes in the DuckDB file) or parquet "
+        "(a Parquet file per shard and table, written by the process that collected it).",
+        default="single; an existing database keeps its own",
     ),
 ]
 DataDirOpt = Annotated[
     Path | None,
-    typer.Option(
+    _described(
         "--data-dir",
-        help=_help(
-            "Parquet layout: the directory of the files; implies --layout parquet.",
-            default="<db>.data",
-        ),
-        show_default=False,
+        help="Parquet layout: the directory of the files; implies --layout parquet.",
+        default="<db>.data",
     ),
 ]
 ShardSizeOpt = Annotated[
@@ -60,14 +54,11 @@ ShardSizeOpt = Annotated[
 ]
 ShardStepsOpt = Annotated[
     int | None,
-    typer.Option(
+    _described(
         "--shard-steps",
         min=1,
-        help=_help(
-            "Instead of --shard-size: shards of about this many robot-steps (for Ray).",
-            default="--shard-size",
-        ),
-        show_default=False,
+        help="Instead of --shard-size: shards of about this many robot-steps (for Ray).",
+        default="--shard-size",
     ),
 ]
 ExecutorOpt = Annotated[
@@ -82,47 +73,43 @@ ExecutorOpt = Annotated[
 ]
 AddressOpt = Annotated[
     str | None,
-    typer.Option(
+    _described(
         "--address",
-        help=_help("Ray cluster address, with --executor ray.", default="start a local cluster"),
-        show_default=False,
+        help="Ray cluster address, with --executor ray.",
+        default="start a local cluster",
     ),
 ]
 ModelsOpt = Annotated[
     Path | None,
-    typer.Option(
-        "--models",
-        help=_help("Directory of learned routines.", default="runs/<project>/models"),
-        show_default=False,
-    ),
+    _described("--models", help="Directory of learned routines.", default="runs/<project>/models"),
 ]
 ProblemOpt = Annotated[
     list[str] | None,
-    typer.Option(
+    _described(
         "--problem",
         "-p",
-        help=_help("Learning problem (repeatable, or comma-separated).", default="every problem"),
-        show_default=False,
+        help="Learning problem (repeatable, or comma-separated).",
+        default="every problem",
     ),
 ]
 TasksOpt = Annotated[
     int | None,
-    typer.Option(
+    _described(
         "--tasks",
         min=1,
         max=100_000,
-        help=_help("Number of test tasks.", default="as each evaluation declares"),
-        show_default=False,
+        help="Number of test tasks.",
+        default="as each evaluation declares",
     ),
 ]
 TaskSeedOpt = Annotated[
     int | None,
-    typer.Option(
+    _described(
         "--task-seed",
         min=0,
         max=MAX_SEED,
-        help=_help("Seed of the test tasks.", default="as each evaluation declares"),
-        show_default=False,
+        help="Seed of the test tasks.",
+        default="as each evaluation declares",
     ),
 ]
 BaselineOpt = Annotated[
@@ -152,36 +139,27 @@ def _problem_names(values: list[str] | None) -> list[str] | None:
 
 DistributionOpt = Annotated[
     str | None,
-    typer.Option(
+    _described(
         "--distribution",
         "-d",
-        help=_help(
-            "The distribution of parameterizations to collect (active mode).",
-            default="the class's distribution",
-        ),
-        show_default=False,
+        help="The distribution of parameterizations to collect (active mode).",
+        default="the class's distribution",
     ),
 ]
 PassiveOpt = Annotated[
     Path | None,
-    typer.Option(
+    _described(
         "--passive",
-        help=_help(
-            "Passive mode: run the critic over this recorded log (.jsonl or the paper's "
-            "format) instead of the simulator.",
-            default="active mode",
-        ),
-        show_default=False,
+        help="Passive mode: run the critic over this recorded log (.jsonl or the paper's "
+        "format) instead of the simulator.",
+        default="active mode",
     ),
 ]
 ParamOpt = Annotated[
     list[str],
-    typer.Option(
+    _described(
         "--param",
-        help=_help(
-            "Passive mode: value of a detect parameter, NAME=VALUE (repeatable).",
-            default="the values the log records, else the spec's",
-        ),
-        show_default=False,
+        help="Passive mode: value of a detect parameter, NAME=VALUE (repeatable).",
+        default="the values the log records, else the spec's",
     ),
 ]
