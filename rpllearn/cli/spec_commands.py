@@ -54,11 +54,7 @@ def schema(
     """Write the JSON Schema of every document kind (for editor completion and CI)."""
     from rpllearn.schema import write_schemas
 
-    stale = _run(lambda: write_schemas(out, check=check))
-    for name in stale:
-        typer.echo(f"{'stale' if check else 'wrote'}: {out / name}")
-    if check and stale:
-        raise typer.Exit(ExitCode.DIFF)
+    _written_or_stale(out, check, _run(lambda: write_schemas(out, check=check)))
 
 
 @app.command()
@@ -73,10 +69,14 @@ def docs(
     (docs/expressions.md) and what the simulator simulates (docs/simulator.md)."""
     from rpllearn.docs import write_docs
 
-    stale = _run(lambda: write_docs(out, check=check))
-    for name in stale:
+    _written_or_stale(out, check, _run(lambda: write_docs(out, check=check)))
+
+
+def _written_or_stale(out: Path, check: bool, names: list[str]) -> None:
+    """Name the files written, or with `check` the stale ones (exit 1 if there are any)."""
+    for name in names:
         typer.echo(f"{'stale' if check else 'wrote'}: {out / name}")
-    if check and stale:
+    if check and names:
         raise typer.Exit(ExitCode.DIFF)
 
 
