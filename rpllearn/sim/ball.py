@@ -35,7 +35,7 @@ from numpy.typing import NDArray
 
 from rpllearn.sim.params import PioneerParams
 
-__all__ = ["BallKernel", "norm"]
+__all__ = ["BallKernel", "norm", "speed_up"]
 
 _TINY = sys.float_info.min  # the smallest normal double: a floor for divisors that may be 0
 
@@ -52,6 +52,26 @@ def norm(
     np.multiply(y, y, out=scratch)
     np.add(out, scratch, out=out)
     np.sqrt(out, out=out)
+
+
+def speed_up(
+    vx: NDArray[np.float64],
+    vy: NDArray[np.float64],
+    gap: NDArray[np.float64],
+    u: tuple[NDArray[np.float64], NDArray[np.float64]],
+    where: NDArray[np.bool_],
+    spare: NDArray[np.bool_],
+    scratch: NDArray[np.float64],
+) -> None:
+    """Add ``gap * u`` to the velocities ``(vx, vy)`` in the lanes of ``where`` whose ``gap``
+    is positive (those lanes are left in ``where``): the velocity component along the unit
+    vector ``u`` rises by the gap, to the speed wanted along it."""
+    np.greater(gap, 0.0, out=spare)
+    np.logical_and(where, spare, out=where)
+    np.multiply(gap, u[0], out=scratch)
+    np.add(vx, scratch, out=vx, where=where)
+    np.multiply(gap, u[1], out=scratch)
+    np.add(vy, scratch, out=vy, where=where)
 
 
 class BallKernel:
@@ -132,12 +152,7 @@ class BallKernel:
             np.subtract(t0, t1, out=t0)
             np.multiply(vy, sh, out=t1)
             np.subtract(t0, t1, out=t0)  # kick - the ball's speed along the heading
-            np.greater(t0, 0.0, out=m2)
-            np.logical_and(m1, m2, out=m1)
-            np.multiply(t0, ch, out=t1)
-            np.add(vx, t1, out=vx, where=m1)
-            np.multiply(t0, sh, out=t1)
-            np.add(vy, t1, out=vy, where=m1)
+            speed_up(vx, vy, t0, (ch, sh), m1, m2, t1)
 
         # b. Rolling: uniform deceleration, exact distance, stopping within the cycle. The
         #    distance min((s + s') / 2 dt, s^2 / (2 a)) is the first while the ball rolls
@@ -200,12 +215,7 @@ class BallKernel:
             np.add(dx, dy, out=dx)
             np.multiply(dx, rv, out=dx)  # the robot's component along u
             np.subtract(dx, d, out=dx)
-            np.greater(dx, 0.0, out=m2)
-            np.logical_and(m1, m2, out=m2)
-            np.multiply(dx, t0, out=dy)
-            np.add(vx, dy, out=vx, where=m2)
-            np.multiply(dx, t1, out=dy)
-            np.add(vy, dy, out=vy, where=m2)
+            speed_up(vx, vy, dx, (t0, t1), m1, m2, dy)
 
         for arr in (bx, by, vx, vy):
             np.isfinite(arr, out=m1)
