@@ -148,7 +148,7 @@ def _layouts(compiled: Compiled, work: Path, size: int, rows: list[tuple[str, fl
         def once() -> float:
             nonlocal n
             n += 1
-            db = work / f"{executor}_{layout}_{n}.duckdb"
+            db = work / f"case{len(per_shard)}_{executor}_{layout}_{n}.duckdb"
             report = collect(
                 compiled,
                 db,
@@ -177,10 +177,18 @@ def _layouts(compiled: Compiled, work: Path, size: int, rows: list[tuple[str, fl
         rate("Ray 2 workers writing their shards (Parquet)", "ray", StorageLayout.parquet)
     finally:
         ray.shutdown()
+    # More workers than the machine has cores: what a worker costs when it has to share one.
+    ray.init(num_cpus=4, include_dashboard=False, log_to_driver=False)
+    try:
+        rate(
+            "Ray 4 workers on 2 cores writing their shards (Parquet)", "ray", StorageLayout.parquet
+        )
+    finally:
+        ray.shutdown()
     print("driver (collecting process) time per shard in the store's writing calls:")
     for name, seconds in per_shard:
         print(f"  {name}: {seconds * 1e3:.1f} ms")
-    _commit_cost(compiled, work / f"local_{StorageLayout.parquet}_1.duckdb")
+    _commit_cost(compiled, work / f"case1_local_{StorageLayout.parquet}_1.duckdb")
 
 
 def _commit_cost(compiled: Compiled, db: Path) -> None:
