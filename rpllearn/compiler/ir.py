@@ -28,6 +28,7 @@ __all__ = [
     "AbstractionIR",
     "BallIR",
     "CommandMode",
+    "CompositeIR",
     "ControlTaskIR",
     "DetectIR",
     "DistributionIR",
@@ -94,6 +95,15 @@ class VariableIR:
     controllable: bool
     bounds_si: tuple[float, float] | None
     role: str | None  # the simulator quantity it denotes (x, y, theta, v, omega, cmd_v, cmd_omega)
+
+
+@dataclass(frozen=True)
+class CompositeIR:
+    """A composite state variable: a named tuple of scalar state variables (a pose)."""
+
+    name: str
+    meaning: str | None  # e.g. pose(robot), as the spec writes it
+    parts: tuple[str, ...]  # the scalar state variables, in order
 
 
 @dataclass(frozen=True)
@@ -414,6 +424,7 @@ class ProjectIR:
     robot: RobotIR
     initial_names: frozenset[str] = frozenset()  # names any expression reads as initial()
     final_names: frozenset[str] = frozenset()  # names features read as final()
+    composites: tuple[CompositeIR, ...] = ()  # the composite state variables, in spec order
 
     def variable(self, name: str) -> VariableIR:
         return next(v for v in self.variables if v.name == name)

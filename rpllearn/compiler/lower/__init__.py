@@ -14,7 +14,7 @@ from rpllearn.compiler.ir import ProjectIR
 from rpllearn.compiler.lower.context import LowerContext, name_map
 from rpllearn.compiler.lower.registry import lower_documents
 from rpllearn.compiler.lower.robot import lower_robot
-from rpllearn.compiler.lower.state import lower_variables
+from rpllearn.compiler.lower.state import lower_composites, lower_variables
 from rpllearn.spec.project import SpecProject
 
 __all__ = ["lower", "name_map", "project_name"]
@@ -45,5 +45,6 @@ def lower(project: SpecProject, name: str) -> ProjectIR:
         robot=lower_robot(ctx),
         initial_names=frozenset(ctx.initial_names),  # every expression is lowered now
         final_names=frozenset(ctx.final_names),
+        composites=lower_composites(ctx),
         **documents,
     )

@@ -57,7 +57,8 @@ class StateVariables(_Model):
     """the state variables"""
     composites: list[CompositeVariable] = Field(default=[])
     """named tuples of state variables (a 2-D position, a pose): their names are taken and
-    their parts must be state variables; no other document reads them"""
+    their parts must be state variables; the generated `State` has a property of each name
+    stacking its parts on a last axis (n_lanes, k), SI, and `COMPOSITES` lists its parts"""
     percept_vector: list[Ident] = Field(min_length=1)
     """the observable variables the simulator reports each control cycle"""
     control_vector: list[Ident] = Field(min_length=1)

@@ -19,6 +19,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 __all__ = [
+    "COMPOSITES",
     "CONTROL",
     "PERCEPT",
     "ROLES",
@@ -53,6 +54,22 @@ class State:
     c_trans: FloatArray  # command(robot) translational, declared in m/s
     c_rot: FloatArray  # command(robot) rotational, declared in deg/s
 
+    @property
+    def pos(self) -> FloatArray:
+        """position(robot): the composite of (x, y).
+
+        Its parts stacked on the last axis: shape (n_lanes, 2), SI.
+        """
+        return np.stack((self.x, self.y), axis=-1, dtype=np.float64)
+
+    @property
+    def pose(self) -> FloatArray:
+        """pose(robot): the composite of (x, y, theta).
+
+        Its parts stacked on the last axis: shape (n_lanes, 3), SI.
+        """
+        return np.stack((self.x, self.y, self.theta), axis=-1, dtype=np.float64)
+
 
 @dataclass(frozen=True, slots=True)
 class PerceptVector:
@@ -84,6 +101,11 @@ def control_of(s: State) -> ControlVector:
 
 
 VARIABLES: tuple[str, ...] = ("x", "y", "theta", "v_trans", "v_rot", "c_trans", "c_rot")
+# The composite variables: each `State` property of that name stacks these parts.
+COMPOSITES: dict[str, tuple[str, ...]] = {
+    "pos": ("x", "y"),
+    "pose": ("x", "y", "theta"),
+}
 PERCEPT: tuple[str, ...] = ("x", "y", "theta", "v_trans", "v_rot")
 CONTROL: tuple[str, ...] = ("c_trans", "c_rot")
 UNITS: dict[str, str] = {

@@ -1,4 +1,4 @@
-# generated (sha256:149d3d018d050edc9579b1166bb9333b828b5978321a734f1188d99734b8398e). Do not edit.
+# generated (sha256:c599ccfb96325e6ce50f8d1fe429e99fd540ff7f85da90c7473637ff4d4877c3). Do not edit.
 # Plan package by rpllearn 0.1.0 from the specs of that digest:
 # tests/compiler/data/kitchen_sink/rest.yaml,
 # tests/compiler/data/kitchen_sink/state.yaml.
@@ -45,22 +45,22 @@ def sink_features(
     the final state `sf` of the episode; `s` itself by default, as for a routine's
     goal).
     """
-    # tests/compiler/data/kitchen_sink/state.yaml:19: x - initial(x)
+    # tests/compiler/data/kitchen_sink/state.yaml:22: x - initial(x)
     f_dx = np.broadcast_to(s.x - s0.x, t.shape).astype(np.float64)
-    # tests/compiler/data/kitchen_sink/state.yaml:20: sqrt(dx**2 + (y - initial(y))**2)
+    # tests/compiler/data/kitchen_sink/state.yaml:23: sqrt(dx**2 + (y - initial(y))**2)
     f_dist = np.broadcast_to(
         np.sqrt(np.power(f_dx, 2.0) + np.power((s.y - s0.y), 2.0)), t.shape
     ).astype(np.float64)
-    # tests/compiler/data/kitchen_sink/state.yaml:21: wrap_angle(atan2(y - initial(y), x
+    # tests/compiler/data/kitchen_sink/state.yaml:24: wrap_angle(atan2(y - initial(y), x
     # - initial(x)) - initial(yaw))
     f_bearing = np.broadcast_to(
         planlib.wrap_angle(np.arctan2((s.y - s0.y), (s.x - s0.x)) - s0.yaw), t.shape
     ).astype(np.float64)
-    # tests/compiler/data/kitchen_sink/state.yaml:22: clip(v / 1 m/s, 0, 2)
+    # tests/compiler/data/kitchen_sink/state.yaml:25: clip(v / 1 m/s, 0, 2)
     f_speed_ratio = np.broadcast_to(np.clip((s.v / 1.0), 0.0, 2.0), t.shape).astype(
         np.float64
     )
-    # tests/compiler/data/kitchen_sink/state.yaml:23: max(abs(sin(yaw)), cos(yaw), 0.1)
+    # tests/compiler/data/kitchen_sink/state.yaml:26: max(abs(sin(yaw)), cos(yaw), 0.1)
     # * exp(-dist / 1 m) + log(1 + abs(sign(w)))
     f_shaped = np.broadcast_to(
         (
@@ -70,16 +70,16 @@ def sink_features(
         + np.log(1.0 + np.abs(np.sign(s.w))),
         t.shape,
     ).astype(np.float64)
-    # tests/compiler/data/kitchen_sink/state.yaml:24: angle_diff(yaw, initial(yaw))
+    # tests/compiler/data/kitchen_sink/state.yaml:27: angle_diff(yaw, initial(yaw))
     f_heading_change = np.broadcast_to(
         planlib.wrap_angle(s.yaw - s0.yaw), t.shape
     ).astype(np.float64)
-    # tests/compiler/data/kitchen_sink/state.yaml:25: min(dist, 3 m) if dist > 0.5 m
+    # tests/compiler/data/kitchen_sink/state.yaml:28: min(dist, 3 m) if dist > 0.5 m
     # else 0 m
     f_near = np.broadcast_to(
         np.where((f_dist > 0.5), np.minimum(f_dist, 3.0), 0.0), t.shape
     ).astype(np.float64)
-    # tests/compiler/data/kitchen_sink/state.yaml:26: t - initial(t)
+    # tests/compiler/data/kitchen_sink/state.yaml:29: t - initial(t)
     f_elapsed = np.broadcast_to(t - t_start, t.shape).astype(np.float64)
     return SinkFeatures(
         dx=f_dx,

@@ -1,4 +1,4 @@
-# generated (sha256:149d3d018d050edc9579b1166bb9333b828b5978321a734f1188d99734b8398e). Do not edit.
+# generated (sha256:c599ccfb96325e6ce50f8d1fe429e99fd540ff7f85da90c7473637ff4d4877c3). Do not edit.
 # Plan package by rpllearn 0.1.0 from the specs of that digest:
 # tests/compiler/data/kitchen_sink/rest.yaml,
 # tests/compiler/data/kitchen_sink/state.yaml.
@@ -18,6 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 __all__ = [
+    "COMPOSITES",
     "CONTROL",
     "PERCEPT",
     "ROLES",
@@ -53,6 +54,22 @@ class State:
     cv: FloatArray  # command(robot) translational, declared in m/s
     cw: FloatArray  # command(robot) rotational, declared in deg/s
 
+    @property
+    def pose(self) -> FloatArray:
+        """pose(robot): the composite of (x, y, yaw).
+
+        Its parts stacked on the last axis: shape (n_lanes, 3), SI.
+        """
+        return np.stack((self.x, self.y, self.yaw), axis=-1, dtype=np.float64)
+
+    @property
+    def x_pair(self) -> FloatArray:
+        """The composite of (x, ball_x).
+
+        Its parts stacked on the last axis: shape (n_lanes, 2), SI.
+        """
+        return np.stack((self.x, self.ball_x), axis=-1, dtype=np.float64)
+
 
 @dataclass(frozen=True, slots=True)
 class PerceptVector:
@@ -85,6 +102,11 @@ def control_of(s: State) -> ControlVector:
 
 
 VARIABLES: tuple[str, ...] = ("x", "y", "yaw", "v", "w", "ball_x", "cv", "cw")
+# The composite variables: each `State` property of that name stacks these parts.
+COMPOSITES: dict[str, tuple[str, ...]] = {
+    "pose": ("x", "y", "yaw"),
+    "x_pair": ("x", "ball_x"),
+}
 PERCEPT: tuple[str, ...] = ("x", "y", "yaw", "v", "w", "ball_x")
 CONTROL: tuple[str, ...] = ("cv", "cw")
 UNITS: dict[str, str] = {

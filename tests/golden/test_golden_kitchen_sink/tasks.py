@@ -1,4 +1,4 @@
-# generated (sha256:149d3d018d050edc9579b1166bb9333b828b5978321a734f1188d99734b8398e). Do not edit.
+# generated (sha256:c599ccfb96325e6ce50f8d1fe429e99fd540ff7f85da90c7473637ff4d4877c3). Do not edit.
 # Plan package by rpllearn 0.1.0 from the specs of that digest:
 # tests/compiler/data/kitchen_sink/rest.yaml,
 # tests/compiler/data/kitchen_sink/state.yaml.

@@ -17,6 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 __all__ = [
+    "COMPOSITES",
     "CONTROL",
     "PERCEPT",
     "ROLES",
@@ -92,6 +93,8 @@ VARIABLES: tuple[str, ...] = (
     "cmd_speed",
     "cmd_turn",
 )
+# The composite variables: each `State` property of that name stacks these parts.
+COMPOSITES: dict[str, tuple[str, ...]] = {}
 PERCEPT: tuple[str, ...] = ("px", "py", "heading", "speed", "turn_rate")
 CONTROL: tuple[str, ...] = ("cmd_speed", "cmd_turn")
 UNITS: dict[str, str] = {

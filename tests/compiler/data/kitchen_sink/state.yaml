@@ -10,6 +10,9 @@ variables:
   - {name: ball_x, meaning: position(ball), dim: x, unit: m, observable: true}
   - {name: cv, meaning: command(robot), dim: translational, unit: m/s, controllable: true}
   - {name: cw, meaning: command(robot), dim: rotational, unit: deg/s, controllable: true}
+composites:
+  - {name: pose, meaning: pose(robot), of: [x, y, yaw]}
+  - {name: x_pair, of: [x, ball_x]}
 percept_vector: [x, y, yaw, v, w, ball_x]
 control_vector: [cv, cw]
 ---
