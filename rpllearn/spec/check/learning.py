@@ -2,10 +2,12 @@
 
 A learning element's system, activation and learning function are closed sets of the
 models (a value outside them is reported when the document is validated); here its
-hidden layers are positive. A learning problem learns a mapping `inputs -> outputs` of an
-abstraction of its experience class, with a distribution of the class's parameters, a
-selection over the abstraction's elements, a learning element of matching sizes, and
-inputs the learned routine can compute from the state and its task's goal.
+hidden layers are positive, and with system SNNS its activation and learning function are
+ones SNNS has (its net is written as an SNNS network file). A learning problem learns a
+mapping `inputs -> outputs` of an abstraction of its experience class, with a distribution
+of the class's parameters, a selection over the abstraction's elements, a learning element
+of matching sizes, and inputs the learned routine can compute from the state and its task's
+goal.
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ import pint
 from rpllearn.spec import models as m
 from rpllearn.spec.context import CheckContext, did_you_mean
 from rpllearn.spec.expr import names_used
+from rpllearn.spec.models.learning import SNNS_ACT_FUNCS, SNNS_LEARNING_FUNCTIONS
 from rpllearn.spec.project import Checked, PathT
 
 __all__ = ["check_learning_element", "check_learning_problem"]
@@ -31,6 +34,31 @@ def check_learning_element(ctx: CheckContext, doc: Checked[m.LearningElement]) -
     hidden = le.hidden_units if isinstance(le.hidden_units, list) else [le.hidden_units]
     if not hidden or any(h < 1 for h in hidden):
         ctx.err(doc, "E060", "hidden units must be positive", ("hidden_units",))
+    if le.system == "SNNS":
+        _snns(ctx, doc)
+
+
+def _snns(ctx: CheckContext, doc: Checked[m.LearningElement]) -> None:
+    """System SNNS writes the net as an SNNS network file: its activation and learning
+    function must be ones SNNS has."""
+    le = doc.model
+    if le.activation not in SNNS_ACT_FUNCS:
+        ctx.err(
+            doc,
+            "E061",
+            f"system SNNS has no activation '{le.activation}' "
+            f"(one of: {', '.join(SNNS_ACT_FUNCS)}); use one of them or system torch",
+            ("activation",),
+        )
+    function = le.learning_function.name
+    if function not in SNNS_LEARNING_FUNCTIONS:
+        ctx.err(
+            doc,
+            "E061",
+            f"system SNNS has no learning function '{function}' "
+            f"(one of: {', '.join(SNNS_LEARNING_FUNCTIONS)}); use one of them or system torch",
+            ("learning_function", "name"),
+        )
 
 
 def check_learning_problem(ctx: CheckContext, doc: Checked[m.LearningProblem]) -> None:

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
-from typing import Literal
+from collections.abc import Mapping
+from types import MappingProxyType
+from typing import Final, Literal
 
 from pydantic import ConfigDict, Field, StrictFloat, StrictInt
 
@@ -10,6 +12,8 @@ from rpllearn import catalog
 from rpllearn.spec.models.base import Expr, Ident, QuantityText, _Model
 
 __all__ = [
+    "SNNS_ACT_FUNCS",
+    "SNNS_LEARNING_FUNCTIONS",
     "ExperienceSet",
     "LearningElement",
     "LearningFunction",
@@ -20,6 +24,15 @@ __all__ = [
 
 
 # --- learning elements and problems (3.3) ----------------------------------------------
+
+#: The SNNS activation function of each hidden-layer activation SNNS has (system SNNS).
+SNNS_ACT_FUNCS: Final[Mapping[catalog.Activation, str]] = MappingProxyType(
+    {"logistic": "Act_Logistic", "tanh": "Act_TanH"}
+)
+#: The SNNS learning function of each learning function SNNS has (system SNNS).
+SNNS_LEARNING_FUNCTIONS: Final[Mapping[catalog.LearningFunctionName, str]] = MappingProxyType(
+    {"rprop": "Rprop", "sgd": "Std_Backpropagation"}
+)
 
 
 class LearningFunction(_Model):
@@ -52,7 +65,11 @@ class LearningElement(_Model):
     """free text"""
     system: catalog.LearningSystem = "torch"
     """the paper's name for the trainer: `torch` and `SNNS` both train with rpllearn's
-    trainer, which follows SNNS (its weight initialisation, Rprop and weight decay)"""
+    trainer, which follows SNNS (its weight initialisation, Rprop and weight decay), and
+    each model's artifact records it; with `SNNS`, `rpllearn learn` also writes the net as
+    an SNNS network file `<problem>.net` (SNNS and JavaNNS load it) with its input and
+    output normalisation in `<problem>.norm.json`, so the activation must be logistic or
+    tanh and the learning function rprop or sgd"""
     hidden_units: StrictInt | list[StrictInt] = 5
     """the hidden layer's size, or the sizes of several hidden layers"""
     cycles: StrictInt = Field(50, ge=1, le=1_000_000)
