@@ -60,6 +60,13 @@ class LearnedRoutine:
     net: TrainedNet
     metadata: dict[str, Any]
     source: str = field(repr=False)
+    # With system SNNS: the net as an SNNS network file, and its normaliser.
+    snns_files: tuple[Path, Path] | None = None
+
+    @property
+    def system(self) -> str:
+        """The learning system the artifact records (`torch` for artifacts without one)."""
+        return str(self.metadata.get("system", "torch"))
 
     def module(self) -> ModuleType:
         """Run the verified routine source in a fresh module.
@@ -195,6 +202,7 @@ def learn_problem(
         "abstraction": lp.abstraction,
         "distribution": lp.distribution,
         "learning_element": le.name,
+        "system": le.system,
         "inputs": list(ab.inputs),
         "outputs": list(ab.outputs),
         "units": {e.name: e.unit for e in ab.elements},
@@ -217,7 +225,20 @@ def learn_problem(
     module_path = out / f"routine_{problem}.py"
     source = routine_source(compiled, problem, net)
     _write_routine(module_path, source)
-    return LearnedRoutine(problem, artifact, module_path, net, metadata, source)
+    snns_files = None
+    if le.system == "SNNS":
+        from rpllearn.learn.snns import write_snns
+
+        snns_files = write_snns(
+            net,
+            out,
+            problem,
+            ab.inputs,
+            ab.outputs,
+            learning_function=le.function,
+            generated_by=f"rpllearn {__version__} from specs sha256:{ir.sha256}",
+        )
+    return LearnedRoutine(problem, artifact, module_path, net, metadata, source, snns_files)
 
 
 def relearn_command(
