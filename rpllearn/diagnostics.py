@@ -54,7 +54,6 @@ CODES: dict[str, str] = {
     "E056": "range is empty or inverted",
     "E057": "too many random values",
     "E058": "distribution has too many parameterizations",
-    "E059": "collecting the distribution needs more memory than the machine has",
     # learning
     "E060": "learning element sizes do not follow from the abstraction",
     "E061": "unknown learning system, function or activation",

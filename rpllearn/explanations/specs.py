@@ -367,21 +367,6 @@ SPEC_EXPLANATIONS: Final[dict[str, Explanation]] = {
         "more than the limit of 10000000 for one distribution; use coarser steps, fewer "
         "values, or vary parameters jointly",
     ),
-    "E059": Explanation(
-        "E059",
-        "Collect fewer parameterizations at once (coarser steps, a smaller distribution) or "
-        "shorten the episodes, or run on a machine with more memory.",
-        case="E059_collection_exceeds_memory",
-        file="distributions.yaml",
-        example="name: medium_curves_fast\nof: nav_distribution\nvalues:\n"
-        "  rotation: {systematic: {range: [20.0, 180.0], step: 0.04}}\n"
-        "  translation: {systematic: {range: [0.2, 1.2], step: 0.0005}}\n",
-        error="error[E059]: collecting 'medium_curves_fast' with experience class "
-        "'nav_experience' would record up to 8006001 parameterizations x 2000 steps (it has "
-        "no time-out such as 't - t_start > 10 s': at most 2000 an episode) x 196 bytes a "
-        "step: about 3.1 TB, more than this machine's memory; use fewer parameterizations "
-        "or a shorter time-out",
-    ),
     "E060": Explanation(
         "E060",
         "Make the element's `inputs`/`outputs` match the abstraction (or leave them out), and use "

@@ -23,6 +23,7 @@ from rpllearn.db.shards import ShardFiles
 from rpllearn.db.store import EpisodeStore, command, run_key
 from rpllearn.defaults import SHARD_SIZE, Executor, StorageLayout, choose
 from rpllearn.errors import SimError, StorageError
+from rpllearn.runtime.budget import check_shard_memory, physical_memory
 from rpllearn.runtime.collect import CollectOptions, EpisodeBatch, ShardJob, abstract_episodes
 from rpllearn.runtime.generator import Shard, shards
 from rpllearn.spec.check.digest import SpecDigests, describe_changes
@@ -52,6 +53,11 @@ class CollectReport:
 
 
 Progress = Callable[[CollectReport], None]
+
+
+#: This machine's memory as a collection sees it (a shard must fit it); a name of this
+#: module, so that a test can stand in another machine.
+_machine_memory = physical_memory
 
 
 def pending_shards(
@@ -240,12 +246,22 @@ def collect(
     `data_dir` choose the layout of a database created now (`EpisodeStore`); an existing
     database is collected into in its own layout. With the Parquet layout and the Ray
     executor, the workers write their shards' files and this process commits only their
-    manifest rows.
+    manifest rows. A shard that cannot fit in this machine's memory (`check_shard_memory`;
+    on Ray, the driver's machine stands in for the workers') is refused before anything is
+    stored.
     """
     executor = choose(Executor, executor, "executor")
     options = options or CollectOptions()
     size = compiled.ir.distribution(distribution).size
     compiled.ir.experience_class(experience_class)  # a clear error for an unknown class
+    check_shard_memory(
+        compiled.ir,
+        experience_class,
+        distribution,
+        shard_size,
+        options.max_episode_steps,
+        _machine_memory(),
+    )
     key = run_key(experience_class, distribution, seed)
     with EpisodeStore(db, compiled.ir, layout=layout, data_dir=data_dir) as store:
         _same_specs(store, key, compiled, db)

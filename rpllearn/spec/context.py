@@ -62,16 +62,14 @@ class CheckContext:
     """What every check shares: the project, the diagnostics so far, the state's units and
     the helpers that resolve references and check quantities and expressions."""
 
-    def __init__(self, project: SpecProject, memory: int | None = None) -> None:
+    def __init__(self, project: SpecProject) -> None:
         self.p = project
-        self.memory = memory  # this machine's physical memory in bytes, if known
         self.diags: list[Diagnostic] = []
         self.units: dict[str, pint.Unit] = {}  # state variable -> unit
         self.state: dict[str, m.StateVariable] = {}
         self.features: dict[str, dict[str, pint.Unit]] = {}  # language -> feature -> unit
         self.parameters: dict[str, dict[str, pint.Unit]] = {}  # parameters -> name -> unit
         self.roles: dict[str, str] = {}  # simulated quantity -> the state variable denoting it
-        self._classes: dict[str, list[Checked[m.ExperienceClass]]] | None = None
 
     def err(self, doc: Checked[Any], code: str, msg: str, path: PathT, **kw: Any) -> None:
         """Report an error at `path` of a document (`kw`: key, offset, length)."""
@@ -222,14 +220,6 @@ class CheckContext:
         env["t"] = ureg.parse_units("s")
         env["t_start"] = ureg.parse_units("s")
         return env
-
-    def classes_of(self, parameters: str) -> list[Checked[m.ExperienceClass]]:
-        """The experience classes parameterized by a DistributionParameters document."""
-        if self._classes is None:
-            self._classes = {}
-            for cls in self.p.of_kind(m.ExperienceClass).values():
-                self._classes.setdefault(cls.model.parameters, []).append(cls)
-        return self._classes.get(parameters, [])
 
     def var_ref(self, doc: Checked[Any], path: PathT, name: str) -> m.StateVariable | None:
         """Resolve a reference to a state variable, with did-you-mean on failure."""

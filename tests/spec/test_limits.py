@@ -2,7 +2,7 @@
 
 The hash of a project depends on its files' contents and their paths relative to the
 project root only; `validate` bounds what a valid-looking spec may ask for (values,
-parameterizations, the memory its collection takes, documents) and reads only regular
+parameterizations, documents) and reads only regular
 files, at most the size limit of them.
 """
 
@@ -19,7 +19,7 @@ import pytest
 
 from rpllearn.errors import SpecError
 from rpllearn.runtime.collect import CollectOptions
-from rpllearn.spec import check, loader
+from rpllearn.spec import loader
 from rpllearn.spec.check import MAX_EPISODE_STEPS, load_project
 from rpllearn.spec.loader import MAX_DOCUMENTS, MAX_FILE_BYTES, load_files
 
@@ -108,25 +108,14 @@ def _dense_agilo(tmp_path: Path, rotation_step: str, translation_step: str) -> P
 
 
 @pytest.mark.slow
-def test_memory_estimate_uses_the_time_out(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    # 4001 x 2001 parameterizations, under the limit; 12 s time-out at 0.1 s: 121 steps
-    spec = _dense_agilo(tmp_path, "0.04", "0.0005")
-    monkeypatch.setattr(check, "_physical_memory", lambda: 16 * 10**9)
-    (msg,) = _errors([spec])
-    assert "error[E059]" in msg and "distributions.yaml:20:1:" in msg
-    assert "8006001 parameterizations x 121 steps" in msg
-    assert "'t - t_start > 12 s' at a 0.1 s control cycle" in msg
-    assert "x 196 bytes a step: about 189.9 GB" in msg
-    monkeypatch.setattr(check, "_physical_memory", lambda: 200 * 10**9)
-    load_project([spec])  # fits a machine with more memory
+def test_a_large_distribution_validates_whatever_the_machine(tmp_path: Path) -> None:
+    # 4001 x 2001 parameterizations, under the limit: whether a collection's shard fits a
+    # machine's memory is the collecting machine's question (rpllearn.runtime.budget), so
+    # the same specs validate alike on every machine.
+    load_project([_dense_agilo(tmp_path, "0.04", "0.0005")])
 
 
-def test_a_small_distribution_fits_this_machine() -> None:
-    assert check._physical_memory() is not None
-    load_project([AGILO])
-
-
-def test_too_many_parameterizations_are_refused_before_estimating(tmp_path: Path) -> None:
+def test_too_many_parameterizations_are_refused(tmp_path: Path) -> None:
     spec = _dense_agilo(tmp_path, "0.01", "0.0001")
     (msg,) = _errors([spec])
     assert "error[E058]: 160026001 parameterizations (rotation 16001 x translation 10001)" in msg

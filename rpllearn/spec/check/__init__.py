@@ -20,7 +20,6 @@ from rpllearn.diagnostics import Diagnostic, SourcePos
 from rpllearn.errors import SpecError
 from rpllearn.spec.check.digest import file_record, project_root, relative_to, spec_digests
 from rpllearn.spec.check.documents import validate_document
-from rpllearn.spec.check.memory import physical_memory
 from rpllearn.spec.check.registry import CHECKERS, DocumentChecker, check_documents
 from rpllearn.spec.context import CheckContext
 from rpllearn.spec.loader import discover, display_path, load_files, printable_path
@@ -44,11 +43,6 @@ class InvalidProject(SpecError):
     def __init__(self, diagnostics: Sequence[Diagnostic], n_documents: int) -> None:
         super().__init__(diagnostics)
         self.n_documents = n_documents
-
-
-#: This machine's memory as the checks see it (a collection must fit it); a name of this
-#: module, so that a test can stand in another machine.
-_physical_memory = physical_memory
 
 
 def load_project(paths: Sequence[Path]) -> SpecProject:
@@ -86,7 +80,7 @@ def load_project(paths: Sequence[Path]) -> SpecProject:
         root, tuple(display_path(f) for f in files), digest.hexdigest(), documents
     )
     if well_formed:
-        diags.extend(check_documents(CheckContext(project, memory=_physical_memory())))
+        diags.extend(check_documents(CheckContext(project)))
     if diags:
         # The documents read, also those with errors: the summary counts what was loaded.
         raise InvalidProject(sorted(diags, key=Diagnostic.sort_key), len(raws))

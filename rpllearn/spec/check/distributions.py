@@ -3,9 +3,10 @@
 A parameter set declares each parameter constant or ranged, in a unit; a distribution gives
 every ranged parameter of its set values inside the range (systematic, random with a seed,
 or a list), groups parameters that vary jointly, and stays within the bounds of work: at
-most :data:`MAX_VALUES` values a parameter, :data:`MAX_PARAMETERIZATIONS` parameterizations,
-and a collection that fits this machine's memory (:mod:`.memory`). A distribution taken
-from a log is checked by :mod:`.log`.
+most :data:`MAX_VALUES` values a parameter and :data:`MAX_PARAMETERIZATIONS`
+parameterizations. (Whether a collection's shard fits the memory of the machine that
+collects it is checked when it is collected: `rpllearn.runtime.budget`.) A distribution
+taken from a log is checked by :mod:`.log`.
 """
 
 from __future__ import annotations
@@ -19,7 +20,6 @@ import pint
 
 from rpllearn.spec import models as m
 from rpllearn.spec.check.log import check_log_distribution
-from rpllearn.spec.check.memory import check_collection_memory
 from rpllearn.spec.context import CheckContext, did_you_mean
 from rpllearn.spec.project import Checked, PathT
 
@@ -62,7 +62,7 @@ def check_parameters(ctx: CheckContext, doc: Checked[m.DistributionParameters]) 
 
 
 def check_distribution(ctx: CheckContext, doc: Checked[m.Distribution]) -> None:
-    """The values of a distribution (or its log), their count and the memory they take."""
+    """The values of a distribution (or its log) and their count."""
     params_doc = ctx.ref(doc, ("of",), doc.model.of, m.DistributionParameters)
     if params_doc is None:
         return
@@ -70,10 +70,6 @@ def check_distribution(ctx: CheckContext, doc: Checked[m.Distribution]) -> None:
     before = len(ctx.diags)
     if doc.model.from_log is not None:
         check_log_distribution(ctx, doc, params)
-        logged = ctx.p.log_values.get(doc.name)
-        if len(ctx.diags) == before and logged:
-            size = len(next(iter(logged.values())))
-            check_collection_memory(ctx, doc, size, ("from_log",))
         return
     counts = _value_counts(ctx, doc, params)
     for name, spec in params.items():
@@ -152,8 +148,7 @@ def _joint_groups(
 
 
 def _check_size(ctx: CheckContext, doc: Checked[m.Distribution], counts: Mapping[str, int]) -> None:
-    """The cross product of the distribution's values (joint groups zipped) is bounded,
-    and so is the memory collecting it takes."""
+    """The cross product of the distribution's values (joint groups zipped) is bounded."""
     if set(doc.model.values) - set(counts):
         return  # a parameter whose range is in error (E056) has no count
     factors: list[tuple[str, int]] = []
@@ -174,8 +169,6 @@ def _check_size(ctx: CheckContext, doc: Checked[m.Distribution], counts: Mapping
             ("values",),
             key=True,
         )
-        return
-    check_collection_memory(ctx, doc, size, ("values",))
 
 
 @dataclass(frozen=True)
