@@ -12,7 +12,8 @@ its peak resident set size (``ru_maxrss``):
 * ``collect, first 2 shards``: ``collect`` into a fresh DuckDB file with ``max_shards=2``
   (shards of 4 096, so that every size has more than two), then ``resume, 1 more shard``:
   the same command again with ``max_shards=1``, which counts the stored shards in the
-  database first.
+  database first; the same two with the Parquet layout (`layout="parquet"`: each shard
+  written as Parquet files by the collecting process).
 
 Collecting all 1e6 parameterizations (about 8e7 robot-steps) is not run: a shard's work
 and memory do not depend on how many shards follow it, which the per-shard sampling and
@@ -75,9 +76,10 @@ elif mode == "per_shard":
     for sh in shards(size, SHARD_SIZE, 0):
         total += len(parameterizations(compiled, cls, name, *sh.range)["rotation"])
     extra["values"] = total
-elif mode in ("collect", "resume"):
-    report = collect(compiled, Path(f"{name}.duckdb"), cls, name, shard_size=4096,
-                     max_shards=2 if mode == "collect" else 1)
+elif mode.startswith(("collect", "resume")):
+    layout = "parquet" if mode.endswith("_parquet") else "single"
+    report = collect(compiled, Path(f"{name}_{layout}.duckdb"), cls, name, shard_size=4096,
+                     max_shards=2 if mode.startswith("collect") else 1, layout=layout)
     extra.update(stored=report.stored, skipped=report.skipped, steps=report.robot_steps)
 peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
 print(json.dumps({"size": size, "peak": peak, **extra}))
@@ -89,6 +91,8 @@ CASES = [
     ("per_shard", "sampling, per shard (all shards)"),
     ("collect", "collect, first 2 shards"),
     ("resume", "resume, 1 more shard"),
+    ("collect_parquet", "collect, first 2 shards, Parquet layout"),
+    ("resume_parquet", "resume, 1 more shard, Parquet layout"),
 ]
 
 
