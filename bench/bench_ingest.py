@@ -3,7 +3,7 @@
 Options: ``--quick`` (a coarser grid, a smaller shard).
 
 Collects one shard of the dense AGILO distribution of ``bench_collect.py`` (16 441
-parameterizations, about 434 000 recorded robot-steps) once, then stores that same batch
+parameterizations, 795 356 recorded robot-steps) once, then stores that same batch
 REPEAT times in each way and reports the median time, robot-steps per second and bytes per
 recorded robot-step on disk:
 
@@ -16,6 +16,10 @@ recorded robot-step on disk:
   (fewer bytes a step; their precision is far beyond the simulated noise),
 * ``Parquet (snappy), 2 shards in 2 threads``: two shards written at once (pyarrow releases
   the GIL), the aggregate rate: what writers in parallel give on this machine,
+* ``write_shard``: the collection's own writer (the Parquet layout's files of a shard,
+  its tables written side by side, parameter values rounded once per distinct value),
+  and ``write_shard, serial``: the same with the tables written one after another and
+  every value rounded on its own (the writer before, for the ratio),
 * ``read back``: a DuckDB ``count(*), sum(x)`` over the raw steps, from the DuckDB table
   and through ``read_parquet`` over the shard's file (what a view would cost a query).
 
@@ -32,8 +36,8 @@ import statistics
 import sys
 import tempfile
 import time
-from collections.abc import Callable
-from concurrent.futures import ThreadPoolExecutor
+from collections.abc import Callable, Iterator
+from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -48,7 +52,10 @@ sys.path.insert(0, str(ROOT))
 from bench_collect import _project  # noqa: E402
 
 from rpllearn.compiler.pipeline import Compiled  # noqa: E402
+from rpllearn.db import shards as shards_module  # noqa: E402
+from rpllearn.db.shards import write_shard  # noqa: E402
 from rpllearn.db.store import EpisodeStore, run_key  # noqa: E402
+from rpllearn.logio import log_number  # noqa: E402
 from rpllearn.runtime.collect import CollectOptions, EpisodeBatch, collect_shard  # noqa: E402
 from rpllearn.runtime.generator import shards  # noqa: E402
 
@@ -95,6 +102,40 @@ def _write_parquet(tables: dict[str, pa.Table], into: Path, codec: str) -> int:
         pq.write_table(table, tmp / f"{name}.parquet", compression=codec)
     os.replace(tmp, into)
     return sum(f.stat().st_size for f in into.iterdir())
+
+
+class _OneAfterAnother:
+    """A stand-in for a thread pool that runs every task when it is submitted."""
+
+    def __init__(self, max_workers: int = 1) -> None:
+        pass
+
+    def __enter__(self) -> _OneAfterAnother:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        return None
+
+    def submit(self, fn: Callable[..., Any], *args: Any) -> Future[Any]:
+        done: Future[Any] = Future()
+        done.set_result(fn(*args))
+        return done
+
+
+@contextlib.contextmanager
+def _serial_writer() -> Iterator[None]:
+    """`write_shard` as it was: tables one after another, each value rounded on its own."""
+    pool, rounding = shards_module.ThreadPoolExecutor, shards_module.log_numbers
+
+    def one_by_one(values: Any) -> Any:
+        return np.array([log_number(v) for v in values.tolist()], np.float64)
+
+    shards_module.ThreadPoolExecutor = _OneAfterAnother  # type: ignore[assignment,misc]
+    shards_module.log_numbers = one_by_one
+    try:
+        yield
+    finally:
+        shards_module.ThreadPoolExecutor, shards_module.log_numbers = pool, rounding  # type: ignore[misc]
 
 
 def _median(measure: Callable[[], float]) -> float:
@@ -164,6 +205,20 @@ def main() -> None:
             return (time.perf_counter() - t0) / 2  # per shard
 
         rows.append(("Parquet (snappy), 2 shards in 2 threads", _median(two_threads), rows[2][2]))
+
+        def own_writer() -> float:
+            root = work / "layout"
+            shutil.rmtree(root, ignore_errors=True)
+            t0 = time.perf_counter()
+            written = write_shard(compiled.ir, root, key, 1, 0, batch)
+            seconds = time.perf_counter() - t0
+            sizes.append(sum((root / rel).stat().st_size for _, rel, _ in written.files))
+            return seconds
+
+        seconds = _median(own_writer)
+        rows.append(("write_shard (tables side by side)", seconds, float(sizes[-1])))
+        with _serial_writer():
+            rows.append(("write_shard, serial (before)", _median(own_writer), float(sizes[-1])))
 
         print(f"one shard: {batch.n_episodes} episodes, {steps:,} recorded robot-steps")
         print(f"{'case':<42} {'seconds':>8} {'robot-steps/s':>14} {'bytes/step':>11}")
