@@ -33,6 +33,7 @@ from rpllearn.learn import TrainedNet
 from rpllearn.learn.artifact import load_artifact, save_artifact
 from rpllearn.learn.export import Reflection, render_routine_module
 from rpllearn.learn.select import selection_sql
+from rpllearn.records import same_named
 from rpllearn.spec.check.digest import SpecDigests, describe_changes
 from rpllearn.spec.expr import emit_numpy, names_used, parse_expr
 from rpllearn.spec.units import parse_unit
@@ -174,22 +175,11 @@ def learn_problem(
     lp = ir.problem(problem)
     le = ir.element(lp.learning_element)
     x, y, sql = select_training_set(compiled, db, problem)
-    config = TrainConfig(
-        hidden_units=le.hidden_units,
-        cycles=le.cycles,
-        activation=le.activation,
+    config = same_named(
+        TrainConfig,
+        le,
         learning_function=le.function,
-        rprop=RpropParams(
-            delta0=le.delta0,
-            delta_max=le.delta_max,
-            delta_min=le.delta_min,
-            eta_minus=le.eta_minus,
-            eta_plus=le.eta_plus,
-            alpha=le.alpha,
-        ),
-        learning_rate=le.learning_rate,
-        validation_fraction=le.validation_fraction,
-        seed=le.seed,
+        rprop=same_named(RpropParams, le),
     )
     net = train(x, y, config, progress=progress)
     ab = ir.experience_class(lp.experience_class).abstraction(lp.abstraction)

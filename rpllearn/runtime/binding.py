@@ -18,6 +18,7 @@ from rpllearn import catalog
 from rpllearn.compiler.ir import ProjectIR
 from rpllearn.compiler.plan_package import StateModule
 from rpllearn.errors import SimError
+from rpllearn.records import same_named
 from rpllearn.sim.pioneer import BallParams, Percept, PioneerParams, PioneerSim
 
 __all__ = ["Binding", "pioneer_params"]
@@ -29,36 +30,8 @@ COMMAND_ROLES = tuple(q.role for q in catalog.QUANTITIES if q.command)
 def pioneer_params(ir: ProjectIR) -> PioneerParams:
     """Simulator parameters from the project's Robot and World documents (SI)."""
     r = ir.robot
-    ball = None
-    if r.ball is not None:
-        ball = BallParams(
-            radius=r.ball.radius,
-            rolling_friction=r.ball.rolling_friction,
-            wall_restitution=r.ball.wall_restitution,
-            perception_noise=r.ball.perception_noise,
-            kick_reach=r.kick_reach,
-            kick_angle=r.kick_angle,
-            max_kick_speed=r.max_kick_speed,
-        )
-    params = PioneerParams(
-        control_cycle=r.control_cycle,
-        wheel_base=r.wheel_base,
-        max_wheel_speed=r.max_wheel_speed,
-        max_trans_accel=r.max_trans_accel,
-        max_rot_accel=r.max_rot_accel,
-        latency_cycles=r.latency_cycles,
-        actuation_noise=r.actuation_noise,
-        perception_noise_xy=r.perception_noise_xy,
-        perception_noise_theta=r.perception_noise_theta,
-        perception_noise_v=r.perception_noise_v,
-        perception_noise_omega=r.perception_noise_omega,
-        field_x=r.field_x,
-        field_y=r.field_y,
-        trans_command=r.trans_command,
-        rot_command=r.rot_command,
-        robot_radius=r.robot_radius,
-        ball=ball,
-    )
+    ball = None if r.ball is None else same_named(BallParams, r.ball, r)  # kick: the robot's
+    params = same_named(PioneerParams, r, ball=ball)
     params.validate()
     return params
 
