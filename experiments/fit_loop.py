@@ -32,7 +32,7 @@ from rpllearn.fit.report import write_fit
 from rpllearn.learn.problem import learn_problem
 from rpllearn.runtime.binding import pioneer_params
 from rpllearn.runtime.executor import collect
-from rpllearn.sim.pioneer import PioneerParams
+from rpllearn.sim import PioneerParams
 from rpllearn.spec import models as m
 
 AGILO = Path(__file__).resolve().parents[1] / "specs" / "agilo"

@@ -63,8 +63,8 @@ from rpllearn.errors import SimError, TrainError
 from rpllearn.evaluate.run import draw_test_tasks, evaluable_tasks
 from rpllearn.planlib import TaskSpec
 from rpllearn.runtime.binding import Binding, pioneer_params
+from rpllearn.sim import Percept, PioneerParams
 from rpllearn.sim.gym import PioneerEnv, PioneerVectorEnv, Starts, commanded_roles
-from rpllearn.sim.pioneer import Percept, PioneerParams
 from rpllearn.spec.sampling import TaskDraw
 
 __all__ = [

@@ -21,7 +21,7 @@ from rpllearn.control.base import Commands, Routine
 from rpllearn.errors import SimError
 from rpllearn.runtime.binding import Binding
 from rpllearn.runtime.plan import BALL_ROLES
-from rpllearn.sim.pioneer import Percept, PioneerSim
+from rpllearn.sim import Percept, PioneerSim
 
 __all__ = ["SIMULATOR_FAILED", "SUCCEEDED", "TIME_LIMIT", "Episodes", "run_episodes"]
 

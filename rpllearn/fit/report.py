@@ -26,7 +26,7 @@ from numpy.typing import NDArray
 from rpllearn.figure import pyplot, save_figure
 from rpllearn.fit.logs import Episode
 from rpllearn.fit.run import FitResult, ParameterFit, fitted_params
-from rpllearn.sim.pioneer import PioneerParams, PioneerSim
+from rpllearn.sim import PioneerParams, PioneerSim
 from rpllearn.spec import models as m
 from rpllearn.spec.units import parse_unit, si_factor
 

@@ -38,7 +38,7 @@ from rpllearn.fit.estimate import (
 )
 from rpllearn.fit.logs import CommandTiming, FitError, LogSet, read_logs
 from rpllearn.runtime.binding import pioneer_params
-from rpllearn.sim.pioneer import PioneerParams
+from rpllearn.sim import PioneerParams
 
 __all__ = [
     "INTERVAL_SE",

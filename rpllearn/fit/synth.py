@@ -26,7 +26,7 @@ from rpllearn.compiler.ir import ProjectIR
 from rpllearn.fit.logs import PERCEPT_ROLES, Signals, bind_roles
 from rpllearn.fit.model import arc_step, targets, wheels
 from rpllearn.logio import LogKeys, RawExperience, RawStep, write_jsonl
-from rpllearn.sim.pioneer import PioneerParams, PioneerSim
+from rpllearn.sim import PioneerParams, PioneerSim
 
 __all__ = [
     "Trace",

@@ -19,7 +19,7 @@ from rpllearn.compiler.ir import ProjectIR
 from rpllearn.compiler.plan_package import StateModule
 from rpllearn.errors import SimError
 from rpllearn.records import same_named
-from rpllearn.sim.pioneer import BallParams, Percept, PioneerParams, PioneerSim
+from rpllearn.sim import BallParams, Percept, PioneerParams, PioneerSim
 
 __all__ = ["Binding", "pioneer_params"]
 

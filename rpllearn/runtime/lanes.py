@@ -15,7 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rpllearn.runtime.recorder import Recorder
-from rpllearn.sim.pioneer import Percept, PioneerSim
+from rpllearn.sim import Percept, PioneerSim
 
 __all__ = ["IDLE", "RECORDING", "SETUP", "LaneScheduler", "Lanes", "perturbations"]
 

@@ -25,7 +25,7 @@ from rpllearn.runtime.recorder import (
     STATUS_SUCCEEDED,
     Recorder,
 )
-from rpllearn.sim.pioneer import FAILURE_REASONS
+from rpllearn.sim import FAILURE_REASONS
 
 __all__ = ["Monitor"]
 

@@ -18,7 +18,7 @@ from rpllearn.planlib import Step
 from rpllearn.runtime.binding import Binding
 from rpllearn.runtime.lanes import LaneScheduler
 from rpllearn.runtime.steering import drive_to_pose
-from rpllearn.sim.pioneer import Percept
+from rpllearn.sim import Percept
 
 __all__ = ["BALL_ROLES", "PlanInterpreter", "leaves"]
 

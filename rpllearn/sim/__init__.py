@@ -10,17 +10,17 @@ with this package.
 from __future__ import annotations
 
 from rpllearn.angles import wrap_angle, wrap_angle_scalar
-from rpllearn.sim.pioneer import (
+from rpllearn.sim.params import (
     COMMAND_MODES,
     FAILURE_NONE,
     FAILURE_NONFINITE_COMMAND,
     FAILURE_NONFINITE_STATE,
     FAILURE_REASONS,
     BallParams,
-    Percept,
     PioneerParams,
-    PioneerSim,
 )
+from rpllearn.sim.percept import Percept
+from rpllearn.sim.pioneer import PioneerSim
 from rpllearn.sim.reference import PioneerReference, ScalarPercept
 
 __all__ = [

@@ -50,7 +50,9 @@ from numpy.typing import ArrayLike, NDArray
 from rpllearn import catalog
 from rpllearn.arrays import BoolArray, FloatArray
 from rpllearn.errors import SimError
-from rpllearn.sim.pioneer import FAILURE_REASONS, Percept, PioneerParams, PioneerSim
+from rpllearn.sim.params import FAILURE_REASONS, PioneerParams
+from rpllearn.sim.percept import Percept
+from rpllearn.sim.pioneer import PioneerSim
 
 try:
     import gymnasium

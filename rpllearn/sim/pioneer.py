@@ -51,27 +51,15 @@ from rpllearn.errors import SimError
 from rpllearn.sim.ball import BallKernel
 from rpllearn.sim.noise import NormalDraws
 from rpllearn.sim.params import (
-    COMMAND_MODES,
     FAILURE_NONE,
     FAILURE_NONFINITE_COMMAND,
     FAILURE_NONFINITE_STATE,
     FAILURE_REASONS,
-    BallParams,
     PioneerParams,
 )
 from rpllearn.sim.percept import Percept, locate
 
-__all__ = [
-    "COMMAND_MODES",
-    "FAILURE_NONE",
-    "FAILURE_NONFINITE_COMMAND",
-    "FAILURE_NONFINITE_STATE",
-    "FAILURE_REASONS",
-    "BallParams",
-    "Percept",
-    "PioneerParams",
-    "PioneerSim",
-]
+__all__ = ["PioneerSim"]
 
 
 class PioneerSim:

@@ -19,7 +19,7 @@ from rpllearn.control.variants import variants
 from rpllearn.evaluate.episodes import SUCCEEDED, TIME_LIMIT, Episodes, run_episodes
 from rpllearn.evaluate.run import draw_test_tasks
 from rpllearn.runtime.binding import Binding, pioneer_params
-from rpllearn.sim.pioneer import PioneerParams, PioneerSim
+from rpllearn.sim import PioneerParams, PioneerSim
 
 REPO = Path(__file__).resolve().parents[2]
 AGILO = REPO / "specs" / "agilo"

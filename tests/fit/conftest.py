@@ -12,7 +12,7 @@ from rpllearn.compiler.ir import ProjectIR
 from rpllearn.compiler.pipeline import compile_project
 from rpllearn.fit import synth
 from rpllearn.runtime.binding import pioneer_params
-from rpllearn.sim.pioneer import PioneerParams
+from rpllearn.sim import PioneerParams
 
 AGILO = Path(__file__).resolve().parents[2] / "specs" / "agilo"
 

@@ -13,7 +13,7 @@ from typer.testing import CliRunner
 
 from rpllearn.cli import app
 from rpllearn.compiler.pipeline import compile_project
-from rpllearn.sim.pioneer import PioneerParams
+from rpllearn.sim import PioneerParams
 
 from .conftest import AGILO, MakeLog
 

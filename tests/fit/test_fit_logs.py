@@ -11,7 +11,7 @@ import pytest
 from rpllearn.compiler.ir import ProjectIR
 from rpllearn.fit import FitError, FitLogError, fit_robot, read_logs, synth
 from rpllearn.logio import LogKeys, parse_jsonl, write_paper
-from rpllearn.sim.pioneer import PioneerParams
+from rpllearn.sim import PioneerParams
 
 from .conftest import MakeLog
 

@@ -12,7 +12,7 @@ import pytest
 from rpllearn.compiler.ir import ProjectIR
 from rpllearn.fit import fit_robot, synth
 from rpllearn.fit.estimate import PARAMETERS
-from rpllearn.sim.pioneer import PioneerParams
+from rpllearn.sim import PioneerParams
 
 from .conftest import MakeLog
 

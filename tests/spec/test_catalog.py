@@ -21,7 +21,7 @@ from rpllearn.compiler.pipeline import Compiled, ensure_compiled
 from rpllearn.errors import SpecError
 from rpllearn.runtime import binding as binding_mod
 from rpllearn.runtime.binding import Binding, pioneer_params
-from rpllearn.sim.pioneer import Percept, PioneerSim
+from rpllearn.sim import Percept, PioneerSim
 from rpllearn.spec.check import load_project
 
 REPO = Path(__file__).resolve().parents[2]
