@@ -6,9 +6,9 @@ what must fit is a shard, not the distribution: the distribution's size only bou
 shard (`bench/bench_memory.py` measured the peak of a collection's first shards at
 274-276 MiB for 1e4 to 1e6 parameterizations). The estimate is the shard's
 parameterizations x the most steps an episode records (the experience class's time-out
-over the control cycle, else `--max-episode-steps`) x the bytes a recorded step takes in
-memory, :data:`MEMORY_FACTOR` times its stored row width. It is an upper bound: most
-episodes end before their time-out.
+over the control cycle, at most the collector's bound on an episode) x the bytes a
+recorded step takes in memory, :data:`MEMORY_FACTOR` times its stored row width. It is
+an upper bound: most episodes end before their time-out.
 """
 
 from __future__ import annotations
@@ -27,6 +27,7 @@ __all__ = [
     "check_shard_memory",
     "physical_memory",
     "shard_budget",
+    "shard_memory_error",
     "time_limit",
 ]
 
@@ -78,6 +79,33 @@ def shard_budget(
     return ShardBudget(parameterizations, steps, why, raw + abstract)
 
 
+def shard_memory_error(
+    ir: ProjectIR,
+    experience_class: str,
+    distribution: str,
+    shard_size: int,
+    max_episode_steps: int,
+    memory: int | None,
+) -> str | None:
+    """Why a shard of the collection cannot fit in `memory` bytes (with the estimate and
+    the shard size that fits), or None if it fits or the memory is unknown."""
+    if memory is None:
+        return None
+    size = ir.distribution(distribution).size
+    budget = shard_budget(ir, experience_class, min(size, shard_size), max_episode_steps)
+    if budget.in_memory <= memory:
+        return None
+    need, have = _format_pair(budget.in_memory, memory)
+    return (
+        f"a shard of {budget.parameterizations} parameterizations of '{distribution}' may "
+        f"record up to {budget.steps} steps an episode ({budget.why}) x {budget.step_bytes} "
+        f"bytes a step x {MEMORY_FACTOR:g} in memory while it is collected: about {need}, "
+        f"more than this machine's {have}. Collect with --shard-size "
+        f"{budget.largest_shard(memory)} or fewer, or give experience class "
+        f"'{experience_class}' a shorter time-out"
+    )
+
+
 def check_shard_memory(
     ir: ProjectIR,
     experience_class: str,
@@ -86,23 +114,13 @@ def check_shard_memory(
     max_episode_steps: int,
     memory: int | None,
 ) -> None:
-    """Refuse, before anything is stored, a shard that cannot fit in `memory` bytes; the
-    message says the estimate and the shard size that fits."""
-    if memory is None:
-        return
-    size = ir.distribution(distribution).size
-    budget = shard_budget(ir, experience_class, min(size, shard_size), max_episode_steps)
-    if budget.in_memory <= memory:
-        return
-    fits = budget.largest_shard(memory)
-    raise SimError(
-        f"a shard of {budget.parameterizations} parameterizations of '{distribution}' may "
-        f"record up to {budget.steps} steps an episode ({budget.why}) x {budget.step_bytes} "
-        f"bytes a step, about {_format_bytes(budget.in_memory)} in memory while it is "
-        f"collected: more than this machine's {_format_bytes(memory)}. Collect with "
-        f"--shard-size {fits} or fewer, or give experience class '{experience_class}' a "
-        "shorter time-out"
+    """Raise `SimError` for a shard that cannot fit in `memory` bytes
+    (`shard_memory_error`)."""
+    why = shard_memory_error(
+        ir, experience_class, distribution, shard_size, max_episode_steps, memory
     )
+    if why is not None:
+        raise SimError(why)
 
 
 def _recorded_steps(cls: ExperienceClassIR, cycle: float, max_steps: int) -> tuple[int, str]:
@@ -112,15 +130,14 @@ def _recorded_steps(cls: ExperienceClassIR, cycle: float, max_steps: int) -> tup
         for f in cls.detect.failures
         if f.when.tree is not None and (limit := time_limit(f.when.tree)) is not None
     ]
-    if limits:
-        limit, when = min(limits)
-        steps = int(limit / cycle + 1e-9) + 1
-        if steps < max_steps:
-            return steps, f"its time-out '{when}' at a {cycle:g} s control cycle"
-    return max_steps, (
-        f"at most {max_steps} an episode (--max-episode-steps); "
-        "it has no shorter time-out such as 't - t_start > 10 s'"
-    )
+    bound = f"the collector's bound of {max_steps} steps an episode"
+    if not limits:
+        return max_steps, f"{bound}: it has no time-out such as 't - t_start > 10 s'"
+    limit, when = min(limits)
+    steps = int(limit / cycle + 1e-9) + 1
+    if steps > max_steps:
+        return max_steps, f"{bound}, shorter than its time-out '{when}'"
+    return steps, f"its time-out '{when}' at a {cycle:g} s control cycle"
 
 
 def time_limit(expr: Expr) -> float | None:
@@ -152,11 +169,20 @@ def time_limit(expr: Expr) -> float | None:
     return max(0.0, right.value * si_factor(unit))
 
 
-def _format_bytes(n: int) -> str:
+def _format_bytes(n: int, decimals: int = 1) -> str:
     """A size in bytes as people read it: 189.9 GB."""
     value = float(n)
     for unit in ("bytes", "kB", "MB", "GB", "TB"):
         if value < 1000 or unit == "TB":
-            return f"{value:.0f} {unit}" if unit == "bytes" else f"{value:.1f} {unit}"
+            return f"{value:.0f} {unit}" if unit == "bytes" else f"{value:.{decimals}f} {unit}"
         value /= 1000
     raise AssertionError("unreachable")  # pragma: no cover
+
+
+def _format_pair(need: int, have: int) -> tuple[str, str]:
+    """Two sizes, with as many decimals as it takes to tell the larger from the smaller."""
+    for decimals in (1, 2, 3):
+        pair = _format_bytes(need, decimals), _format_bytes(have, decimals)
+        if pair[0] != pair[1]:
+            return pair
+    return f"{need} bytes", f"{have} bytes"

@@ -23,7 +23,7 @@ from rpllearn.db.shards import ShardFiles
 from rpllearn.db.store import EpisodeStore, command, run_key
 from rpllearn.defaults import SHARD_SIZE, Executor, StorageLayout, choose
 from rpllearn.errors import SimError, StorageError
-from rpllearn.runtime.budget import check_shard_memory, physical_memory
+from rpllearn.runtime.budget import physical_memory, shard_memory_error
 from rpllearn.runtime.collect import CollectOptions, EpisodeBatch, ShardJob, abstract_episodes
 from rpllearn.runtime.generator import Shard, shards
 from rpllearn.spec.check.digest import SpecDigests, describe_changes
@@ -246,15 +246,15 @@ def collect(
     `data_dir` choose the layout of a database created now (`EpisodeStore`); an existing
     database is collected into in its own layout. With the Parquet layout and the Ray
     executor, the workers write their shards' files and this process commits only their
-    manifest rows. A shard that cannot fit in this machine's memory (`check_shard_memory`;
+    manifest rows. A shard that cannot fit in this machine's memory (`shard_memory_error`;
     on Ray, the driver's machine stands in for the workers') is refused before anything is
-    stored.
+    stored, unless the collection is complete.
     """
     executor = choose(Executor, executor, "executor")
     options = options or CollectOptions()
     size = compiled.ir.distribution(distribution).size
     compiled.ir.experience_class(experience_class)  # a clear error for an unknown class
-    check_shard_memory(
+    too_big = shard_memory_error(
         compiled.ir,
         experience_class,
         distribution,
@@ -262,21 +262,24 @@ def collect(
         options.max_episode_steps,
         _machine_memory(),
     )
+    if too_big is not None and not db.exists():
+        raise SimError(too_big)  # before a database is created
     key = run_key(experience_class, distribution, seed)
     with EpisodeStore(db, compiled.ir, layout=layout, data_dir=data_dir) as store:
         _same_specs(store, key, compiled, db)
-        described = _described(shard_size, options)
+        todo, done = pending_shards(store, key, size, shard_size, seed)
+        if max_shards is not None:
+            todo = todo[: max(0, max_shards)]
+        if todo and too_big is not None:
+            raise SimError(too_big)  # a complete collection has nothing left to hold
         ordinal = store.run_ordinal(
             key,
             experience_class,
             distribution,
             seed,
-            options=described,
+            options=_described(shard_size, options),
             digests=_digests_json(compiled),
         )
-        todo, done = pending_shards(store, key, size, shard_size, seed)
-        if max_shards is not None:
-            todo = todo[: max(0, max_shards)]
         report = CollectReport(key, size, skipped=done)
         start = time.perf_counter()
         if progress is not None:

@@ -8,6 +8,7 @@ shard size that fits.
 
 from __future__ import annotations
 
+import re
 import shutil
 from pathlib import Path
 
@@ -39,7 +40,12 @@ def test_the_budget_of_a_shard_follows_the_time_out_and_the_row_widths(
     assert "'t - t_start > 12 s' at a 0.1 s control cycle" in budget.why
     assert budget.in_memory == int(1000 * 121 * 196 * MEMORY_FACTOR)
     # the episode bound is the limit when it is shorter than the time-out
-    assert shard_budget(compiled.ir, "nav_experience", 1000, 50).steps == 50
+    bounded = shard_budget(compiled.ir, "nav_experience", 1000, 50)
+    assert bounded.steps == 50
+    assert bounded.why == (
+        "the collector's bound of 50 steps an episode, shorter than its time-out "
+        "'t - t_start > 12 s'"
+    )
 
 
 def test_a_shard_that_does_not_fit_is_refused_with_the_size_that_fits(
@@ -51,7 +57,7 @@ def test_a_shard_that_does_not_fit_is_refused_with_the_size_that_fits(
         check_shard_memory(compiled.ir, "nav_experience", "medium_curves", 861, 2000, memory)
     msg = str(err.value)
     assert "a shard of 861 parameterizations of 'medium_curves'" in msg
-    assert "121 steps an episode" in msg and "x 196 bytes a step" in msg
+    assert "121 steps an episode" in msg and f"x 196 bytes a step x {MEMORY_FACTOR:g} in" in msg
     assert "Collect with --shard-size 100 or fewer" in msg
     check_shard_memory(compiled.ir, "nav_experience", "medium_curves", 100, 2000, memory)
     with pytest.raises(SimError):
@@ -74,7 +80,10 @@ def test_without_a_time_out_the_episode_bound_is_the_estimate(
     exp.write_text(text.replace(time_out, ""), encoding="utf-8")
     budget = shard_budget(ensure_compiled([spec]).ir, "nav_experience", 10, 2000)
     assert budget.steps == 2000
-    assert "at most 2000 an episode (--max-episode-steps)" in budget.why
+    assert budget.why == (
+        "the collector's bound of 2000 steps an episode: it has no time-out such as "
+        "'t - t_start > 10 s'"
+    )
 
 
 def test_collect_refuses_a_shard_too_large_before_storing_anything(
@@ -97,6 +106,29 @@ def test_collect_refuses_a_shard_too_large_before_storing_anything(
         max_shards=1,
     )
     assert report.stored == fits
+
+
+def test_a_complete_collection_is_not_refused_for_its_shard_size(
+    compiled: Compiled, work: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    db = work / "x.duckdb"
+    executor.collect(compiled, db, "nav_experience", "medium_curves")
+    monkeypatch.setattr(executor, "_machine_memory", lambda: 10**6)
+    report = executor.collect(compiled, db, "nav_experience", "medium_curves")
+    assert (report.stored, report.skipped) == (0, 861)
+    # with shards left to collect, the same shard size is refused
+    with pytest.raises(SimError, match="Collect with --shard-size"):
+        executor.collect(compiled, db, "nav_experience", "medium_curves_fast")
+
+
+def test_sizes_at_the_boundary_are_told_apart(compiled: Compiled) -> None:
+    need = shard_budget(compiled.ir, "nav_experience", 861, 2000).in_memory
+    with pytest.raises(SimError) as err:
+        check_shard_memory(compiled.ir, "nav_experience", "medium_curves", 861, 2000, need - 1)
+    found = re.search(
+        r"about ([\d.]+ \w+), more than this machine's ([\d.]+ \w+)\.", str(err.value)
+    )
+    assert found is not None and found[1] != found[2], str(err.value)
 
 
 @pytest.mark.parametrize(
