@@ -108,11 +108,18 @@ def collect_summary(report: CollectReport, db: Path) -> str:
 
 
 def learn_summary(routine: LearnedRoutine) -> str:
+    """What a learned model is and where it was written (with system SNNS, the network
+    file and its normalisation too)."""
     meta = routine.metadata
-    return (
+    line = (
         f"learned {routine.problem}: {meta['n_selected']} experiences, train mse "
-        f"{meta['train_mse']:.4f} -> {routine.artifact}, {routine.module_path}"
+        f"{meta['train_mse']:.4f} -> {routine.artifact}, {routine.module_path} "
+        f"(system {routine.system})"
     )
+    if routine.snns_files is not None:
+        net, norm = routine.snns_files
+        line += f"; SNNS network file {net}, its input/output normalisation in {norm}"
+    return line
 
 
 def report_lines(report: EvalReport, out: Path) -> list[str]:

@@ -63,12 +63,7 @@ def learn(
             with learn_progress(name, cycles) as on_cycle:
                 return learn_problem(compiled, db, name, models, progress=on_cycle)
 
-        routine = _run(one)
-        line = f"{learn_summary(routine)} (system {routine.system})"
-        if routine.snns_files is not None:
-            net, norm = routine.snns_files
-            line += f"; SNNS network file {net}, its input/output normalisation in {norm}"
-        typer.echo(line)
+        typer.echo(learn_summary(_run(one)))
 
 
 def _check_models_parent(models: Path | None) -> None:

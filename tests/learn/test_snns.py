@@ -21,8 +21,10 @@ from rpllearn.compiler.pipeline import ensure_compiled
 from rpllearn.errors import StorageError, TrainError
 from rpllearn.learn import TrainedNet
 from rpllearn.learn.artifact import load_artifact
+from rpllearn.learn.problem import learn_problem
 from rpllearn.learn.snns import net_text, parse_net, read_net, read_norm, write_snns
 from rpllearn.learn.train import TrainConfig, train
+from rpllearn.progress import RunDisplay
 from rpllearn.runtime.executor import collect
 
 SPIN = Path(__file__).resolve().parents[2] / "tests" / "data" / "spin_skill"
@@ -219,3 +221,11 @@ def test_learn_with_system_snns_writes_the_net_and_says_so(work: Path) -> None:
     got = snns.forward((x - norm["input_mean"]) / norm["input_scale"])
     got = got * norm["output_scale"] + norm["output_mean"]
     np.testing.assert_allclose(got, net.predict(x), rtol=0, atol=1e-12)
+    # `rpllearn run` says the same of the model it learns
+    shown: list[str] = []
+    routine = learn_problem(ensure_compiled([specs]), db, "spin_problem", Path("m2"))
+    RunDisplay(db, shown.append).learned(routine)
+    assert shown[0].endswith(
+        "(system SNNS); SNNS network file m2/spin_problem.net, its input/output "
+        "normalisation in m2/spin_problem.norm.json"
+    )
