@@ -70,6 +70,16 @@ class CheckContext:
         self.features: dict[str, dict[str, pint.Unit]] = {}  # language -> feature -> unit
         self.parameters: dict[str, dict[str, pint.Unit]] = {}  # parameters -> name -> unit
         self.roles: dict[str, str] = {}  # simulated quantity -> the state variable denoting it
+        self.composites: dict[str, tuple[str, ...]] = {}  # composite -> its parts
+
+    def taken(self, name: str) -> str | None:
+        """What `name` already names among the state's names (a state variable, a composite,
+        the clock), or None."""
+        if name in self.units or name in ("t", "t_start"):
+            return "a state variable"
+        if name in self.composites:
+            return "a composite of state variables"
+        return None
 
     def err(self, doc: Checked[Any], code: str, msg: str, path: PathT, **kw: Any) -> None:
         """Report an error at `path` of a document (`kw`: key, offset, length)."""
@@ -226,5 +236,8 @@ class CheckContext:
         var = self.state.get(name)
         if var is None:
             hint = did_you_mean(name, self.state)
+            if name in self.composites:
+                parts = ", ".join(self.composites[name])
+                hint = f" ('{name}' is a composite: name its parts, {parts})"
             self.err(doc, "E021", f"no state variable named '{name}'{hint}", path, length=len(name))
         return var

@@ -44,8 +44,9 @@ def check_parameters(ctx: CheckContext, doc: Checked[m.DistributionParameters]) 
     units: dict[str, pint.Unit] = {}
     for name, spec in doc.model.parameters.items():
         path: PathT = ("parameters", name)
-        if name in ctx.units or name in ("t", "t_start"):
-            ctx.err(doc, "E020", f"parameter '{name}' shadows a state variable", path, key=True)
+        what = ctx.taken(name)
+        if what is not None:
+            ctx.err(doc, "E020", f"parameter '{name}' shadows {what}", path, key=True)
         unit = ctx.unit(doc, spec.unit, (*path, "unit"))
         if unit is not None:
             units[name] = unit

@@ -23,13 +23,9 @@ def check_language(ctx: CheckContext, doc: Checked[m.FeatureLanguage]) -> None:
     units: dict[str, pint.Unit] = {}
     for i, feat in enumerate(doc.model.features):
         path: PathT = ("features", i)
-        if feat.name in env:
-            ctx.err(
-                doc,
-                "E020",
-                f"feature '{feat.name}' shadows a name already defined",
-                (*path, "name"),
-            )
+        what = "a name already defined" if feat.name in env else ctx.taken(feat.name)
+        if what is not None:
+            ctx.err(doc, "E020", f"feature '{feat.name}' shadows {what}", (*path, "name"))
             continue
         unit = ctx.unit(doc, feat.unit, (*path, "unit"))
         if unit is None:

@@ -57,12 +57,20 @@ def _variable(ctx: CheckContext, doc: Checked[Any], path: PathT, var: m.StateVar
 def _composites(ctx: CheckContext, doc: Checked[m.StateVariables]) -> None:
     """A composite has a name of its own and is made of state variables."""
     for i, comp in enumerate(doc.model.composites):
-        if comp.name in ctx.state:
-            ctx.err(
-                doc, "E020", f"'{comp.name}' is already a state variable", ("composites", i, "name")
-            )
+        what = ctx.taken(comp.name)
+        if what is not None:
+            ctx.err(doc, "E020", f"'{comp.name}' is already {what}", ("composites", i, "name"))
         for j, part in enumerate(comp.of):
-            ctx.var_ref(doc, ("composites", i, "of", j), part)
+            if part in comp.of[:j]:
+                ctx.err(
+                    doc,
+                    "E020",
+                    f"'{part}' is a part of composite '{comp.name}' twice",
+                    ("composites", i, "of", j),
+                )
+            else:
+                ctx.var_ref(doc, ("composites", i, "of", j), part)
+        ctx.composites.setdefault(comp.name, tuple(comp.of))
 
 
 #: Each vector of the document, the code of its error, what it is called and what each of

@@ -67,10 +67,9 @@ class _TaskChecker:
         ctx = self.ctx
         for name, goal in self.task.goal.items():
             path: PathT = ("goal", name)
-            if name in env:
-                self.err(
-                    "E020", f"goal parameter '{name}' shadows a state variable", path, key=True
-                )
+            what = "a state variable" if name in env else ctx.taken(name)
+            if what is not None:
+                self.err("E020", f"goal parameter '{name}' shadows {what}", path, key=True)
             var = ctx.state.get(goal.binds)
             unit = ctx.unit(self.doc, goal.unit, (*path, "unit"))
             if var is None:

@@ -56,8 +56,9 @@ class StateVariables(_Model):
     variables: list[StateVariable] = Field(min_length=1)
     """the state variables"""
     composites: list[CompositeVariable] = Field(default=[])
-    """named tuples of state variables (a 2-D position, a pose): their names are taken and
-    their parts must be state variables; the generated `State` has a property of each name
+    """named tuples of state variables (a 2-D position, a pose): their names are taken (no
+    feature, parameter or goal may reuse one) and their parts are two or more distinct state
+    variables; the generated `State` has a property of each name
     stacking its parts on a last axis (n_lanes, k), SI, and `COMPOSITES` lists its parts"""
     percept_vector: list[Ident] = Field(min_length=1)
     """the observable variables the simulator reports each control cycle"""
