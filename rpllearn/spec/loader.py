@@ -520,7 +520,9 @@ class _Builder:
                         _diag_at(self.lines, kpos, "E004", "mapping keys must be plain scalars")
                     )
                     continue
-                skey = str(key)
+                # A key is a name: a plain `off:` or `yes:` (a boolean to YAML 1.1) means the
+                # word written, as YAML 1.2 reads it.
+                skey = key_node.value if isinstance(key, bool) else str(key)
                 if skey in out:
                     self.diags.append(
                         _diag_at(self.lines, kpos, "E006", f"duplicate key '{skey}'", len(skey))

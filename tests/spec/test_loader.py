@@ -40,6 +40,21 @@ def test_positions_of_values_and_keys(tmp_path: Path) -> None:
     assert doc.pos(("items", 0, "nope", 3)) == doc.pos(("items", 0))
 
 
+def test_a_key_yaml_reads_as_a_boolean_is_the_word_written(tmp_path: Path) -> None:
+    # `off`, `yes`, `on` are booleans to YAML 1.1; as keys they are names (as YAML 1.2 reads
+    # them); as values they stay booleans.
+    text = "kind: A\nname: b\ndraw:\n  off: 1\n  yes: 2\n  On: 3\nflag: off\n"
+    docs, diags = _load(tmp_path, text)
+    assert diags == []
+    (doc,) = docs
+    assert doc.data["draw"] == {"off": 1, "yes": 2, "On": 3}
+    assert doc.data["flag"] is False
+    assert doc.pos(("draw", "yes"), key=True).line == 5
+    # the word is what duplicates are told by: `off` and `no` are two keys, `off` twice is one
+    docs, diags = _load(tmp_path, "kind: A\nname: b\nd:\n  off: 1\n  no: 2\n  off: 3\n")
+    assert [d.code for d in diags] == ["E006"] and "duplicate key 'off'" in diags[0].message
+
+
 def test_multi_document_files_keep_their_index(tmp_path: Path) -> None:
     docs, diags = _load(tmp_path, "kind: A\nname: a\n---\nkind: B\nname: b\n")
     assert diags == []
