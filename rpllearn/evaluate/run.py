@@ -185,6 +185,7 @@ class TaskResult:
             rate = paired_difference(
                 self.episodes[a].succeeded.astype(np.float64),
                 self.episodes[b].succeeded.astype(np.float64),
+                within=(0.0, 1.0),
             )
             rows.append(_paired_row(a, b, "success", "", "all", rate))
             for metric, unit in self.metrics:

@@ -134,14 +134,19 @@ def bounded_mean_interval(
     return Interval(iv.mean, lo, hi, iv.n)
 
 
-def paired_difference(a: ArrayLike, b: ArrayLike) -> Interval:
+def paired_difference(
+    a: ArrayLike, b: ArrayLike, within: tuple[float, float] = (-math.inf, math.inf)
+) -> Interval:
     """Routine a minus routine b, task by task (both arrays over the same tasks), over the
-    tasks where both values are finite: the mean difference with its 95% interval."""
+    tasks where both values are finite: the mean difference with its 95% interval, clipped
+    to the differences possible when every value lies `within` a range (success, 0 or 1:
+    from -1 to 1)."""
     x = np.asarray(a, np.float64).ravel()
     y = np.asarray(b, np.float64).ravel()
     if x.shape != y.shape:
         raise ValueError(f"paired values need the same tasks: {x.size} != {y.size}")
-    return mean_interval(x - y)
+    lo, hi = within
+    return bounded_mean_interval(x - y, lo - hi, hi - lo)
 
 
 def summary(values: ArrayLike, succeeded: ArrayLike) -> dict[str, float]:

@@ -94,6 +94,19 @@ def test_paired_difference_by_hand() -> None:
     assert d.excludes_zero
 
 
+def test_a_paired_difference_of_successes_stays_between_minus_one_and_one() -> None:
+    # 39 of 40 tasks: a succeeded and b failed; one both succeeded. The t interval of the
+    # mean difference 0.975 reaches past 1, which no difference of successes can.
+    a, b = [1.0] * 40, [0.0] * 39 + [1.0]
+    free = paired_difference(a, b)
+    assert free.hi > 1.0
+    d = paired_difference(a, b, within=(0.0, 1.0))
+    assert (d.mean, d.lo, d.n) == (free.mean, free.lo, free.n)
+    assert d.hi == 1.0
+    d = paired_difference(b, a, within=(0.0, 1.0))
+    assert d.lo == -1.0 and d.hi == pytest.approx(-free.lo)
+
+
 def test_paired_difference_leaves_out_tasks_missing_on_either_side() -> None:
     a = [3.0, 5.0, math.nan, 4.0, 6.0, 100.0, math.inf]
     b = [1.0, 2.0, 7.0, 2.0, 3.0, math.nan, 1.0]
