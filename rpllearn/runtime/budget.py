@@ -17,14 +17,12 @@ import os
 from dataclasses import dataclass
 
 from rpllearn.compiler.ir import ExperienceClassIR, ProjectIR
-from rpllearn.errors import SimError
 from rpllearn.spec.expr import Binary, BoolOp, Compare, Expr, Name, Num
 from rpllearn.spec.units import dimension_name, parse_unit, si_factor
 
 __all__ = [
     "MEMORY_FACTOR",
     "ShardBudget",
-    "check_shard_memory",
     "physical_memory",
     "shard_budget",
     "shard_memory_error",
@@ -104,23 +102,6 @@ def shard_memory_error(
         f"{budget.largest_shard(memory)} or fewer, or give experience class "
         f"'{experience_class}' a shorter time-out"
     )
-
-
-def check_shard_memory(
-    ir: ProjectIR,
-    experience_class: str,
-    distribution: str,
-    shard_size: int,
-    max_episode_steps: int,
-    memory: int | None,
-) -> None:
-    """Raise `SimError` for a shard that cannot fit in `memory` bytes
-    (`shard_memory_error`)."""
-    why = shard_memory_error(
-        ir, experience_class, distribution, shard_size, max_episode_steps, memory
-    )
-    if why is not None:
-        raise SimError(why)
 
 
 def _recorded_steps(cls: ExperienceClassIR, cycle: float, max_steps: int) -> tuple[int, str]:

@@ -19,9 +19,9 @@ from rpllearn.errors import SimError
 from rpllearn.runtime import executor
 from rpllearn.runtime.budget import (
     MEMORY_FACTOR,
-    check_shard_memory,
     physical_memory,
     shard_budget,
+    shard_memory_error,
     time_limit,
 )
 from rpllearn.runtime.collect import CollectOptions
@@ -53,19 +53,18 @@ def test_a_shard_that_does_not_fit_is_refused_with_the_size_that_fits(
 ) -> None:
     budget = shard_budget(compiled.ir, "nav_experience", 1, 2000)
     memory = 100 * budget.in_memory + budget.in_memory // 2  # room for 100 parameterizations
-    with pytest.raises(SimError) as err:
-        check_shard_memory(compiled.ir, "nav_experience", "medium_curves", 861, 2000, memory)
-    msg = str(err.value)
+    ir = compiled.ir
+    msg = shard_memory_error(ir, "nav_experience", "medium_curves", 861, 2000, memory)
+    assert msg is not None
     assert "a shard of 861 parameterizations of 'medium_curves'" in msg
     assert "121 steps an episode" in msg and f"x 196 bytes a step x {MEMORY_FACTOR:g} in" in msg
     assert "Collect with --shard-size 100 or fewer" in msg
-    check_shard_memory(compiled.ir, "nav_experience", "medium_curves", 100, 2000, memory)
-    with pytest.raises(SimError):
-        check_shard_memory(compiled.ir, "nav_experience", "medium_curves", 101, 2000, memory)
+    assert shard_memory_error(ir, "nav_experience", "medium_curves", 100, 2000, memory) is None
+    assert shard_memory_error(ir, "nav_experience", "medium_curves", 101, 2000, memory)
     # the shard is at most the distribution: a large shard size of a small one fits
     fits = 861 * budget.in_memory
-    check_shard_memory(compiled.ir, "nav_experience", "medium_curves", 10**6, 2000, fits)
-    check_shard_memory(compiled.ir, "nav_experience", "medium_curves", 861, 2000, None)
+    assert shard_memory_error(ir, "nav_experience", "medium_curves", 10**6, 2000, fits) is None
+    assert shard_memory_error(ir, "nav_experience", "medium_curves", 861, 2000, None) is None
 
 
 def test_without_a_time_out_the_episode_bound_is_the_estimate(
@@ -123,12 +122,9 @@ def test_a_complete_collection_is_not_refused_for_its_shard_size(
 
 def test_sizes_at_the_boundary_are_told_apart(compiled: Compiled) -> None:
     need = shard_budget(compiled.ir, "nav_experience", 861, 2000).in_memory
-    with pytest.raises(SimError) as err:
-        check_shard_memory(compiled.ir, "nav_experience", "medium_curves", 861, 2000, need - 1)
-    found = re.search(
-        r"about ([\d.]+ \w+), more than this machine's ([\d.]+ \w+)\.", str(err.value)
-    )
-    assert found is not None and found[1] != found[2], str(err.value)
+    msg = shard_memory_error(compiled.ir, "nav_experience", "medium_curves", 861, 2000, need - 1)
+    found = re.search(r"about ([\d.]+ \w+), more than this machine's ([\d.]+ \w+)\.", msg or "")
+    assert found is not None and found[1] != found[2], msg
 
 
 @pytest.mark.parametrize(
