@@ -50,8 +50,8 @@ def test_the_simulator_takes_every_robot_and_ball_parameter_of_the_ir(
     project: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     monkeypatch.chdir(tmp_path)
-    robot = ensure_compiled([DATA / project]).ir.robot
-    params = pioneer_params(ensure_compiled([DATA / project]).ir)
+    ir = ensure_compiled([DATA / project]).ir
+    robot, params = ir.robot, pioneer_params(ir)
     for f in dataclasses.fields(params):
         if f.name != "ball":
             assert getattr(params, f.name) == getattr(robot, f.name), f.name

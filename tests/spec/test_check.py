@@ -235,3 +235,38 @@ def test_mutated_specs_only_raise_spec_error(
     files = {p.name: p.read_text(encoding="utf-8") for p in sorted(AGILO.glob("*.yaml"))}
     files[sorted(files)[which]] = text
     _load_text(files)
+
+
+# --- composites: a composite's name is taken like a state variable's --------------------
+
+
+def _composite_errors(tmp_path: Path, file: str, old: str, new: str) -> list[str]:
+    """The errors of agilo (composites pos = (x, y), pose = (x, y, theta)) after an edit."""
+    return [d.render_short() for d in _errors([_agilo_with(tmp_path, file, old, new)])]
+
+
+def test_a_feature_may_not_take_a_composites_name(tmp_path: Path) -> None:
+    msgs = _composite_errors(tmp_path, "features.yaml", "  - name: d\n", "  - name: pose\n")
+    shadows = [msg for msg in msgs if "features.yaml:7:" in msg]
+    assert len(shadows) == 1, msgs
+    assert "error[E020]: feature 'pose' shadows a composite of state variables" in shadows[0]
+
+
+def test_a_parameter_may_not_take_a_composites_name(tmp_path: Path) -> None:
+    msgs = _composite_errors(tmp_path, "distributions.yaml", "  x_s: {", "  pos: {")
+    assert any(
+        "distributions.yaml:6:" in msg
+        and "error[E020]: parameter 'pos' shadows a composite of state variables" in msg
+        for msg in msgs
+    ), msgs
+
+
+def test_a_composite_is_made_of_state_variables_each_once(tmp_path: Path) -> None:
+    old = "    of: [x, y, theta]\n"
+    (msg,) = _composite_errors(tmp_path, "state.yaml", old, "    of: [pos, theta]\n")
+    assert (
+        "error[E021]: no state variable named 'pos' ('pos' is a composite: name its parts, x, y)"
+        in msg
+    )
+    (msg,) = _composite_errors(tmp_path / "again", "state.yaml", old, "    of: [x, y, x]\n")
+    assert "error[E020]: 'x' is a part of composite 'pose' twice" in msg
