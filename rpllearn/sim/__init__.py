@@ -10,6 +10,7 @@ with this package.
 from __future__ import annotations
 
 from rpllearn.angles import wrap_angle, wrap_angle_scalar
+from rpllearn.sim.motion import Motion
 from rpllearn.sim.params import (
     COMMAND_MODES,
     FAILURE_NONE,
@@ -30,6 +31,7 @@ __all__ = [
     "FAILURE_NONFINITE_STATE",
     "FAILURE_REASONS",
     "BallParams",
+    "Motion",
     "Percept",
     "PioneerParams",
     "PioneerReference",

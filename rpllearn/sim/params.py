@@ -3,6 +3,7 @@
 :class:`PioneerParams` describes one Pioneer I robot model shared by every lane (control
 cycle, wheel base and limits, command latency and modes, noise, field bounds) and
 :class:`BallParams` the ball and the kicker; the failure codes name why a lane stopped.
+:mod:`rpllearn.sim` re-exports them (its ``__all__`` lists them).
 """
 
 from __future__ import annotations
@@ -13,16 +14,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from rpllearn.errors import SimError
-
-__all__ = [
-    "COMMAND_MODES",
-    "FAILURE_NONE",
-    "FAILURE_NONFINITE_COMMAND",
-    "FAILURE_NONFINITE_STATE",
-    "FAILURE_REASONS",
-    "BallParams",
-    "PioneerParams",
-]
 
 FAILURE_NONE = 0
 FAILURE_NONFINITE_COMMAND = 1

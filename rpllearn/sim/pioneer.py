@@ -42,6 +42,7 @@ failed, so one lane's stream never depends on another lane's fate; the ball draw
 from __future__ import annotations
 
 import math
+from typing import Unpack
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -49,6 +50,7 @@ from numpy.typing import ArrayLike, NDArray
 from rpllearn.angles import wrap_angle
 from rpllearn.errors import SimError
 from rpllearn.sim.ball import BallKernel
+from rpllearn.sim.motion import LaneMotion, PerLane, given_ball
 from rpllearn.sim.noise import NormalDraws
 from rpllearn.sim.params import (
     FAILURE_NONE,
@@ -169,18 +171,7 @@ class PioneerSim:
     # -- set-up -----------------------------------------------------------------------
 
     def reset(
-        self,
-        mask: ArrayLike,
-        x: ArrayLike,
-        y: ArrayLike,
-        theta: ArrayLike,
-        *,
-        v: ArrayLike = 0.0,
-        omega: ArrayLike = 0.0,
-        ball_x: ArrayLike | None = None,
-        ball_y: ArrayLike | None = None,
-        ball_vx: ArrayLike | None = None,
-        ball_vy: ArrayLike | None = None,
+        self, mask: ArrayLike, x: PerLane, y: PerLane, theta: PerLane, **motion: Unpack[LaneMotion]
     ) -> None:
         """Put the masked lanes at pose ``(x, y, theta)`` moving at ``(v, omega)``, ``t = 0``.
 
@@ -198,25 +189,14 @@ class PioneerSim:
         quantity as it is (giving one without a ball is an error). Non-finite masked entries
         or wrong shapes raise :class:`SimError` before anything is changed.
         """
-        m = self._place(mask, x, y, theta, v, omega, (ball_x, ball_y, ball_vx, ball_vy))
+        m = self._place(mask, x, y, theta, motion)
         self.t[m] = 0.0
 
     def teleport(
-        self,
-        mask: ArrayLike,
-        x: ArrayLike,
-        y: ArrayLike,
-        theta: ArrayLike,
-        *,
-        v: ArrayLike = 0.0,
-        omega: ArrayLike = 0.0,
-        ball_x: ArrayLike | None = None,
-        ball_y: ArrayLike | None = None,
-        ball_vx: ArrayLike | None = None,
-        ball_vy: ArrayLike | None = None,
+        self, mask: ArrayLike, x: PerLane, y: PerLane, theta: PerLane, **motion: Unpack[LaneMotion]
     ) -> None:
         """Like :meth:`reset` (same ``v``, ``omega`` and ball) but keep the lanes' time ``t``."""
-        self._place(mask, x, y, theta, v, omega, (ball_x, ball_y, ball_vx, ball_vy))
+        self._place(mask, x, y, theta, motion)
 
     def _lane_values(
         self, name: str, value: ArrayLike, m: NDArray[np.bool_]
@@ -252,9 +232,7 @@ class PioneerSim:
         x: ArrayLike,
         y: ArrayLike,
         theta: ArrayLike,
-        v: ArrayLike,
-        omega: ArrayLike,
-        ball: tuple[ArrayLike | None, ...],
+        motion: LaneMotion,
     ) -> NDArray[np.bool_]:
         n = self._n
         m = np.asarray(mask)
@@ -263,12 +241,9 @@ class PioneerSim:
         px = self._lane_values("x", x, m)
         py = self._lane_values("y", y, m)
         th = self._lane_values("theta", theta, m)  # a fresh copy, wrapped in place below
-        sv = self._speed("v", v, m)
-        sw = self._speed("omega", omega, m)
-        names = ("ball_x", "ball_y", "ball_vx", "ball_vy")
-        given = [
-            (name, value) for name, value in zip(names, ball, strict=True) if value is not None
-        ]
+        sv = self._speed("v", motion.get("v", 0.0), m)
+        sw = self._speed("omega", motion.get("omega", 0.0), m)
+        given = list(given_ball(motion).items())
         if given and self._ball is None:
             raise SimError(
                 f"{', '.join(name for name, _ in given)} given, but PioneerParams.ball is None"

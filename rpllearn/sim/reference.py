@@ -15,12 +15,13 @@ import math
 import sys
 from collections import deque
 from collections.abc import Iterator
-from typing import NamedTuple
+from typing import NamedTuple, Unpack
 
 import numpy as np
 
 from rpllearn.angles import wrap_angle_scalar
 from rpllearn.errors import SimError
+from rpllearn.sim.motion import Motion, given_ball
 from rpllearn.sim.noise import NormalDraws
 from rpllearn.sim.params import (
     FAILURE_NONE,
@@ -76,18 +77,12 @@ class PioneerReference:
         params.validate()
         self.params = params
         self.rng = rng
-        self.x = 0.0
-        self.y = 0.0
-        self.theta = 0.0
-        self.v = 0.0
-        self.omega = 0.0
+        self.x = self.y = self.theta = 0.0  # the pose
+        self.v = self.omega = 0.0
         self.t = 0.0
         self.failed = False
         self.failure = FAILURE_NONE
-        self.ball_x = 0.0
-        self.ball_y = 0.0
-        self.ball_vx = 0.0
-        self.ball_vy = 0.0
+        self.ball_x = self.ball_y = self.ball_vx = self.ball_vy = 0.0
         self._latency = int(params.latency_cycles)
         # Oldest command first; always `latency` entries.
         self.commands: deque[tuple[float, float]] = deque([(0.0, 0.0)] * self._latency)
@@ -102,19 +97,7 @@ class PioneerReference:
         """Name of the failure reason (``"none"`` while the robot is alive)."""
         return FAILURE_REASONS[self.failure]
 
-    def reset(
-        self,
-        x: float,
-        y: float,
-        theta: float,
-        *,
-        v: float = 0.0,
-        omega: float = 0.0,
-        ball_x: float | None = None,
-        ball_y: float | None = None,
-        ball_vx: float | None = None,
-        ball_vy: float | None = None,
-    ) -> None:
+    def reset(self, x: float, y: float, theta: float, **motion: Unpack[Motion[float]]) -> None:
         """Put the robot at ``(x, y, theta)`` moving at ``(v, omega)``, with ``t = 0``.
 
         ``v`` (m/s) and ``omega`` (rad/s) default to ``0.0`` (at rest). Every slot of the
@@ -125,44 +108,20 @@ class PioneerReference:
         (each omitted: left as it is) place it. A non-finite argument raises
         :class:`SimError`.
         """
-        self.teleport(
-            x, y, theta, v=v, omega=omega, ball_x=ball_x, ball_y=ball_y, ball_vx=ball_vx,
-            ball_vy=ball_vy,
-        )  # fmt: skip
+        self.teleport(x, y, theta, **motion)
         self.t = 0.0
 
-    def teleport(
-        self,
-        x: float,
-        y: float,
-        theta: float,
-        *,
-        v: float = 0.0,
-        omega: float = 0.0,
-        ball_x: float | None = None,
-        ball_y: float | None = None,
-        ball_vx: float | None = None,
-        ball_vy: float | None = None,
-    ) -> None:
+    def teleport(self, x: float, y: float, theta: float, **motion: Unpack[Motion[float]]) -> None:
         """Like :meth:`reset` (same ``v``, ``omega`` and ball) but keep ``t``."""
         x, y, theta = float(x), float(y), float(theta)
         if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(theta)):
             raise SimError(f"non-finite pose ({x}, {y}, {theta}) in reset/teleport")
-        v, omega = float(v), float(omega)
+        v, omega = float(motion.get("v", 0.0)), float(motion.get("omega", 0.0))
         if not math.isfinite(v):
             raise SimError(f"non-finite v {v} in reset/teleport")
         if not math.isfinite(omega):
             raise SimError(f"non-finite omega {omega} in reset/teleport")
-        ball = {
-            name: float(value)
-            for name, value in (
-                ("ball_x", ball_x),
-                ("ball_y", ball_y),
-                ("ball_vx", ball_vx),
-                ("ball_vy", ball_vy),
-            )
-            if value is not None
-        }
+        ball = {name: float(value) for name, value in given_ball(motion).items()}
         if ball and self.params.ball is None:
             raise SimError(f"{', '.join(ball)} given, but PioneerParams.ball is None")
         for name, value in ball.items():
