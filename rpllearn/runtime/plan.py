@@ -124,11 +124,7 @@ class PlanInterpreter:
         binding = self.binding
         pose = {binding.observed[var]: fn(params) for var, fn in leaf.bindings}
         c_v, c_w, still = drive_to_pose(
-            percept.x,
-            percept.y,
-            percept.theta,
-            percept.v,
-            percept.omega,
+            percept,
             pose.get("x", percept.x),
             pose.get("y", percept.y),
             pose.get("theta", percept.theta),

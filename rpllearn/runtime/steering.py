@@ -25,6 +25,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from rpllearn import catalog
 from rpllearn.angles import wrap_angle
+from rpllearn.sim import Percept
 
 __all__ = ["drive_to_pose", "pure_pursuit", "turn_rate"]
 
@@ -103,20 +104,18 @@ def turn_rate(
 
 
 def drive_to_pose(
-    x: NDArray[np.float64],
-    y: NDArray[np.float64],
-    theta: NDArray[np.float64],
-    v: NDArray[np.float64],
-    omega: NDArray[np.float64],
+    robot: Percept,
     target_x: NDArray[np.float64],
     target_y: NDArray[np.float64],
     target_theta: NDArray[np.float64],
     *,
     tolerance: float,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_]]:
-    """The go_to routine of collect plans: pure pursuit to the position (within
-    `tolerance`), then a turn on the spot to the heading. Returns the commands and the lanes
-    at the pose and at rest (an experience starts from rest)."""
+    """The go_to routine of collect plans: pure pursuit from the `robot`'s perceived pose to
+    the target position (within `tolerance`), then a turn on the spot to the heading.
+    Returns the commands and the lanes at the pose and at rest (an experience starts from
+    rest)."""
+    x, y, theta, v, omega = robot.x, robot.y, robot.theta, robot.v, robot.omega
     far = np.hypot(x - target_x, y - target_y) > tolerance
     c_v, c_w = pure_pursuit(x, y, theta, target_x, target_y, **_PURSUIT)
     err = np.array(target_theta - theta, np.float64)

@@ -15,7 +15,7 @@ from rpllearn.runtime.steering import (
     pure_pursuit,
     turn_rate,
 )
-from rpllearn.sim import PioneerParams, PioneerSim
+from rpllearn.sim import Percept, PioneerParams, PioneerSim
 
 PP = catalog.PROGRAMMED_ROUTINES["pure_pursuit"].defaults()
 TURN = catalog.PROGRAMMED_ROUTINES["turn"].defaults()
@@ -167,9 +167,8 @@ def test_turn_rate_is_clipped() -> None:
 def _drive(
     x: float, y: float, theta: float, v: float, omega: float, tx: float, ty: float, tth: float
 ) -> tuple[float, float, bool]:
-    c_v, c_w, still = drive_to_pose(
-        *(np.array([a]) for a in (x, y, theta, v, omega, tx, ty, tth)), tolerance=0.05
-    )
+    robot = Percept(*(np.array([a]) for a in (x, y, theta, v, omega)))
+    c_v, c_w, still = drive_to_pose(robot, *(np.array([a]) for a in (tx, ty, tth)), tolerance=0.05)
     assert c_v.shape == c_w.shape == still.shape == (1,)
     return float(c_v[0]), float(c_w[0]), bool(still[0])
 
@@ -181,7 +180,7 @@ def test_drive_to_pose_far_pursues_the_position() -> None:
     th, tth = rng.uniform(-math.pi, math.pi, (2, n))
     tx, ty = x + rng.uniform(0.5, 2.0, n), y - rng.uniform(0.5, 2.0, n)
     v, w = rng.uniform(-0.5, 0.5, (2, n))
-    c_v, c_w, still = drive_to_pose(x, y, th, v, w, tx, ty, tth, tolerance=0.05)
+    c_v, c_w, still = drive_to_pose(Percept(x, y, th, v, w), tx, ty, tth, tolerance=0.05)
     p_v, p_w = pure_pursuit(x, y, th, tx, ty, **PP)
     np.testing.assert_array_equal(c_v, p_v)
     np.testing.assert_array_equal(c_w, p_w)
@@ -231,7 +230,7 @@ def test_drive_to_pose_lanes_are_independent() -> None:
     tx = np.array([2.0, 1.0, 1.0, 1.0])
     tth = np.array([0.0, 1.0, 0.5, 0.5])
     zero = np.zeros(4)
-    c_v, c_w, still = drive_to_pose(x, zero, th, v, zero, tx, zero, tth, tolerance=0.05)
+    c_v, c_w, still = drive_to_pose(Percept(x, zero, th, v, zero), tx, zero, tth, tolerance=0.05)
     np.testing.assert_array_equal(still, [False, False, True, False])
     assert c_v[0] > 0.0
     np.testing.assert_array_equal(c_v[1:], 0.0)
