@@ -217,16 +217,14 @@ def learn_problem(
     _write_routine(module_path, source)
     snns_files = None
     if le.system == "SNNS":
-        from rpllearn.learn.snns import write_snns
+        from rpllearn.learn.snns import NetNames, write_snns
 
         snns_files = write_snns(
             net,
             out,
-            problem,
-            ab.inputs,
-            ab.outputs,
+            NetNames(problem, ab.inputs, ab.outputs),
             learning_function=le.function,
-            generated_by=f"rpllearn {__version__} from specs sha256:{ir.sha256}",
+            by=f"rpllearn {__version__} from specs sha256:{ir.sha256}",
         )
     return LearnedRoutine(problem, artifact, module_path, net, metadata, source, snns_files)
 

@@ -22,7 +22,7 @@ from rpllearn.errors import StorageError, TrainError
 from rpllearn.learn import TrainedNet
 from rpllearn.learn.artifact import load_artifact
 from rpllearn.learn.problem import learn_problem
-from rpllearn.learn.snns import net_text, parse_net, read_net, read_norm, write_snns
+from rpllearn.learn.snns import NetNames, net_text, parse_net, read_net, read_norm, write_snns
 from rpllearn.learn.train import TrainConfig, train
 from rpllearn.progress import RunDisplay
 from rpllearn.runtime.executor import collect
@@ -107,7 +107,9 @@ def test_a_written_file_reads_back_to_the_same_forward_pass(
     tmp_path: Path, activation: str, hidden: tuple[int, ...]
 ) -> None:
     net = _net(activation, hidden)
-    net_path, norm_path = write_snns(net, tmp_path, "variant_2", ["d", "phi", "dtheta"], ["v", "w"])
+    net_path, norm_path = write_snns(
+        net, tmp_path, NetNames("variant_2", ["d", "phi", "dtheta"], ["v", "w"])
+    )
     assert (net_path.name, norm_path.name) == ("variant_2.net", "variant_2.norm.json")
     snns = read_net(net_path)
     norm = read_norm(norm_path)
@@ -120,7 +122,7 @@ def test_a_written_file_reads_back_to_the_same_forward_pass(
 
 def test_the_header_counts_the_units_and_connections() -> None:
     net = _net("tanh", (4, 3))
-    snns = parse_net(net_text(net, "m", ["a", "b", "c"], ["p", "q"]))
+    snns = parse_net(net_text(net, NetNames("m", ["a", "b", "c"], ["p", "q"])))
     assert snns.header["no. of units"] == str(3 + 4 + 3 + 2) == str(len(snns.units))
     assert snns.header["no. of connections"] == str(3 * 4 + 4 * 3 + 3 * 2)
     assert snns.n_connections == 30
@@ -135,7 +137,9 @@ def test_the_header_counts_the_units_and_connections() -> None:
 
 def test_the_layout_is_snns_s() -> None:
     """The lines SNNS's reader matches literally: titles, table heads and dashed rules."""
-    text = net_text(_net("logistic", (5,)), "variant_1", ["d", "phi", "dtheta"], ["v", "w"])
+    text = net_text(
+        _net("logistic", (5,)), NetNames("variant_1", ["d", "phi", "dtheta"], ["v", "w"])
+    )
     lines = text.splitlines()
     assert lines[:3] == ["SNNS network definition file V1.4-3D", "generated at rpllearn", ""]
     assert "network name : variant_1" in lines
@@ -160,7 +164,9 @@ def test_the_layout_is_snns_s() -> None:
     assert lines[i + 2] == "target | site | source:weight"
     assert lines[i + 3].startswith("-------|------|---")
     assert lines[i + 4].startswith("     4 |      |  1:")  # numbers as wide as the largest
-    assert text == net_text(_net("logistic", (5,)), "variant_1", ["d", "phi", "dtheta"], ["v", "w"])
+    assert text == net_text(
+        _net("logistic", (5,)), NetNames("variant_1", ["d", "phi", "dtheta"], ["v", "w"])
+    )
 
 
 def test_the_reader_takes_a_file_snns_wrote() -> None:
@@ -186,11 +192,11 @@ def test_what_snns_lacks_is_a_train_error() -> None:
     net = _net("logistic", (2,))
     relu = TrainedNet(net.weights, net.biases, "relu", net.x_mean, net.x_std, net.y_mean, net.y_std)
     with pytest.raises(TrainError, match="system SNNS has no activation 'relu'"):
-        net_text(relu, "m", ["a", "b", "c"], ["p", "q"])
+        net_text(relu, NetNames("m", ["a", "b", "c"], ["p", "q"]))
     with pytest.raises(TrainError, match="system SNNS has no learning function 'adam'"):
-        net_text(net, "m", ["a", "b", "c"], ["p", "q"], learning_function="adam")
+        net_text(net, NetNames("m", ["a", "b", "c"], ["p", "q"]), learning_function="adam")
     with pytest.raises(TrainError, match="cannot be a name"):
-        net_text(net, "m", ["a", "b c", "c"], ["p", "q"])
+        net_text(net, NetNames("m", ["a", "b c", "c"], ["p", "q"]))
 
 
 def test_learn_with_system_snns_writes_the_net_and_says_so(work: Path) -> None:
