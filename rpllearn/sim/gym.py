@@ -42,7 +42,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any, Final, Protocol
+from typing import Any, Final, Protocol, TypedDict, Unpack
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -68,6 +68,7 @@ __all__ = [
     "GOAL_RADIUS",
     "OBSERVATION_MARGIN",
     "SI_UNITS",
+    "EnvOptions",
     "EpisodeTask",
     "PioneerEnv",
     "PioneerVectorEnv",
@@ -336,28 +337,32 @@ def _goal_distance(sim: PioneerSim, goal: tuple[float, float]) -> FloatArray:
     return out
 
 
+class EnvOptions(TypedDict, total=False):
+    """The keywords both environments take after the robot's parameters, each optional:
+    ``goal`` (m, default none), ``max_episode_steps`` (default 600), ``goal_radius`` (m,
+    default :data:`GOAL_RADIUS`; only with a goal) and ``task`` (default none)."""
+
+    goal: tuple[float, float] | None
+    max_episode_steps: int
+    goal_radius: float
+    task: EpisodeTask | None
+
+
 class _Configured:
     """What both environments are made of: the robot's parameters, a fixed goal or a task, the
     episode length, the layout of the spaces, and the simulator once it is reset."""
 
     metadata: dict[str, Any]
 
-    def _configure(
-        self,
-        lanes: int,
-        params: PioneerParams | None,
-        goal: tuple[float, float] | None,
-        max_episode_steps: int,
-        goal_radius: float,
-        task: EpisodeTask | None,
-    ) -> _Layout:
+    def _configure(self, lanes: int, params: PioneerParams | None, options: EnvOptions) -> _Layout:
         """Check and keep the arguments of ``__init__``; the single-robot layout of spaces."""
         self.params = params if params is not None else PioneerParams()
         self.params.validate()
+        goal, task = options.get("goal"), options.get("task")
         self.goal = _check_goal(goal)
-        self.goal_radius = _check_task(task, goal, goal_radius)
+        self.goal_radius = _check_task(task, goal, options.get("goal_radius", GOAL_RADIUS))
         self.task = task
-        self.max_episode_steps = _check_max_steps(max_episode_steps)
+        self.max_episode_steps = _check_max_steps(options.get("max_episode_steps", 600))
         layout = _layout(self.params, task)
         self.metadata = _metadata(type(self).metadata, layout)
         self._obs_box = layout.observation
@@ -387,17 +392,10 @@ class PioneerEnv(_Configured, gymnasium.Env[NDArray[Any], NDArray[Any]]):
 
     metadata: dict[str, Any] = {"render_modes": []}  # noqa: RUF012 - Gymnasium convention
 
-    def __init__(
-        self,
-        params: PioneerParams | None = None,
-        goal: tuple[float, float] | None = None,
-        max_episode_steps: int = 600,
-        *,
-        goal_radius: float = GOAL_RADIUS,
-        task: EpisodeTask | None = None,
-    ) -> None:
-        """Create the environment; call :meth:`reset` before :meth:`step`."""
-        layout = self._configure(1, params, goal, max_episode_steps, goal_radius, task)
+    def __init__(self, params: PioneerParams | None = None, **options: Unpack[EnvOptions]) -> None:
+        """Create the environment (the keywords: :class:`EnvOptions`); call :meth:`reset`
+        before :meth:`step`."""
+        layout = self._configure(1, params, options)
         self.observation_space = layout.observation
         self.action_space = layout.action
         self._steps = 0
@@ -477,17 +475,14 @@ class PioneerVectorEnv(
         self,
         num_envs: int = 1,
         params: PioneerParams | None = None,
-        goal: tuple[float, float] | None = None,
-        max_episode_steps: int = 600,
-        *,
-        goal_radius: float = GOAL_RADIUS,
-        task: EpisodeTask | None = None,
+        **options: Unpack[EnvOptions],
     ) -> None:
-        """Create the vector environment; call :meth:`reset` before :meth:`step`."""
+        """Create the vector environment (the keywords: :class:`EnvOptions`); call
+        :meth:`reset` before :meth:`step`."""
         if isinstance(num_envs, bool) or int(num_envs) < 1:
             raise SimError(f"num_envs must be >= 1, got {num_envs!r}")
         self.num_envs = int(num_envs)
-        layout = self._configure(self.num_envs, params, goal, max_episode_steps, goal_radius, task)
+        layout = self._configure(self.num_envs, params, options)
         self.single_observation_space = layout.observation
         self.single_action_space = layout.action
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
