@@ -286,26 +286,39 @@ def collect(
             progress(report)
         job = ShardJob(compiled, experience_class, distribution, options)
         writer = _Writer(store, key, ordinal, report, start, progress)
-        if executor is Executor.ray and store.layout is StorageLayout.parquet:
-            # The workers write their shards' files; this process commits their manifests.
-            from rpllearn.runtime.ray_executor import ray_shard_files
-
-            assert store.root is not None
-            for files in ray_shard_files(
-                job, todo, ray_address, key=key, ordinal=ordinal, root=store.root
-            ):
-                writer.commit_files(files)
-            return report
-        batches = _batches(job, todo, executor, ray_address)
-        with ThreadPoolExecutor(max_workers=1, thread_name_prefix="rpllearn-writer") as pool:
-            for sh, batch in zip(todo, batches, strict=True):
-                local = executor is Executor.local
-                abstract = partial(abstract_episodes, compiled, batch) if local else None
-                writer.submit(pool, batch, sh.index, abstract)
-            writer.settle()
+        _store_shards(job, todo, writer, executor, ray_address)
     # Closing checkpoints the database: part of storing, so part of the time.
     report.seconds = time.perf_counter() - start
     return report
+
+
+def _store_shards(
+    job: ShardJob,
+    todo: list[Shard],
+    writer: _Writer,
+    executor: Executor,
+    ray_address: str | None,
+) -> None:
+    """Collect the shards `todo` with `executor` and store each one through `writer`."""
+    store = writer.store
+    if executor is Executor.ray and store.layout is StorageLayout.parquet:
+        # The workers write their shards' files; this process commits their manifests.
+        from rpllearn.runtime.ray_executor import ray_shard_files
+
+        assert store.root is not None
+        key, ordinal = writer.key, writer.ordinal
+        for files in ray_shard_files(
+            job, todo, ray_address, key=key, ordinal=ordinal, root=store.root
+        ):
+            writer.commit_files(files)
+        return
+    batches = _batches(job, todo, executor, ray_address)
+    with ThreadPoolExecutor(max_workers=1, thread_name_prefix="rpllearn-writer") as pool:
+        for sh, batch in zip(todo, batches, strict=True):
+            local = executor is Executor.local
+            abstract = partial(abstract_episodes, job.compiled, batch) if local else None
+            writer.submit(pool, batch, sh.index, abstract)
+        writer.settle()
 
 
 @dataclass
