@@ -75,41 +75,37 @@ def _fn(
     return name, FunctionDef(name, arity[0], arity[1], signature, doc, rule, emit, apply)
 
 
+def _ufunc(
+    name: str, arg: str, doc: str, rule: UnitRule, numpy: str, func: Callable[[Array], Array]
+) -> tuple[str, FunctionDef]:
+    """A function of one argument that numpy computes elementwise, as ``np.<numpy>``."""
+    return _fn(name, (1, 1), f"{name}({arg})", doc, rule, np_call(f"np.{numpy}"), unary(func))
+
+
 _TABLE: Final[dict[str, FunctionDef]] = (
     dict(
         [
-            _fn("abs", (1, 1), "abs(x)", "absolute value", rule_same,
-                np_call("np.abs"), unary(np.abs)),
-            _fn("sqrt", (1, 1), "sqrt(x)", "square root", rule_sqrt,
-                np_call("np.sqrt"), unary(np.sqrt)),
+            _ufunc("abs", "x", "absolute value", rule_same, "abs", np.abs),
+            _ufunc("sqrt", "x", "square root", rule_sqrt, "sqrt", np.sqrt),
             _fn("hypot", (2, 2), "hypot(a, b)", "sqrt(a**2 + b**2)", rule_compatible,
                 np_call("np.hypot"), lambda a: np.hypot(a[0], a[1])),
             _fn("atan2", (2, 2), "atan2(y, x)", "angle of the vector (x, y)", rule_atan2,
                 np_call("np.arctan2"), lambda a: np.arctan2(a[0], a[1])),
-            _fn("sin", (1, 1), "sin(a)", "sine", rule_trig,
-                np_call("np.sin"), unary(np.sin)),
-            _fn("cos", (1, 1), "cos(a)", "cosine", rule_trig,
-                np_call("np.cos"), unary(np.cos)),
-            _fn("tan", (1, 1), "tan(a)", "tangent", rule_trig,
-                np_call("np.tan"), unary(np.tan)),
-            _fn("asin", (1, 1), "asin(x)", "arc sine, an angle", rule_inverse_trig,
-                np_call("np.arcsin"), unary(np.arcsin)),
-            _fn("acos", (1, 1), "acos(x)", "arc cosine, an angle", rule_inverse_trig,
-                np_call("np.arccos"), unary(np.arccos)),
-            _fn("atan", (1, 1), "atan(x)", "arc tangent, an angle", rule_inverse_trig,
-                np_call("np.arctan"), unary(np.arctan)),
-            _fn("exp", (1, 1), "exp(x)", "exponential of a plain number", rule_plain,
-                np_call("np.exp"), unary(np.exp)),
-            _fn("log", (1, 1), "log(x)", "natural logarithm of a plain number", rule_plain,
-                np_call("np.log"), unary(np.log)),
+            _ufunc("sin", "a", "sine", rule_trig, "sin", np.sin),
+            _ufunc("cos", "a", "cosine", rule_trig, "cos", np.cos),
+            _ufunc("tan", "a", "tangent", rule_trig, "tan", np.tan),
+            _ufunc("asin", "x", "arc sine, an angle", rule_inverse_trig, "arcsin", np.arcsin),
+            _ufunc("acos", "x", "arc cosine, an angle", rule_inverse_trig, "arccos", np.arccos),
+            _ufunc("atan", "x", "arc tangent, an angle", rule_inverse_trig, "arctan", np.arctan),
+            _ufunc("exp", "x", "exponential of a plain number", rule_plain, "exp", np.exp),
+            _ufunc("log", "x", "natural logarithm of a plain number", rule_plain, "log", np.log),
             _fn("min", (2, None), "min(a, b, ...)", "smallest argument", rule_compatible,
                 nest("np.minimum"), fold(np.minimum)),
             _fn("max", (2, None), "max(a, b, ...)", "largest argument", rule_compatible,
                 nest("np.maximum"), fold(np.maximum)),
             _fn("clip", (3, 3), "clip(x, lo, hi)", "x limited to [lo, hi]", rule_compatible,
                 np_call("np.clip"), lambda a: np.clip(a[0], a[1], a[2])),
-            _fn("sign", (1, 1), "sign(x)", "-1, 0 or 1", rule_sign,
-                np_call("np.sign"), unary(np.sign)),
+            _ufunc("sign", "x", "-1, 0 or 1", rule_sign, "sign", np.sign),
             _fn("angle_diff", (2, 2), "angle_diff(a, b)", "a - b wrapped into [-pi, pi)",
                 rule_angles,
                 lambda a: emit_wrap(f"{a[0]} - {a[1]}"),
