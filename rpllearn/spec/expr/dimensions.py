@@ -18,7 +18,7 @@ from rpllearn.errors import ExprError
 from rpllearn.spec.expr import tree
 from rpllearn.spec.expr.functions import EPISODE_FUNCTIONS, FUNCTIONS, check_arity
 from rpllearn.spec.expr.limits import MAX_EXPONENT, MAX_EXPONENT_DENOMINATOR
-from rpllearn.spec.expr.rules import as_unit, describe, in_text
+from rpllearn.spec.expr.rules import as_unit, describe, in_text, need_compatible, unit_error
 from rpllearn.spec.units import dimensionless, is_compatible, parse_unit
 
 __all__ = ["check_condition", "check_expr", "check_quantity", "const_exponent"]
@@ -51,12 +51,10 @@ def check_quantity(
             "E110", f"expected a quantity, got a condition{in_text(expr)}", expr.offset, expr.length
         )
     if expected is not None and not is_compatible(typ.unit, expected):
-        raise ExprError(
-            "E108",
+        raise unit_error(
+            expr,
             f"unit {describe(typ.unit)} is not compatible with expected "
             f"{describe(expected)}{in_text(expr)}",
-            expr.offset,
-            expr.length,
         )
     return typ
 
@@ -90,17 +88,6 @@ class _Checker:
             )
         return typ
 
-    def compatible(
-        self, left: pint.Unit, right: pint.Unit, node: tree.Expr, context: tree.Node
-    ) -> None:
-        if not is_compatible(left, right):
-            raise ExprError(
-                "E108",
-                f"unit {describe(right)} is not compatible with {describe(left)}{in_text(context)}",
-                node.offset,
-                node.length,
-            )
-
     def check(self, expr: tree.Expr) -> tree.ExprType:
         if isinstance(expr, tree.Num):
             if expr.unit is None:
@@ -118,7 +105,7 @@ class _Checker:
         if isinstance(expr, tree.Compare):
             units = [self.quantity(o, expr) for o in expr.operands]
             for i in range(1, len(units)):
-                self.compatible(units[i - 1], units[i], expr.operands[i], expr)
+                need_compatible(units[i], units[i - 1], expr.operands[i], in_text(expr))
             return _BOOL
         if isinstance(expr, tree.BoolOp):
             for value in expr.values:
@@ -141,7 +128,7 @@ class _Checker:
                     expr.orelse.length,
                 )
             if body.unit is not None and orelse.unit is not None:
-                self.compatible(body.unit, orelse.unit, expr.orelse, expr)
+                need_compatible(orelse.unit, body.unit, expr.orelse, in_text(expr))
             return body
         raise TypeError(f"not an expression node: {type(expr).__name__}")
 
@@ -163,7 +150,7 @@ class _Checker:
             return as_unit(left**exponent)
         right = self.quantity(expr.right, expr)
         if expr.op in ("+", "-"):
-            self.compatible(left, right, expr.right, expr)
+            need_compatible(right, left, expr.right, in_text(expr))
             return left
         if expr.op == "*":
             return as_unit(left * right)

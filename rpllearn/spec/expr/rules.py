@@ -27,6 +27,7 @@ __all__ = [
     "as_unit",
     "describe",
     "in_text",
+    "need_compatible",
     "rule_angles",
     "rule_atan2",
     "rule_compatible",
@@ -37,6 +38,7 @@ __all__ = [
     "rule_sqrt",
     "rule_travel_time",
     "rule_trig",
+    "unit_error",
 ]
 
 UnitRule: TypeAlias = Callable[["Call", Sequence[pint.Unit]], pint.Unit]
@@ -59,6 +61,20 @@ def in_text(node: Node) -> str:
     return f" in '{node.text}'" if node.text else ""
 
 
+def unit_error(at: Node, message: str) -> ExprError:
+    """E108, units that do not fit, at ``at``."""
+    return ExprError("E108", message, at.offset, at.length)
+
+
+def need_compatible(unit: pint.Unit, wanted: pint.Unit, at: Node, where: str) -> None:
+    """E108 at ``at`` unless ``unit`` is compatible with ``wanted``; ``where`` ends the
+    message (`` in '<source>'``, as :func:`in_text` gives it)."""
+    if not is_compatible(unit, wanted):
+        raise unit_error(
+            at, f"unit {describe(unit)} is not compatible with {describe(wanted)}{where}"
+        )
+
+
 def rule_same(call: Call, units: Sequence[pint.Unit]) -> pint.Unit:
     """The unit of the first argument, whatever it is."""
     return units[0]
@@ -66,15 +82,9 @@ def rule_same(call: Call, units: Sequence[pint.Unit]) -> pint.Unit:
 
 def rule_compatible(call: Call, units: Sequence[pint.Unit]) -> pint.Unit:
     """The unit of the first argument; the others must be compatible with it."""
+    where = f" in the arguments of {call.func}(){in_text(call)}"
     for arg, unit in zip(call.args[1:], units[1:], strict=True):
-        if not is_compatible(unit, units[0]):
-            raise ExprError(
-                "E108",
-                f"unit {describe(unit)} is not compatible with {describe(units[0])}"
-                f" in the arguments of {call.func}(){in_text(call)}",
-                arg.offset,
-                arg.length,
-            )
+        need_compatible(unit, units[0], arg, where)
     return units[0]
 
 
@@ -93,11 +103,8 @@ def _need_plain(call: Call, units: Sequence[pint.Unit], what: str) -> None:
     """E108 at the first argument that is not dimensionless; ``what`` names the need."""
     for arg, unit in zip(call.args, units, strict=True):
         if not is_compatible(unit, dimensionless):
-            raise ExprError(
-                "E108",
-                f"{call.func}() needs {what}, got {describe(unit)}{in_text(call)}",
-                arg.offset,
-                arg.length,
+            raise unit_error(
+                arg, f"{call.func}() needs {what}, got {describe(unit)}{in_text(call)}"
             )
 
 
@@ -153,12 +160,10 @@ def rule_travel_time(call: Call, units: Sequence[pint.Unit]) -> pint.Unit:
     ):
         if not is_compatible(dim, implied[ref]):
             expected = as_unit(implied[ref] / _SECOND**power)
-            raise ExprError(
-                "E108",
+            raise unit_error(
+                arg,
                 f"{call.func}() needs {param} in {dimension_name(expected)} to match "
                 f"{_TRAVEL_PARAMS[ref][0]} in {describe(units[ref])}, got {describe(unit)}"
                 f"{in_text(call)}",
-                arg.offset,
-                arg.length,
             )
     return _SECOND
