@@ -41,25 +41,14 @@ unit rules of :mod:`.rules`), :mod:`.walk` (the names an expression reads), :mod
 
 from __future__ import annotations
 
+from rpllearn.spec.expr import tree
 from rpllearn.spec.expr.dimensions import check_condition, check_expr, check_quantity
 from rpllearn.spec.expr.emit import emit_numpy
 from rpllearn.spec.expr.functions import EPISODE_FUNCTIONS, FUNCTIONS, FunctionDef
 from rpllearn.spec.expr.interpret import evaluate
 from rpllearn.spec.expr.limits import MAX_DEPTH, MAX_EXPONENT, MAX_EXPR_LENGTH, MAX_NODES
 from rpllearn.spec.expr.parse import parse_expr
-from rpllearn.spec.expr.tree import (
-    Binary,
-    BoolOp,
-    Call,
-    Compare,
-    Expr,
-    ExprType,
-    IfExp,
-    Name,
-    Not,
-    Num,
-    Unary,
-)
+from rpllearn.spec.expr.tree import *  # noqa: F403 - re-exports tree.__all__
 from rpllearn.spec.expr.walk import final_names_used, initial_names_used, name_uses, names_used
 
 __all__ = [
@@ -69,18 +58,7 @@ __all__ = [
     "MAX_EXPONENT",
     "MAX_EXPR_LENGTH",
     "MAX_NODES",
-    "Binary",
-    "BoolOp",
-    "Call",
-    "Compare",
-    "Expr",
-    "ExprType",
     "FunctionDef",
-    "IfExp",
-    "Name",
-    "Not",
-    "Num",
-    "Unary",
     "check_condition",
     "check_expr",
     "check_quantity",
@@ -91,4 +69,5 @@ __all__ = [
     "name_uses",
     "names_used",
     "parse_expr",
+    *tree.__all__,
 ]
