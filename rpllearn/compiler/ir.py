@@ -57,13 +57,6 @@ __all__ = [
     "VariableIR",
 ]
 
-#: What an abstraction's element is: a state variable or a feature of the language.
-ElementSource = Literal["state", "feature"]
-#: How a distribution's parameter takes its values.
-ValuesKind = Literal["systematic", "random", "list"]
-#: The steps of a collect plan.
-PlanOp = Literal["seq", "go_to", "drive", "wait"]
-
 
 @dataclass(frozen=True)
 class ExprIR:
@@ -120,6 +113,10 @@ class LanguageIR:
     features: tuple[FeatureIR, ...]
 
 
+#: What an abstraction's element is: a state variable or a feature of the language.
+ElementSource = Literal["state", "feature"]
+
+
 @dataclass(frozen=True)
 class ElementIR:
     """A column of an abstract experience: a state variable or a feature."""
@@ -151,6 +148,10 @@ class ParameterIR:
     si_factor: float
     constant_si: float | None
     range_si: tuple[float, float] | None
+
+
+#: How a distribution's parameter takes its values.
+ValuesKind = Literal["systematic", "random", "list"]
 
 
 @dataclass(frozen=True)
@@ -219,6 +220,10 @@ class DetectIR:
     informative: ExprIR | None
     max_attempts: int
     perturb_si: tuple[tuple[str, float], ...]
+
+
+#: The steps of a collect plan.
+PlanOp = Literal["seq", "go_to", "drive", "wait"]
 
 
 @dataclass(frozen=True)
