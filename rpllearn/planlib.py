@@ -20,6 +20,7 @@ from rpllearn.angles import wrapped
 from rpllearn.arrays import BoolArray, FloatArray
 
 __all__ = [
+    "Measured",
     "MetricSpec",
     "RobotLimits",
     "RoutineSpec",
@@ -118,12 +119,19 @@ class RoutineSpec:
 
 
 @dataclass(frozen=True)
-class MetricSpec:
-    """A metric of an evaluation: its value, the value of a failed task, its lower bound."""
+class Measured:
+    """A named value in its declared unit, and the factor that converts it to SI
+    (value_si = value * si_factor)."""
 
     name: str
     unit: str
     si_factor: float
+
+
+@dataclass(frozen=True)
+class MetricSpec(Measured):
+    """A metric of an evaluation: its value, the value of a failed task, its lower bound."""
+
     value: Callable[..., FloatArray]
     on_failure: Callable[..., FloatArray] | None
     lower_bound: Callable[..., FloatArray] | None

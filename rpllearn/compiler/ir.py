@@ -21,6 +21,7 @@ from rpllearn.catalog import (
 )
 from rpllearn.diagnostics import SourcePos
 from rpllearn.errors import CompileError
+from rpllearn.planlib import Measured
 from rpllearn.spec.expr import Expr
 from rpllearn.spec.sampling import Draw
 
@@ -100,10 +101,7 @@ class CompositeIR:
 
 
 @dataclass(frozen=True)
-class FeatureIR:
-    name: str
-    unit: str
-    si_factor: float
+class FeatureIR(Measured):
     expr: ExprIR
 
 
@@ -118,12 +116,9 @@ ElementSource = Literal["state", "feature"]
 
 
 @dataclass(frozen=True)
-class ElementIR:
+class ElementIR(Measured):
     """A column of an abstract experience: a state variable or a feature."""
 
-    name: str
-    unit: str
-    si_factor: float
     source: ElementSource
 
 
@@ -142,10 +137,7 @@ class AbstractionIR:
 
 
 @dataclass(frozen=True)
-class ParameterIR:
-    name: str
-    unit: str
-    si_factor: float
+class ParameterIR(Measured):
     constant_si: float | None
     range_si: tuple[float, float] | None
 
@@ -258,11 +250,8 @@ class ExperienceClassIR:
 
 
 @dataclass(frozen=True)
-class GoalIR:
-    name: str
-    binds: str
-    unit: str
-    si_factor: float
+class GoalIR(Measured):
+    binds: str  # the state variable the goal parameter binds
 
 
 RoutineKind = Literal["programmed", "learned", "expression", "sequence"]
@@ -290,12 +279,9 @@ class RoutineIR:
 
 
 @dataclass(frozen=True)
-class MetricIR:
+class MetricIR(Measured):
     """A metric of an evaluation, reported in its declared unit."""
 
-    name: str
-    unit: str
-    si_factor: float
     expr: ExprIR
     on_failure: ExprIR | None
     lower_bound: ExprIR | None

@@ -24,7 +24,7 @@ def lower_task(ctx: LowerContext, doc: Checked[m.ControlTask]) -> ControlTaskIR:
     """The task; its conditions and routines read the state (`s`) and the goal (`g`)."""
     task = doc.model
     goal = tuple(
-        GoalIR(n, g.binds, g.unit, si_factor(parse_unit(g.unit))) for n, g in task.goal.items()
+        GoalIR(n, g.unit, si_factor(parse_unit(g.unit)), g.binds) for n, g in task.goal.items()
     )
     goal_units = {g.name: parse_unit(g.unit) for g in goal}
     env = {**ctx.units, **goal_units}
