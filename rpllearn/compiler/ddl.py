@@ -31,6 +31,10 @@ class Table:
         return tuple(c.name for c in self.columns)
 
 
+#: The columns that key a recorded cycle, first in `raw_steps` and in every abstract table.
+_CYCLE = (Column("episode_id", "BIGINT", False), Column("step", "INTEGER", False))
+
+
 def _q(name: str) -> str:
     return '"' + name.replace('"', '""') + '"'
 
@@ -90,8 +94,7 @@ def tables(ir: ProjectIR) -> tuple[Table, ...]:
         Table(
             "raw_steps",
             (
-                Column("episode_id", "BIGINT", False),
-                Column("step", "INTEGER", False),
+                *_CYCLE,
                 Column("t", "DOUBLE", False, "time since the episode started [s]"),
                 *(Column(n, "DOUBLE", False, f"{n} [{units[n]}]") for n in ir.raw_columns),
             ),
@@ -105,8 +108,7 @@ def tables(ir: ProjectIR) -> tuple[Table, ...]:
                 Table(
                     cls.abstract_table(ab.name),
                     (
-                        Column("episode_id", "BIGINT", False),
-                        Column("step", "INTEGER", False),
+                        *_CYCLE,
                         *(
                             Column(e.name, "DOUBLE", False, f"{e.name} [{e.unit or '1'}]")
                             for e in ab.elements
