@@ -22,12 +22,13 @@ __all__ = ["lower_evaluation"]
 
 
 def lower_evaluation(
-    ctx: LowerContext,
-    doc: Checked[m.ControlTask],
-    ev: m.Evaluation,
-    goal_units: Mapping[str, pint.Unit],
-) -> EvaluationIR:
-    """The declared test tasks (draws interpreted by the sampler) and generated metrics."""
+    ctx: LowerContext, doc: Checked[m.ControlTask], goal_units: Mapping[str, pint.Unit]
+) -> EvaluationIR | None:
+    """The declared test tasks (draws interpreted by the sampler) and generated metrics;
+    None when the task declares no evaluation."""
+    ev = doc.model.evaluation
+    if ev is None:
+        return None
     limits = {lim.name: ureg.parse_units(lim.unit) for lim in catalog.ROBOT_LIMITS}
     limits = {k: u for k, u in limits.items() if k not in ctx.units and k not in goal_units}
     positions: dict[PathT, SourcePos] = {}

@@ -33,9 +33,7 @@ def lower_task(ctx: LowerContext, doc: Checked[m.ControlTask]) -> ControlTaskIR:
         lower_routine(ctx, doc, r, ("routines", j), f"{task.name}__r{j}", env, names, r.name)
         for j, r in enumerate(task.routines)
     )
-    evaluation = None
-    if task.evaluation is not None:
-        evaluation = lower_evaluation(ctx, doc, task.evaluation, goal_units)
+    evaluation = lower_evaluation(ctx, doc, goal_units)
     return ControlTaskIR(
         task.name,
         goal,
