@@ -21,6 +21,7 @@ from rpllearn.catalog import (
 )
 from rpllearn.diagnostics import SourcePos
 from rpllearn.errors import CompileError
+from rpllearn.planlib import Measured
 from rpllearn.spec.expr import Expr
 from rpllearn.spec.sampling import Draw
 
@@ -56,13 +57,6 @@ __all__ = [
     "ValuesKind",
     "VariableIR",
 ]
-
-#: What an abstraction's element is: a state variable or a feature of the language.
-ElementSource = Literal["state", "feature"]
-#: How a distribution's parameter takes its values.
-ValuesKind = Literal["systematic", "random", "list"]
-#: The steps of a collect plan.
-PlanOp = Literal["seq", "go_to", "drive", "wait"]
 
 
 @dataclass(frozen=True)
@@ -107,10 +101,7 @@ class CompositeIR:
 
 
 @dataclass(frozen=True)
-class FeatureIR:
-    name: str
-    unit: str
-    si_factor: float
+class FeatureIR(Measured):
     expr: ExprIR
 
 
@@ -120,13 +111,14 @@ class LanguageIR:
     features: tuple[FeatureIR, ...]
 
 
+#: What an abstraction's element is: a state variable or a feature of the language.
+ElementSource = Literal["state", "feature"]
+
+
 @dataclass(frozen=True)
-class ElementIR:
+class ElementIR(Measured):
     """A column of an abstract experience: a state variable or a feature."""
 
-    name: str
-    unit: str
-    si_factor: float
     source: ElementSource
 
 
@@ -145,12 +137,13 @@ class AbstractionIR:
 
 
 @dataclass(frozen=True)
-class ParameterIR:
-    name: str
-    unit: str
-    si_factor: float
+class ParameterIR(Measured):
     constant_si: float | None
     range_si: tuple[float, float] | None
+
+
+#: How a distribution's parameter takes its values.
+ValuesKind = Literal["systematic", "random", "list"]
 
 
 @dataclass(frozen=True)
@@ -221,6 +214,10 @@ class DetectIR:
     perturb_si: tuple[tuple[str, float], ...]
 
 
+#: The steps of a collect plan.
+PlanOp = Literal["seq", "go_to", "drive", "wait"]
+
+
 @dataclass(frozen=True)
 class PlanIR:
     """A collect plan node: seq, go_to, drive or wait (a wait may have only `until`)."""
@@ -253,11 +250,8 @@ class ExperienceClassIR:
 
 
 @dataclass(frozen=True)
-class GoalIR:
-    name: str
-    binds: str
-    unit: str
-    si_factor: float
+class GoalIR(Measured):
+    binds: str  # the state variable the goal parameter binds
 
 
 RoutineKind = Literal["programmed", "learned", "expression", "sequence"]
@@ -285,12 +279,9 @@ class RoutineIR:
 
 
 @dataclass(frozen=True)
-class MetricIR:
+class MetricIR(Measured):
     """A metric of an evaluation, reported in its declared unit."""
 
-    name: str
-    unit: str
-    si_factor: float
     expr: ExprIR
     on_failure: ExprIR | None
     lower_bound: ExprIR | None
