@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable
 from typing import Any, TypeVar
 
 import pint
@@ -24,7 +24,14 @@ from rpllearn.errors import ExprError
 from rpllearn.spec import models as m
 from rpllearn.spec.expr import Name, check_expr, name_uses, parse_expr
 from rpllearn.spec.project import Checked, PathT, Quantity, SpecProject, parse_quantity
-from rpllearn.spec.units import dimension_name, format_unit, is_compatible, parse_unit, ureg
+from rpllearn.spec.units import (
+    UnitEnv,
+    dimension_name,
+    format_unit,
+    is_compatible,
+    parse_unit,
+    ureg,
+)
 
 __all__ = ["CheckContext", "article", "did_you_mean", "name_nodes"]
 
@@ -153,7 +160,7 @@ class CheckContext:
         doc: Checked[Any],
         path: PathT,
         source: str,
-        env: Mapping[str, pint.Unit],
+        env: UnitEnv,
         *,
         condition: bool = False,
         unit: pint.Unit | None = None,

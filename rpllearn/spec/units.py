@@ -16,7 +16,8 @@ from __future__ import annotations
 import difflib
 import math
 import re
-from typing import Any, Final, TypeVar
+from collections.abc import Mapping
+from typing import Any, Final, TypeAlias, TypeVar
 
 import numpy as np
 import pint
@@ -26,6 +27,7 @@ from rpllearn.errors import ExprError
 
 __all__ = [
     "MAX_UNIT_LENGTH",
+    "UnitEnv",
     "dimension_name",
     "dimensionless",
     "format_unit",
@@ -42,6 +44,10 @@ __all__ = [
     "to_si",
     "ureg",
 ]
+
+#: The units of the names an expression may read (a state variable, parameter or feature
+#: name to its unit).
+UnitEnv: TypeAlias = Mapping[str, pint.Unit]
 
 #: The one registry of the process; pint units from different registries cannot be mixed.
 ureg: Final[pint.UnitRegistry[Any]] = pint.UnitRegistry()

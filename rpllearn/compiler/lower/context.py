@@ -24,7 +24,7 @@ from rpllearn.spec.expr import (
     names_used,
 )
 from rpllearn.spec.project import Checked, SpecProject
-from rpllearn.spec.units import format_unit, parse_unit, ureg
+from rpllearn.spec.units import UnitEnv, format_unit, parse_unit, ureg
 
 __all__ = ["SECOND", "LowerContext", "name_map"]
 
@@ -87,7 +87,7 @@ class LowerContext:
         self,
         doc: Checked[Any],
         path: Sequence[str | int],
-        env: Mapping[str, pint.Unit],
+        env: UnitEnv,
         names: Mapping[str, str],
     ) -> ExprIR:
         """The checked expression at `path` of `doc`, compiled over the units in `env` and

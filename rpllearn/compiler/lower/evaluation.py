@@ -16,13 +16,13 @@ from rpllearn.spec import models as m
 from rpllearn.spec.expr import check_expr
 from rpllearn.spec.project import Checked, PathT, SpecProject, parse_quantity, variable_role
 from rpllearn.spec.sampling import Draw, DrawKind, Target
-from rpllearn.spec.units import parse_unit, si_factor, ureg
+from rpllearn.spec.units import UnitEnv, parse_unit, si_factor, ureg
 
 __all__ = ["lower_evaluation"]
 
 
 def lower_evaluation(
-    ctx: LowerContext, doc: Checked[m.ControlTask], goal_units: Mapping[str, pint.Unit]
+    ctx: LowerContext, doc: Checked[m.ControlTask], goal_units: UnitEnv
 ) -> EvaluationIR | None:
     """The declared test tasks (draws interpreted by the sampler) and generated metrics;
     None when the task declares no evaluation."""
@@ -110,7 +110,7 @@ def _draw(
     return Draw(name, target, kind, values, None, path)
 
 
-def _draw_unit(spec: m.DrawSpec, d: Draw, env: Mapping[str, pint.Unit]) -> pint.Unit:
+def _draw_unit(spec: m.DrawSpec, d: Draw, env: UnitEnv) -> pint.Unit:
     """The unit of an auxiliary draw: of its first value, or of its expression."""
     if isinstance(spec, m.Uniform):
         return parse_quantity(spec.uniform[0]).unit
@@ -127,7 +127,7 @@ def _requirements(
     ctx: LowerContext,
     doc: Checked[m.ControlTask],
     ev: m.Evaluation,
-    env: Mapping[str, pint.Unit],
+    env: UnitEnv,
     positions: dict[PathT, SourcePos],
 ) -> tuple[ExprIR, ...]:
     """The conditions a drawn test task must meet, over the drawn values under their own
@@ -147,7 +147,7 @@ def _metric(
     doc: Checked[m.ControlTask],
     path: PathT,
     metric: m.Metric,
-    env: Mapping[str, pint.Unit],
+    env: UnitEnv,
     names: Mapping[str, str],
 ) -> MetricIR:
     """One metric: its value, and its optional value on failure and lower bound."""

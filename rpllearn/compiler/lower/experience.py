@@ -3,10 +3,6 @@ collects them."""
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-
-import pint
-
 from rpllearn.compiler.ir import (
     AbstractionIR,
     DetectIR,
@@ -18,7 +14,7 @@ from rpllearn.compiler.ir import (
 from rpllearn.compiler.lower.context import LowerContext, name_map
 from rpllearn.spec import models as m
 from rpllearn.spec.project import Checked, PathT, parse_quantity
-from rpllearn.spec.units import si_factor
+from rpllearn.spec.units import UnitEnv, si_factor
 
 __all__ = ["lower_class", "lower_plan"]
 
@@ -48,7 +44,7 @@ def _abstraction(
     doc: Checked[m.ExperienceClass],
     i: int,
     ab: m.Abstraction,
-    features: Mapping[str, pint.Unit],
+    features: UnitEnv,
 ) -> AbstractionIR:
     """One abstraction; its reflection condition reads the state and the features."""
     elements = tuple(_element(ctx, e, features) for e in (*ab.inputs, *ab.outputs, *ab.keep))
@@ -68,7 +64,7 @@ def _abstraction(
     )
 
 
-def _element(ctx: LowerContext, name: str, features: Mapping[str, pint.Unit]) -> ElementIR:
+def _element(ctx: LowerContext, name: str, features: UnitEnv) -> ElementIR:
     """An abstraction element: a feature of the class's language, or a state variable."""
     if name in features:
         u = features[name]
@@ -78,9 +74,7 @@ def _element(ctx: LowerContext, name: str, features: Mapping[str, pint.Unit]) ->
     return ElementIR(name, var.unit, si_factor(ctx.units[name]), "state")
 
 
-def _detect(
-    ctx: LowerContext, doc: Checked[m.ExperienceClass], punits: Mapping[str, pint.Unit]
-) -> DetectIR:
+def _detect(ctx: LowerContext, doc: Checked[m.ExperienceClass], punits: UnitEnv) -> DetectIR:
     """Episode start, end, failures and informativeness: conditions over the state and the
     detection's own parameters."""
     det = doc.model.detect
@@ -110,7 +104,7 @@ def lower_plan(
     doc: Checked[m.ExperienceClass],
     node: m.PlanNode,
     path: PathT,
-    punits: Mapping[str, pint.Unit],
+    punits: UnitEnv,
 ) -> PlanIR:
     """A collect plan node; bindings and durations read only the parameters, `until` also
     the state."""

@@ -7,15 +7,13 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 
-import pint
-
 from rpllearn import catalog
 from rpllearn.compiler.ir import ControlTaskIR, ExprIR, GoalIR, RoutineIR
 from rpllearn.compiler.lower.context import LowerContext, name_map
 from rpllearn.compiler.lower.evaluation import lower_evaluation
 from rpllearn.spec import models as m
 from rpllearn.spec.project import Checked, PathT, parse_quantity
-from rpllearn.spec.units import parse_unit, si_factor
+from rpllearn.spec.units import UnitEnv, parse_unit, si_factor
 
 __all__ = ["lower_routine", "lower_task"]
 
@@ -51,7 +49,7 @@ def _conditions(
     doc: Checked[m.ControlTask],
     part: str,
     conditions: Sequence[m.TaskCondition],
-    env: Mapping[str, pint.Unit],
+    env: UnitEnv,
     names: Mapping[str, str],
 ) -> tuple[tuple[str, ExprIR], ...]:
     """The named conditions at `part` of the task (its success or its failure)."""
@@ -66,7 +64,7 @@ def lower_routine(
     r: m.Routine | m.RoutineStep,
     path: PathT,
     fn: str,
-    env: Mapping[str, pint.Unit],
+    env: UnitEnv,
     names: Mapping[str, str],
     name: str,
 ) -> RoutineIR:

@@ -23,7 +23,7 @@ from rpllearn.spec.context import CheckContext, did_you_mean
 from rpllearn.spec.expr import Call, Expr, Name, parse_expr
 from rpllearn.spec.project import Checked, PathT, parse_quantity, robot_si, variable_role
 from rpllearn.spec.sampling import Draw, DrawError, DrawKind, Target, TaskDraw, draw_tasks
-from rpllearn.spec.units import ureg
+from rpllearn.spec.units import UnitEnv, ureg
 
 __all__ = ["check_evaluation"]
 
@@ -35,7 +35,7 @@ _PATH: PathT = ("evaluation",)
 def check_evaluation(
     ctx: CheckContext,
     doc: Checked[m.ControlTask],
-    goal_units: Mapping[str, pint.Unit],
+    goal_units: UnitEnv,
     ev: m.Evaluation,
 ) -> None:
     """Every check of one task's evaluation (`goal_units`: its goal parameters' units)."""
@@ -45,9 +45,7 @@ def check_evaluation(
 class _EvaluationChecker:
     """The checks of one evaluation, sharing the names known so far and the draws."""
 
-    def __init__(
-        self, ctx: CheckContext, doc: Checked[m.ControlTask], goal_units: Mapping[str, pint.Unit]
-    ) -> None:
+    def __init__(self, ctx: CheckContext, doc: Checked[m.ControlTask], goal_units: UnitEnv) -> None:
         self.ctx = ctx
         self.doc = doc
         self.task = doc.model
@@ -210,7 +208,7 @@ class _EvaluationChecker:
         self,
         path: PathT,
         source: str,
-        env: Mapping[str, pint.Unit],
+        env: UnitEnv,
         bare: set[str],
         initial: set[str],
         *,

@@ -13,12 +13,10 @@ from __future__ import annotations
 from collections.abc import Iterable, Mapping
 from typing import Any
 
-import pint
-
 from rpllearn.spec import models as m
 from rpllearn.spec.context import CheckContext, did_you_mean
 from rpllearn.spec.project import Checked, PathT
-from rpllearn.spec.units import ureg
+from rpllearn.spec.units import UnitEnv, ureg
 
 __all__ = ["check_experience_class"]
 
@@ -68,7 +66,7 @@ def _abstraction(
     doc: Checked[m.ExperienceClass],
     path: PathT,
     ab: m.Abstraction,
-    features: Mapping[str, pint.Unit] | None,
+    features: UnitEnv | None,
 ) -> None:
     """An abstraction's elements are state variables or features (None: the language is
     unresolved, reported already), each once; its reflection negates its own elements."""
@@ -118,7 +116,7 @@ def _detect(
     ctx: CheckContext,
     doc: Checked[m.ExperienceClass],
     params: str,
-    punits: Mapping[str, pint.Unit],
+    punits: UnitEnv,
 ) -> None:
     """The detect method's parameters, conditions and restart perturbations."""
     det = doc.model.detect
@@ -152,7 +150,7 @@ def check_plan(
     doc: Checked[Any],
     node: m.PlanNode,
     path: PathT,
-    punits: Mapping[str, pint.Unit],
+    punits: UnitEnv,
 ) -> None:
     """One node of a collect plan (and the nodes under it)."""
     plan_msg = f"'{{name}}' is not a parameter of '{doc.model.parameters}'"
@@ -191,7 +189,7 @@ def _bindings(
     doc: Checked[Any],
     bindings: Mapping[str, str],
     path: PathT,
-    punits: Mapping[str, pint.Unit],
+    punits: UnitEnv,
     need: tuple[str, str],
     plan_msg: str,
 ) -> None:

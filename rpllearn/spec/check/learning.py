@@ -15,13 +15,12 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-import pint
-
 from rpllearn.spec import models as m
 from rpllearn.spec.context import CheckContext, did_you_mean
 from rpllearn.spec.expr import names_used
 from rpllearn.spec.models.learning import SNNS_ACT_FUNCS, SNNS_LEARNING_FUNCTIONS
 from rpllearn.spec.project import Checked, PathT
+from rpllearn.spec.units import UnitEnv
 
 __all__ = ["check_learning_element", "check_learning_problem"]
 
@@ -138,7 +137,7 @@ def _selection(
     ctx: CheckContext,
     doc: Checked[m.LearningProblem],
     ab: m.Abstraction,
-    features: Mapping[str, pint.Unit],
+    features: UnitEnv,
 ) -> None:
     """The selection reads the abstraction's elements; its cells divide the inputs."""
     elements = [*ab.inputs, *ab.outputs, *ab.keep]

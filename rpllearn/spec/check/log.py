@@ -18,7 +18,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import pint
 from numpy.typing import NDArray
 
 from rpllearn.errors import ExprError
@@ -27,7 +26,7 @@ from rpllearn.spec import models as m
 from rpllearn.spec.context import CheckContext, did_you_mean
 from rpllearn.spec.expr import evaluate, name_uses
 from rpllearn.spec.project import Checked, PathT
-from rpllearn.spec.units import parse_unit, si_factor
+from rpllearn.spec.units import UnitEnv, parse_unit, si_factor
 
 __all__ = ["MAX_LOG_BYTES", "check_log_distribution"]
 
@@ -96,7 +95,7 @@ def _expressions(
     log: m.FromLog,
     params: Mapping[str, m.ParameterSpec],
     logged: Sequence[str],
-    units: Mapping[str, pint.Unit],
+    units: UnitEnv,
 ) -> bool:
     """Each value is an expression in its parameter's unit over initial(x) and final(x)
     of the logged variables only."""
@@ -127,7 +126,7 @@ def _expressions(
 
 
 def _ends(
-    episodes: Sequence[Any], logged: Sequence[str], units: Mapping[str, pint.Unit]
+    episodes: Sequence[Any], logged: Sequence[str], units: UnitEnv
 ) -> tuple[dict[str, NDArray[np.float64]], dict[str, NDArray[np.float64]]]:
     """The SI values of the logged variables at the first and the last step of each
     episode."""

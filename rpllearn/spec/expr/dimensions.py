@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import difflib
 import math
-from collections.abc import Mapping
 from fractions import Fraction
 from typing import Final
 
@@ -19,7 +18,7 @@ from rpllearn.spec.expr import tree
 from rpllearn.spec.expr.functions import EPISODE_FUNCTIONS, FUNCTIONS, check_arity
 from rpllearn.spec.expr.limits import MAX_EXPONENT, MAX_EXPONENT_DENOMINATOR
 from rpllearn.spec.expr.rules import as_unit, describe, in_text, need_compatible, unit_error
-from rpllearn.spec.units import dimensionless, is_compatible, parse_unit
+from rpllearn.spec.units import UnitEnv, dimensionless, is_compatible, parse_unit
 
 __all__ = ["check_condition", "check_expr", "check_quantity", "const_exponent"]
 
@@ -27,7 +26,7 @@ __all__ = ["check_condition", "check_expr", "check_quantity", "const_exponent"]
 _BOOL: Final = tree.ExprType(True, None)
 
 
-def check_expr(expr: tree.Expr, env: Mapping[str, pint.Unit]) -> tree.ExprType:
+def check_expr(expr: tree.Expr, env: UnitEnv) -> tree.ExprType:
     """Dimension-check ``expr``; ``env`` maps every visible name to its unit.
 
     Returns whether the expression is a condition or a quantity, and the quantity's unit.
@@ -36,13 +35,13 @@ def check_expr(expr: tree.Expr, env: Mapping[str, pint.Unit]) -> tree.ExprType:
     return _Checker(env).check(expr)
 
 
-def check_condition(expr: tree.Expr, env: Mapping[str, pint.Unit]) -> tree.ExprType:
+def check_condition(expr: tree.Expr, env: UnitEnv) -> tree.ExprType:
     """Like :func:`check_expr`, and the expression must be a condition (E110 otherwise)."""
     return _Checker(env).condition(expr, expr)
 
 
 def check_quantity(
-    expr: tree.Expr, env: Mapping[str, pint.Unit], expected: pint.Unit | None = None
+    expr: tree.Expr, env: UnitEnv, expected: pint.Unit | None = None
 ) -> tree.ExprType:
     """Like :func:`check_expr`; the expression must be a quantity compatible with ``expected``."""
     typ = check_expr(expr, env)
@@ -62,7 +61,7 @@ def check_quantity(
 class _Checker:
     """Types of each node over one environment, raising at the first node that does not fit."""
 
-    def __init__(self, env: Mapping[str, pint.Unit]) -> None:
+    def __init__(self, env: UnitEnv) -> None:
         self.env = env
 
     def quantity(self, expr: tree.Expr, context: tree.Node) -> pint.Unit:

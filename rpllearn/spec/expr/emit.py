@@ -10,14 +10,12 @@ import re
 from collections.abc import Mapping
 from typing import Final
 
-import pint
-
 from rpllearn.errors import ExprError
 from rpllearn.spec.expr import tree
 from rpllearn.spec.expr.dimensions import check_expr, const_exponent
 from rpllearn.spec.expr.functions import EPISODE_FUNCTIONS, FUNCTIONS
 from rpllearn.spec.expr.kernels import nest
-from rpllearn.spec.units import parse_unit, si_factor
+from rpllearn.spec.units import UnitEnv, parse_unit, si_factor
 
 __all__ = ["emit_numpy", "si_value"]
 
@@ -37,9 +35,7 @@ _TARGET_RE: Final = re.compile(
 )
 
 
-def emit_numpy(
-    expr: tree.Expr, env_units: Mapping[str, pint.Unit], names: Mapping[str, str]
-) -> str:
+def emit_numpy(expr: tree.Expr, env_units: UnitEnv, names: Mapping[str, str]) -> str:
     """Lower ``expr`` to a fully parenthesised Python/numpy source expression in SI units.
 
     ``env_units`` is the environment of :func:`check_expr` (the expression is checked again,
