@@ -8,11 +8,11 @@ import importlib.machinery
 import importlib.util
 import os
 import sys
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from types import CodeType, ModuleType
-from typing import cast
+from typing import Generic, Self, TypeVar, cast, overload
 
 from rpllearn.compiler.codegen import render, write_package
 from rpllearn.compiler.ir import ProjectIR
@@ -34,6 +34,25 @@ from rpllearn.spec.check import SpecProject, load_project
 __all__ = ["Compiled", "check_package", "compile_project", "default_out", "ensure_compiled"]
 
 
+M = TypeVar("M")
+
+
+class _Generated(Generic[M]):
+    """The typed accessor of a generated module, a method of `Compiled` without arguments."""
+
+    def __init__(self, module: str) -> None:
+        self.module = module
+
+    @overload
+    def __get__(self, compiled: None, owner: type[Compiled]) -> Self: ...
+    @overload
+    def __get__(self, compiled: Compiled, owner: type[Compiled]) -> Callable[[], M]: ...
+    def __get__(self, compiled: Compiled | None, owner: type[Compiled]) -> Self | Callable[[], M]:
+        if compiled is None:  # read on the class
+            return self
+        return lambda: cast(M, compiled.module(self.module))
+
+
 @dataclass(frozen=True)
 class Compiled:
     """A compiled project: its checked spec, IR, generated files and their location."""
@@ -50,32 +69,14 @@ class Compiled:
         """
         return import_generated(self.out, self.ir, self.files)[name]
 
-    # Typed access to the generated modules: the names each provides are those of its
+    # Typed access to the generated modules, e.g. `compiled.state()`: each module as its
     # protocol in `rpllearn.compiler.plan_package`, which the templates implement.
-
-    def package(self) -> PackageModule:
-        """The package itself: its project, spec digest and experience classes."""
-        return cast(PackageModule, self.module("__init__"))
-
-    def state(self) -> StateModule:
-        """The `state` module: the state vector and the units of its variables."""
-        return cast(StateModule, self.module("state"))
-
-    def features(self) -> FeaturesModule:
-        """The `features` module: the feature languages."""
-        return cast(FeaturesModule, self.module("features"))
-
-    def distributions(self) -> DistributionsModule:
-        """The `distributions` module: the parameterizations of every distribution."""
-        return cast(DistributionsModule, self.module("distributions"))
-
-    def tasks(self) -> TasksModule:
-        """The `tasks` module: the control tasks."""
-        return cast(TasksModule, self.module("tasks"))
-
-    def log(self) -> LogModule:
-        """The `log` module: raw experience logs over this project's vectors."""
-        return cast(LogModule, self.module("log"))
+    package = _Generated[PackageModule]("__init__")
+    state = _Generated[StateModule]("state")
+    features = _Generated[FeaturesModule]("features")
+    distributions = _Generated[DistributionsModule]("distributions")
+    tasks = _Generated[TasksModule]("tasks")
+    log = _Generated[LogModule]("log")
 
     def experience(self, experience_class: str) -> ExperienceModule:
         """The module of an experience class: its critic, collect plan and abstractions."""
