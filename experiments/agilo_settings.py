@@ -19,7 +19,7 @@ import tempfile
 from pathlib import Path
 
 from rpllearn.compiler.pipeline import ensure_compiled
-from rpllearn.evaluate.run import run_evaluation
+from rpllearn.evaluate.run import EvalChoices, run_evaluation
 from rpllearn.evaluate.stats import paired_difference
 from rpllearn.learn.problem import learn_problem
 from rpllearn.runtime.executor import collect
@@ -66,14 +66,8 @@ def run(name: str, edits: list[tuple[str, str, str]]) -> None:
             for p in ("variant_1", "variant_2", "variant_3"):
                 learn_problem(compiled, db, p, root / "models")
             for seed in (1, 2, 3):
-                result = run_evaluation(
-                    compiled,
-                    "navigate_with_orientation",
-                    n_tasks=200,
-                    seed=seed,
-                    models_dir=root / "models",
-                    record=0,
-                )
+                choices = EvalChoices(n_tasks=200, seed=seed, models_dir=root / "models")
+                result = run_evaluation(compiled, "navigate_with_orientation", choices, record=0)
                 wins = " ".join(
                     f"{n} {int(ep.succeeded.sum())}" for n, ep in result.episodes.items()
                 )

@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from rpllearn.compiler.pipeline import Compiled, ensure_compiled
-from rpllearn.evaluate.run import TaskResult, run_evaluation
+from rpllearn.evaluate.run import EvalChoices, TaskResult, run_evaluation
 from rpllearn.evaluate.stats import paired_difference
 from rpllearn.fit import fit_robot, synth
 from rpllearn.fit.report import write_fit
@@ -93,16 +93,14 @@ def _learn_and_evaluate(
         on_real = dataclasses.replace(
             compiled, ir=dataclasses.replace(compiled.ir, robot=real.ir.robot)
         )
-        result = run_evaluation(
-            on_real,
-            TASK,
+        choices = EvalChoices(
             problems=[PROBLEM],
-            baseline=False,
             n_tasks=n_tasks,
             seed=seed,
             models_dir=spec.parent / "models",
-            record=0,
+            baseline=False,
         )
+        result = run_evaluation(on_real, TASK, choices, record=0)
     return result, float(routine.metadata["train_mse"])
 
 

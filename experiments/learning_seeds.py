@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from rpllearn.compiler.pipeline import ensure_compiled
-from rpllearn.evaluate.run import run_evaluation
+from rpllearn.evaluate.run import EvalChoices, run_evaluation
 from rpllearn.evaluate.stats import paired_difference
 from rpllearn.learn.problem import learn_problem
 from rpllearn.runtime.executor import collect
@@ -62,15 +62,15 @@ def main() -> None:
                 for p in PROBLEMS:
                     learn_problem(compiled, db, p, spec.parent / "models")
                 for eseed in _range(args.eval_seeds):
-                    result = run_evaluation(
-                        compiled,
-                        "navigate_with_orientation",
+                    choices = EvalChoices(
                         problems=list(PROBLEMS),
-                        baseline=False,
                         n_tasks=args.tasks,
                         seed=eseed,
                         models_dir=spec.parent / "models",
-                        record=0,
+                        baseline=False,
+                    )
+                    result = run_evaluation(
+                        compiled, "navigate_with_orientation", choices, record=0
                     )
                     t2, t3 = (result.scores[p].values["time"] for p in PROBLEMS)
                     d = paired_difference(t2, t3)

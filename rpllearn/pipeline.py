@@ -18,7 +18,7 @@ import numpy as np
 from rpllearn.compiler.codegen import write_package
 from rpllearn.compiler.pipeline import Compiled, check_package, compile_project
 from rpllearn.defaults import LANES, SHARD_SIZE, Executor, StorageLayout
-from rpllearn.evaluate import EvalReport, evaluable_tasks, evaluate, problems_of
+from rpllearn.evaluate import EvalChoices, EvalReport, evaluable_tasks, evaluate, problems_of
 from rpllearn.fileio import write_atomic
 from rpllearn.learn.problem import LearnedRoutine, learn_problem, select_training_set
 from rpllearn.runtime.collect import CollectOptions
@@ -193,20 +193,11 @@ def run_all(
         result.learned.append(routine)
     problems = [p.name for p in chosen]
     tasks = evaluable_tasks(ir, problems)
+    choices = EvalChoices(problems, opts.n_tasks, opts.task_seed, models, opts.baseline)
     for task in tasks:
         report_dir = out / "report" / task if len(tasks) > 1 else out / "report"
         with see.evaluating(task) as on_eval:
-            report = evaluate(
-                compiled,
-                task,
-                report_dir,
-                problems=problems,
-                n_tasks=opts.n_tasks,
-                seed=opts.task_seed,
-                models_dir=models,
-                baseline=opts.baseline,
-                progress=on_eval,
-            )
+            report = evaluate(compiled, task, report_dir, choices, progress=on_eval)
             used = [p for p in problems if p in problems_of(ir, ir.task(task))]
             result.files.extend(plot_training_sets(compiled, db, used, report_dir))
         see.evaluated(report, report_dir)

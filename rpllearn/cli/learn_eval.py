@@ -31,9 +31,8 @@ from rpllearn.defaults import DEFAULT_DB, LANES, SHARD_SIZE, Executor
 
 if TYPE_CHECKING:
     from rpllearn.compiler.pipeline import Compiled
-    from rpllearn.evaluate import EvalReport
+    from rpllearn.evaluate import EvalChoices, EvalReport
     from rpllearn.learn.problem import LearnedRoutine
-    from rpllearn.pipeline import RunOptions
 
 
 @app.command()
@@ -126,7 +125,7 @@ def evaluate_(
     --problem variant_2 --problem variant_3 --task-seed 1
     """
     from rpllearn.compiler.pipeline import ensure_compiled
-    from rpllearn.pipeline import RunOptions
+    from rpllearn.evaluate import EvalChoices
     from rpllearn.progress import report_lines
 
     compiled = _run(lambda: ensure_compiled(paths))
@@ -135,15 +134,15 @@ def evaluate_(
     _run(lambda: [ir.problem(name) for name in names or []])  # an unknown name is an error
     chosen = _evaluated_tasks(compiled, [*(control_task or []), *(task or [])], names)
     seed = task_seed if task_seed is not None else seed
-    opts = RunOptions(problems=names, models=models, n_tasks=tasks, task_seed=seed)
+    choices = EvalChoices(names, tasks, seed, models, baseline)
     for task_name in chosen:
         if out is None:
-            target = _evaluation_dir(compiled, task_name, names, tasks, seed, baseline)
+            target = _evaluation_dir(compiled, task_name, choices)
         else:
             target = out / task_name if len(chosen) > 1 else out
 
         def one(task_name: str = task_name, target: Path = target) -> EvalReport:
-            return _evaluate_one(compiled, task_name, target, opts, baseline, db)
+            return _evaluate_one(compiled, task_name, target, choices, db)
 
         for line in report_lines(_run(one), target):
             typer.echo(line)
@@ -164,14 +163,7 @@ def _evaluated_tasks(compiled: Compiled, given: list[str], names: list[str] | No
     return list(dict.fromkeys(chosen))
 
 
-def _evaluation_dir(
-    compiled: Compiled,
-    task_name: str,
-    names: list[str] | None,
-    n_tasks: int | None,
-    seed: int | None,
-    baseline: bool,
-) -> Path:
+def _evaluation_dir(compiled: Compiled, task_name: str, choices: EvalChoices) -> Path:
     """runs/<project>/evaluations/<task>/<problems>-seed<k>-tasks<n>: one directory per
     evaluation, so that no evaluation overwrites another's report (or the one of `run`)."""
     from rpllearn.evaluate import problems_of
@@ -180,16 +172,18 @@ def _evaluation_dir(
     control_task = _run(lambda: ir.task(task_name))
     declared = control_task.evaluation  # None: evaluate() says that it declares none
     uses = problems_of(ir, control_task)
-    used = [p for p in names or [q.name for q in ir.problems] if p in uses]
-    seed = seed if seed is not None else (declared.seed if declared is not None else 0)
-    n_tasks = n_tasks if n_tasks is not None else (declared.tasks if declared else 0)
+    used = [p for p in choices.problems or [q.name for q in ir.problems] if p in uses]
+    seed = choices.seed if choices.seed is not None else (declared.seed if declared else 0)
+    n_tasks = (
+        choices.n_tasks if choices.n_tasks is not None else (declared.tasks if declared else 0)
+    )
     label = f"{'+'.join(used) or 'programmed'}-seed{seed}-tasks{n_tasks}"
-    label += "" if baseline else "-no-baseline"
+    label += "" if choices.baseline else "-no-baseline"
     return Path("runs") / ir.name / "evaluations" / task_name / label
 
 
 def _evaluate_one(
-    compiled: Compiled, task_name: str, target: Path, opts: RunOptions, baseline: bool, db: Path
+    compiled: Compiled, task_name: str, target: Path, choices: EvalChoices, db: Path
 ) -> EvalReport:
     from rpllearn.evaluate import evaluate, problems_of
     from rpllearn.pipeline import plot_training_sets
@@ -197,20 +191,10 @@ def _evaluate_one(
 
     ir = compiled.ir
     with evaluate_progress(task_name) as on_step:
-        report = evaluate(
-            compiled,
-            task_name,
-            target,
-            problems=opts.problems,
-            n_tasks=opts.n_tasks,
-            seed=opts.task_seed,
-            models_dir=opts.models,
-            baseline=baseline,
-            progress=on_step,
-        )
+        report = evaluate(compiled, task_name, target, choices, progress=on_step)
         if db.exists():
             uses = problems_of(ir, ir.task(task_name))
-            used = [p for p in opts.problems or [q.name for q in ir.problems] if p in uses]
+            used = [p for p in choices.problems or [q.name for q in ir.problems] if p in uses]
             plot_training_sets(compiled, db, used, target)
     return report
 

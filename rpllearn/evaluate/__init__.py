@@ -9,40 +9,41 @@ figures (matplotlib is imported only when a plot is made).
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from pathlib import Path
 
 from rpllearn.compiler.pipeline import Compiled
 from rpllearn.evaluate.report import EvalReport, write_report
-from rpllearn.evaluate.run import draw_test_tasks, evaluable_tasks, problems_of, run_evaluation
+from rpllearn.evaluate.run import (
+    AS_DECLARED,
+    EvalChoices,
+    draw_test_tasks,
+    evaluable_tasks,
+    problems_of,
+    run_evaluation,
+)
 
-__all__ = ["EvalReport", "draw_test_tasks", "evaluable_tasks", "evaluate", "problems_of"]
+__all__ = [
+    "AS_DECLARED",
+    "EvalChoices",
+    "EvalReport",
+    "draw_test_tasks",
+    "evaluable_tasks",
+    "evaluate",
+    "problems_of",
+]
 
 
 def evaluate(
     compiled: Compiled,
     task: str,
     out_dir: Path,
+    choices: EvalChoices = AS_DECLARED,
     *,
-    problems: Sequence[str] | None = None,
-    n_tasks: int | None = None,
-    seed: int | None = None,
-    models_dir: Path | None = None,
-    baseline: bool = True,
     log_tasks: int = 10,
     progress: Callable[[int, int, str], None] | None = None,
 ) -> EvalReport:
-    """Evaluate the routines of control task `task` on its declared test tasks (count and
-    seed as declared unless given); write the report, plots and logs into `out_dir`."""
-    result = run_evaluation(
-        compiled,
-        task,
-        problems=problems,
-        n_tasks=n_tasks,
-        seed=seed,
-        models_dir=models_dir,
-        baseline=baseline,
-        record=max(log_tasks, 6),
-        progress=progress,
-    )
+    """Evaluate the routines of control task `task` as `choices` say (by default as declared);
+    write the report, plots and logs into `out_dir`."""
+    result = run_evaluation(compiled, task, choices, record=max(log_tasks, 6), progress=progress)
     return write_report(compiled, result, out_dir, log_tasks=log_tasks)

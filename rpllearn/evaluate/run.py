@@ -40,6 +40,8 @@ from rpllearn.sim.pioneer import PioneerSim
 from rpllearn.spec.sampling import DrawError, TaskDraw, draw_tasks
 
 __all__ = [
+    "AS_DECLARED",
+    "EvalChoices",
     "Scores",
     "TaskResult",
     "draw_test_tasks",
@@ -210,15 +212,31 @@ def _paired_row(a: str, b: str, metric: str, unit: str, over: str, d: Any) -> di
     }
 
 
+@dataclass(frozen=True)
+class EvalChoices:
+    """What an evaluation of a control task may choose; the defaults evaluate it as declared.
+
+    `problems` keeps the variants whose learned routines all come from those problems (None:
+    every variant), learned into `models_dir` (None: runs/<project>/models); `baseline`, the
+    programmed-only routines too. `n_tasks` and `seed` are those of the test tasks (None: as
+    the evaluation declares).
+    """
+
+    problems: Sequence[str] | None = None
+    n_tasks: int | None = None
+    seed: int | None = None
+    models_dir: Path | None = None
+    baseline: bool = True
+
+
+AS_DECLARED = EvalChoices()  # every variant, on the test tasks the evaluation declares
+
+
 def run_evaluation(
     compiled: Compiled,
     task_name: str,
+    choices: EvalChoices,
     *,
-    problems: Sequence[str] | None = None,
-    n_tasks: int | None = None,
-    seed: int | None = None,
-    models_dir: Path | None = None,
-    baseline: bool = True,
     record: int = 10,
     progress: Callable[[int, int, str], None] | None = None,
 ) -> TaskResult:
@@ -226,16 +244,21 @@ def run_evaluation(
     ir = compiled.ir
     task = ir.task(task_name)
     ev = _evaluation(task)
+    problems = choices.problems
     chosen = variants(
-        compiled, task_name, models_dir=models_dir, problems=problems, baseline=baseline
+        compiled,
+        task_name,
+        models_dir=choices.models_dir,
+        problems=problems,
+        baseline=choices.baseline,
     )
     if not chosen:
         raise TrainError(
             f"no routine of '{task_name}' to evaluate"
             + (f" with the problems {', '.join(problems)}" if problems else "")
         )
-    tasks = draw_test_tasks(ir, task, n_tasks, seed)
-    used_seed = ev.seed if seed is None else seed
+    tasks = draw_test_tasks(ir, task, choices.n_tasks, choices.seed)
+    used_seed = ev.seed if choices.seed is None else choices.seed
     spec = compiled.tasks().TASKS[task_name]
     state_mod = compiled.state()
     binding = Binding(ir, compiled.state())

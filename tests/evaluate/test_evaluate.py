@@ -19,7 +19,7 @@ from typer.testing import CliRunner
 from rpllearn.cli import app
 from rpllearn.compiler.pipeline import Compiled, ensure_compiled
 from rpllearn.errors import TrainError
-from rpllearn.evaluate import EvalReport, evaluate
+from rpllearn.evaluate import EvalChoices, EvalReport, evaluate
 from rpllearn.evaluate.run import run_evaluation
 from rpllearn.learn.problem import load_routine
 
@@ -42,8 +42,16 @@ def _steps(path: Path) -> list[dict[str, Any]]:
     return [r for r in rows if r.get("record") == "step"]
 
 
-def _run(compiled: Compiled, models: Path, out: Path, **kw: Any) -> EvalReport:
-    return evaluate(compiled, TASK, out, problems=LEARNED, models_dir=models, **kw)
+def _run(
+    compiled: Compiled,
+    models: Path,
+    out: Path,
+    n_tasks: int | None = None,
+    seed: int | None = None,
+    log_tasks: int = 10,
+) -> EvalReport:
+    choices = EvalChoices(problems=LEARNED, n_tasks=n_tasks, seed=seed, models_dir=models)
+    return evaluate(compiled, TASK, out, choices, log_tasks=log_tasks)
 
 
 def test_same_seed_gives_the_same_report_another_seed_other_tasks(
@@ -100,15 +108,10 @@ def test_every_routine_meets_the_same_tasks_and_every_statistic_is_reported(
 def test_statistics_count_failed_tasks_with_their_on_failure_value(
     compiled: Compiled, agilo_models: Path
 ) -> None:
-    result = run_evaluation(
-        compiled,
-        TASK,
-        problems=["variant_1"],
-        n_tasks=30,
-        seed=1,
-        models_dir=agilo_models,
-        baseline=False,
+    choices = EvalChoices(
+        problems=["variant_1"], n_tasks=30, seed=1, models_dir=agilo_models, baseline=False
     )
+    result = run_evaluation(compiled, TASK, choices)
     ep = result.episodes["variant_1"]
     failed = ~ep.succeeded
     assert failed.any()  # variant_1 never saw a right turn: it fails some tasks
@@ -125,9 +128,8 @@ def test_statistics_count_failed_tasks_with_their_on_failure_value(
 def test_the_lower_bound_on_time_is_the_straight_line_or_the_turn_from_rest(
     compiled: Compiled, agilo_models: Path
 ) -> None:
-    result = run_evaluation(
-        compiled, TASK, problems=[], n_tasks=5, seed=3, models_dir=agilo_models, record=0
-    )
+    choices = EvalChoices(problems=[], n_tasks=5, seed=3, models_dir=agilo_models)
+    result = run_evaluation(compiled, TASK, choices, record=0)
     tasks = result.tasks
     r = compiled.ir.robot
     v, a = r.max_wheel_speed, r.max_trans_accel
@@ -154,9 +156,8 @@ def test_the_lower_bound_on_time_is_the_straight_line_or_the_turn_from_rest(
 
 def test_a_problem_not_learned_yet_is_an_error(compiled: Compiled, agilo_models: Path) -> None:
     with pytest.raises(TrainError, match="no learned routine for 'variant_3'"):
-        evaluate(
-            compiled, TASK, Path("out"), problems=["variant_3"], models_dir=agilo_models, n_tasks=2
-        )
+        choices = EvalChoices(problems=["variant_3"], n_tasks=2, models_dir=agilo_models)
+        evaluate(compiled, TASK, Path("out"), choices)
 
 
 def test_variant_1_without_right_turns_does_clearly_worse_than_variant_2(

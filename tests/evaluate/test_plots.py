@@ -28,7 +28,7 @@ from rpllearn.evaluate.plots import (
     save_figure,
     trajectories_figure,
 )
-from rpllearn.evaluate.run import run_evaluation
+from rpllearn.evaluate.run import EvalChoices, run_evaluation
 from rpllearn.evaluate.stats import bounded_mean_interval, mean_interval
 from rpllearn.spec.expr.parse import parse_expr
 
@@ -362,7 +362,8 @@ def test_save_figure_writes_a_png_and_closes_the_figure(tmp_path: Path) -> None:
 
 
 def test_an_evaluations_figures_carry_its_task_units_and_bounds(compiled: Compiled) -> None:
-    result = run_evaluation(compiled, "navigate_with_orientation", problems=[], n_tasks=4)
+    choices = EvalChoices(problems=[], n_tasks=4)
+    result = run_evaluation(compiled, "navigate_with_orientation", choices)
     figures = dict(evaluation_figures(compiled.ir, result))
     assert list(figures) == ["metrics", "trajectories", "courses"]
     metrics = figures["metrics"]
@@ -390,7 +391,7 @@ def test_a_kick_draws_the_balls_course_to_its_goal_position(
 ) -> None:
     monkeypatch.chdir(tmp_path)
     compiled = ensure_compiled([REPO / "tests" / "data" / "kick_skill"])
-    result = run_evaluation(compiled, "kick_to", problems=[], n_tasks=3)
+    result = run_evaluation(compiled, "kick_to", EvalChoices(problems=[], n_tasks=3))
     figures = dict(evaluation_figures(compiled.ir, result))
     texts = set(_legend_texts(figures["trajectories"]))
     assert {"ball course", "ball start", "goal position", "start pose"} <= texts
