@@ -22,6 +22,7 @@ from rpllearn.cli.options import (
     ShardSizeOpt,
     ShardStepsOpt,
     _parse_params,
+    _run_options,
 )
 from rpllearn.defaults import DEFAULT_DB, LANES, SHARD_SIZE, Executor, StorageLayout
 
@@ -65,23 +66,14 @@ def collect(
         report = _collect_passive(compiled, db, experience_class, passive, overrides, storage)
         typer.echo(collect_summary(report, db))
         return
-    from rpllearn.pipeline import RunOptions, collect_stage
+    from rpllearn.pipeline import collect_stage
     from rpllearn.progress import RunDisplay
 
-    options = RunOptions(
-        seed=seed,
-        shard_size=shard_size,
-        shard_steps=shard_steps,
-        lanes=lanes,
-        executor=executor,
-        ray_address=address,
-        layout=layout,
-        data_dir=data_dir,
-    )
+    opts = _run_options(seed, shard_size, shard_steps, lanes, executor, address, layout, data_dir)
     ir = compiled.ir
     dist = distribution or _run(lambda: ir.experience_class(experience_class).distribution)
     display = RunDisplay(db, typer.echo)  # the progress bar, then the summary line
-    _run(lambda: collect_stage(compiled, db, experience_class, dist, options, display))
+    _run(lambda: collect_stage(compiled, db, experience_class, dist, opts, display))
 
 
 def _collect_passive(

@@ -3,6 +3,7 @@ the whole pipeline."""
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
 
@@ -26,6 +27,7 @@ from rpllearn.cli.options import (
     TaskSeedOpt,
     TasksOpt,
     _problem_names,
+    _run_options,
 )
 from rpllearn.defaults import DEFAULT_DB, LANES, SHARD_SIZE, Executor
 
@@ -242,7 +244,7 @@ def run_(
     <out>/report (one directory per task when there are several). Shows one stage at a time
     and a line as each finishes. Example: rpllearn run specs/agilo
     """
-    from rpllearn.pipeline import RunOptions, compile_stage, run_all
+    from rpllearn.pipeline import compile_stage, run_all
     from rpllearn.progress import RunDisplay, compile_summary
 
     _check_models_parent(models)
@@ -251,20 +253,10 @@ def run_(
     n_docs = compiled.spec.n_documents
     typer.echo(compile_summary(compiled.ir.name, n_docs, compiled.out, done.written))
     target = out or Path("runs") / compiled.ir.name
-    options = RunOptions(
-        seed=seed,
-        shard_size=shard_size,
-        shard_steps=shard_steps,
-        lanes=lanes,
-        executor=executor,
-        ray_address=address,
-        layout=layout,
-        data_dir=data_dir,
-        problems=_problem_names(problem),
-        models=models,
-        n_tasks=tasks,
-        task_seed=task_seed,
-        baseline=baseline,
+    opts = _run_options(seed, shard_size, shard_steps, lanes, executor, address, layout, data_dir)
+    names = _problem_names(problem)
+    options = replace(
+        opts, problems=names, models=models, n_tasks=tasks, task_seed=task_seed, baseline=baseline
     )
     _run(lambda: run_all(compiled, db, target, options, RunDisplay(db, typer.echo)))
     typer.echo(f"report and plots in {target / 'report'}")

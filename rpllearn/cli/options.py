@@ -11,7 +11,7 @@ from rpllearn.cli.common import _described, _help
 from rpllearn.defaults import Executor, StorageLayout
 
 if TYPE_CHECKING:
-    pass
+    from rpllearn.pipeline import RunOptions
 
 DbOpt = Annotated[Path, typer.Option("--db", help="Episode database (DuckDB file).")]
 MAX_SEED = 2**63 - 1  # seeds are stored as BIGINT
@@ -129,6 +129,31 @@ def _parse_params(items: list[str]) -> dict[str, float]:
         except ValueError:
             raise typer.BadParameter(f"expected NAME=NUMBER, got {item!r}") from None
     return out
+
+
+def _run_options(
+    seed: int,
+    shard_size: int,
+    shard_steps: int | None,
+    lanes: int,
+    executor: Executor,
+    address: str | None,
+    layout: StorageLayout | None,
+    data_dir: Path | None,
+) -> RunOptions:
+    """The run options of the collection options a command took (`--seed` to `--data-dir`)."""
+    from rpllearn.pipeline import RunOptions
+
+    return RunOptions(
+        seed=seed,
+        shard_size=shard_size,
+        shard_steps=shard_steps,
+        lanes=lanes,
+        executor=executor,
+        ray_address=address,
+        layout=layout,
+        data_dir=data_dir,
+    )
 
 
 def _problem_names(values: list[str] | None) -> list[str] | None:
