@@ -19,7 +19,7 @@ from typer.testing import CliRunner
 from rpllearn.cli import app
 from rpllearn.compiler.pipeline import Compiled, ensure_compiled
 from rpllearn.errors import TrainError
-from rpllearn.evaluate import EvalChoices, EvalReport, evaluate
+from rpllearn.evaluate import EvalChoices, evaluate
 from rpllearn.evaluate.run import run_evaluation
 from rpllearn.learn.problem import load_routine
 
@@ -42,24 +42,17 @@ def _steps(path: Path) -> list[dict[str, Any]]:
     return [r for r in rows if r.get("record") == "step"]
 
 
-def _run(
-    compiled: Compiled,
-    models: Path,
-    out: Path,
-    n_tasks: int | None = None,
-    seed: int | None = None,
-    log_tasks: int = 10,
-) -> EvalReport:
-    choices = EvalChoices(problems=LEARNED, n_tasks=n_tasks, seed=seed, models_dir=models)
-    return evaluate(compiled, TASK, out, choices, log_tasks=log_tasks)
+def _learned(models: Path, n_tasks: int | None = None, seed: int | None = None) -> EvalChoices:
+    """The variants of LEARNED and the baseline, on the declared test tasks unless given."""
+    return EvalChoices(problems=LEARNED, n_tasks=n_tasks, seed=seed, models_dir=models)
 
 
 def test_same_seed_gives_the_same_report_another_seed_other_tasks(
     compiled: Compiled, agilo_models: Path, tmp_path: Path
 ) -> None:
-    a = _run(compiled, agilo_models, tmp_path / "a", n_tasks=12, seed=5, log_tasks=3)
-    b = _run(compiled, agilo_models, tmp_path / "b", n_tasks=12, seed=5, log_tasks=3)
-    c = _run(compiled, agilo_models, tmp_path / "c", n_tasks=12, seed=6, log_tasks=3)
+    a = evaluate(compiled, TASK, tmp_path / "a", _learned(agilo_models, 12, 5), log_tasks=3)
+    b = evaluate(compiled, TASK, tmp_path / "b", _learned(agilo_models, 12, 5), log_tasks=3)
+    c = evaluate(compiled, TASK, tmp_path / "c", _learned(agilo_models, 12, 6), log_tasks=3)
     assert a.summaries == b.summaries
     for name in ("report.json", "report.md", "log_pure_pursuit.jsonl", "log_variant_2.jsonl"):
         assert (tmp_path / "a" / name).read_bytes() == (tmp_path / "b" / name).read_bytes(), name
@@ -73,7 +66,7 @@ def test_same_seed_gives_the_same_report_another_seed_other_tasks(
 def test_the_declared_count_and_seed_are_the_default(
     compiled: Compiled, agilo_models: Path, tmp_path: Path
 ) -> None:
-    report = _run(compiled, agilo_models, tmp_path, log_tasks=0)
+    report = evaluate(compiled, TASK, tmp_path, _learned(agilo_models), log_tasks=0)
     ev = compiled.ir.task(TASK).evaluation
     assert ev is not None
     assert (report.n_tasks, report.seed) == (ev.tasks, ev.seed) == (100, 0)
@@ -82,7 +75,7 @@ def test_the_declared_count_and_seed_are_the_default(
 def test_every_routine_meets_the_same_tasks_and_every_statistic_is_reported(
     compiled: Compiled, agilo_models: Path, tmp_path: Path
 ) -> None:
-    report = _run(compiled, agilo_models, tmp_path, n_tasks=6, seed=2, log_tasks=6)
+    report = evaluate(compiled, TASK, tmp_path, _learned(agilo_models, 6, 2), log_tasks=6)
     assert report.task == TASK
     assert list(report.summaries) == ["pure_pursuit", "variant_1", "variant_2"]
     starts = {}
@@ -165,7 +158,7 @@ def test_variant_1_without_right_turns_does_clearly_worse_than_variant_2(
 ) -> None:
     # Observed (seeds 0-3, 100 tasks): pure pursuit and variant_2 0.99-1.00; variant_1
     # 0.41-0.53, circling round to the targets on its right.
-    report = _run(compiled, agilo_models, tmp_path, log_tasks=100)
+    report = evaluate(compiled, TASK, tmp_path, _learned(agilo_models), log_tasks=100)
     rate = {k: s["success_rate"] for k, s in report.summaries.items()}
     assert rate["variant_2"] >= 0.95
     assert rate["variant_1"] <= 0.8
