@@ -17,14 +17,14 @@ from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from types import ModuleType
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
 
 from rpllearn import __version__
 from rpllearn.compiler.codegen import python_header
-from rpllearn.compiler.ir import AbstractionIR, ProjectIR
+from rpllearn.compiler.ir import AbstractionIR, LearningProblemIR, ProjectIR
 from rpllearn.compiler.pipeline import Compiled
 from rpllearn.db.store import EpisodeStore, command
 from rpllearn.defaults import DEFAULT_DB
@@ -34,7 +34,13 @@ from rpllearn.learn.artifact import load_artifact, save_artifact
 from rpllearn.learn.export import Reflection, render_routine_module
 from rpllearn.learn.select import selection_sql
 from rpllearn.records import same_named
-from rpllearn.spec.check.digest import SpecDigests, describe_changes
+from rpllearn.spec.check.digest import (
+    SpecDigests,
+    collected_from_changes,
+    describe_changes,
+    differing_documents,
+    stored_digests,
+)
 from rpllearn.spec.expr import emit_numpy, names_used, parse_expr
 from rpllearn.spec.units import parse_unit
 
@@ -103,6 +109,7 @@ def select_training_set(
     ab = ir.experience_class(lp.experience_class).abstraction(lp.abstraction)
     sql, params = selection_sql(ir, lp)
     with EpisodeStore(db, ir, read_only=True) as store:
+        _collected_from_these_specs(compiled, store, db, lp)
         rows = store.arrays(sql, params)
     n = len(rows[ab.inputs[0]]) if rows else 0
     if n == 0:
@@ -115,6 +122,36 @@ def select_training_set(
     x = np.column_stack([np.asarray(rows[c], np.float64) for c in ab.inputs])
     y = np.column_stack([np.asarray(rows[c], np.float64) for c in ab.outputs])
     return x, y, sql
+
+
+def _collected_from_these_specs(
+    compiled: Compiled, store: EpisodeStore, db: Path, lp: LearningProblemIR
+) -> None:
+    """Refuse to learn from runs of the problem's experience class and distribution that
+    were collected from specs whose experiences differ from these (another project's, or
+    before a feature, the state or the distribution changed). Runs that recorded no digests
+    (older rpllearn versions) cannot tell and are learned from."""
+    ir, new = compiled.ir, compiled.spec.digests
+    runs = store.query(
+        "SELECT run_id, spec_sha256 FROM runs WHERE experience_class = ? AND distribution = ?",
+        [lp.experience_class, lp.distribution],
+    )
+    for run_id, sha in runs:
+        old = stored_digests(store.run_digests(str(run_id)))
+        if sha == ir.sha256 or old is None or new is None:
+            continue
+        changes = collected_from_changes(old, new)
+        if changes:
+            delete = command(ir, db, ["experiences", "delete"], ["--run", str(run_id)])
+            collect = command(
+                ir, db, ["collect"], ["-e", lp.experience_class, "-d", lp.distribution]
+            )
+            raise TrainError(
+                f"run {run_id} in {db} was collected from other specs ({', '.join(changes)} "
+                f"{'differs' if len(changes) == 1 else 'differ'} from these), so its "
+                "experiences are not those of these specs; delete "
+                f"it and collect again ({delete}, then {collect}), or learn from another --db"
+            )
 
 
 def _reflection(ab: AbstractionIR) -> Reflection:
@@ -140,14 +177,23 @@ def _reflection(ab: AbstractionIR) -> Reflection:
     )
 
 
-def routine_source(compiled: Compiled, problem: str, net: TrainedNet) -> str:
+def routine_source(
+    compiled: Compiled,
+    problem: str,
+    net: TrainedNet,
+    learned_from: tuple[str, SpecDigests] | None = None,
+) -> str:
     """The generated routine module: the net (numpy only) plus the reflection wrapper.
 
-    Its header names the spec files relative to the project root, so that the routine
-    checked when loading it is the same from any working directory.
+    Its header names the specs' digest and the spec files relative to the project root, so
+    that the routine checked when loading it is the same from any working directory; those
+    of `learned_from` (a digest and its specs' digests) when the net was learned from specs
+    that differ from these only where the routine does not depend on them.
     """
     ir = compiled.ir
-    if compiled.spec.digests is not None:
+    if learned_from is not None:
+        ir = replace(ir, sha256=learned_from[0], files=tuple(learned_from[1].documents))
+    elif compiled.spec.digests is not None:
         ir = replace(ir, files=tuple(compiled.spec.digests.documents))
     lp = ir.problem(problem)
     ab = ir.experience_class(lp.experience_class).abstraction(lp.abstraction)
@@ -258,6 +304,27 @@ def _shown(path: Path) -> str:
     return os.path.relpath(absolute, here) if inside else absolute
 
 
+def _learned_from(
+    compiled: Compiled, lp: LearningProblemIR, metadata: dict[str, Any]
+) -> Literal["these specs", "other specs", "unknown specs"] | tuple[str, SpecDigests]:
+    """Whether a model of `lp` (its `metadata`) was learned from these specs: from these
+    very specs; from specs that differ only where the model does not depend on them (other
+    learning problems and elements, control tasks), given as their digest and digests; from
+    other specs; or from specs it does not describe (models of older rpllearn versions)."""
+    sha = metadata.get("spec_sha256")
+    if sha == compiled.ir.sha256:
+        return "these specs"
+    old, new = SpecDigests.from_json(metadata.get("spec_digests")), compiled.spec.digests
+    if old is None or new is None or not isinstance(sha, str):
+        return "unknown specs"
+
+    def ignore(kind: str, name: str) -> bool:
+        own = {"LearningProblem": lp.name, "LearningElement": lp.learning_element}
+        return kind == "ControlTask" or (kind in own and name != own[kind])
+
+    return "other specs" if differing_documents(old, new, ignore) else (sha, old)
+
+
 def _other_specs(
     compiled: Compiled, artifact: Path, problem: str, metadata: dict[str, Any], command: str
 ) -> TrainError:
@@ -295,16 +362,19 @@ def load_routine(compiled: Compiled, problem: str, out_dir: Path | None = None) 
     command = relearn_command(compiled, problem, out_dir, db if isinstance(db, str) else None)
     lp = compiled.ir.problem(problem)
     ab = compiled.ir.experience_class(lp.experience_class).abstraction(lp.abstraction)
-    if metadata.get("spec_sha256") != compiled.ir.sha256 and "spec_digests" in metadata:
+    learned_from = _learned_from(compiled, lp, metadata)
+    if learned_from == "other specs":
         raise _other_specs(compiled, artifact, problem, metadata, command)
     if metadata.get("inputs") != list(ab.inputs) or metadata.get("outputs") != list(ab.outputs):
         raise TrainError(
             f"{artifact} was learned for other inputs/outputs; learn '{problem}' again"
         )
-    if metadata.get("spec_sha256") != compiled.ir.sha256:
+    if learned_from == "unknown specs":
         raise _other_specs(compiled, artifact, problem, metadata, command)
     module_path = out / f"routine_{problem}.py"
-    expected = routine_source(compiled, problem, net)
+    expected = routine_source(
+        compiled, problem, net, learned_from if isinstance(learned_from, tuple) else None
+    )
     try:
         on_disk: str | None = module_path.read_text(encoding="utf-8")
     except FileNotFoundError:

@@ -26,7 +26,7 @@ from rpllearn.errors import SimError, StorageError
 from rpllearn.runtime.budget import physical_memory, shard_memory_error
 from rpllearn.runtime.collect import CollectOptions, EpisodeBatch, ShardJob, abstract_episodes
 from rpllearn.runtime.generator import Shard, shards
-from rpllearn.spec.check.digest import SpecDigests, describe_changes
+from rpllearn.spec.check.digest import collected_from_changes, describe_changes, stored_digests
 
 if TYPE_CHECKING:
     from rpllearn.runtime.passive import Detection
@@ -108,31 +108,25 @@ def _account_files(report: CollectReport, files: ShardFiles, stored: int) -> Non
 
 
 def _same_specs(store: EpisodeStore, key: str, compiled: Compiled, db: Path) -> None:
-    """A run is resumed only from the specs it was made from: its episodes, parameters and
-    abstractions follow from them, and one run must not mix two projects' episodes."""
+    """A run is resumed only from the specs its episodes, parameters and abstractions follow
+    from: one run must not mix two projects' episodes. Documents they do not follow from
+    (`NOT_COLLECTED_FROM`: learning elements and problems, control tasks) may have changed;
+    a run that recorded no digests must have been made from these very specs."""
     row = store.con.execute("SELECT spec_sha256 FROM runs WHERE run_id = ?", [key]).fetchone()
-    if row is not None and row[0] != compiled.ir.sha256:
-        changed = _changes(store.run_digests(key), compiled)
-        raise StorageError(
-            f"run {key} in {db} was made from other specs (sha256 {str(row[0])[:12]}, these "
-            f"are {compiled.ir.sha256[:12]}{changed}), so it cannot be resumed from them: collect "
-            f"with another --seed or --db, or delete the run first: "
-            f"{command(compiled.ir, db, ['experiences', 'delete'], ['--run', key])}"
-        )
-
-
-def _changes(stored: str | None, compiled: Compiled) -> str:
-    """What differs between the specs a run recorded (`RUN_SPECS`) and these, as `: ...`
-    to append to a message; empty when the run recorded nothing."""
-    new = compiled.spec.digests
-    try:
-        old = SpecDigests.from_json(json.loads(stored)) if stored is not None else None
-    except json.JSONDecodeError:
-        old = None
-    if old is None or new is None:
-        return ""
-    items = describe_changes(old, new)
-    return f": {'; '.join(items)}" if items else ""
+    if row is None or row[0] == compiled.ir.sha256:
+        return
+    old, new = stored_digests(store.run_digests(key)), compiled.spec.digests
+    if old is not None and new is not None and not collected_from_changes(old, new):
+        return
+    changed = (
+        f": {'; '.join(describe_changes(old, new))}" if old is not None and new is not None else ""
+    )
+    raise StorageError(
+        f"run {key} in {db} was made from other specs (sha256 {str(row[0])[:12]}, these "
+        f"are {compiled.ir.sha256[:12]}{changed}), so it cannot be resumed from them: collect "
+        f"with another --seed or --db, or delete the run first: "
+        f"{command(compiled.ir, db, ['experiences', 'delete'], ['--run', key])}"
+    )
 
 
 def _digests_json(compiled: Compiled) -> str | None:

@@ -168,12 +168,93 @@ def test_documents_added_and_removed_in_a_file_are_named(project: Learned) -> No
     ]
 
 
-def test_a_comment_changes_the_file_but_no_document(project: Learned) -> None:
+def test_a_comment_changes_the_hash_but_no_document_and_the_model_still_loads(
+    project: Learned,
+) -> None:
     _edit(project.specs / "spin.yaml", "# the programmed turn", "# the programmed turn,")
-    assert _changes(_refusal(project)) == [
+    compiled = _compile(project)
+    old = SpecDigests.from_json(load_artifact(project.models / f"{PROBLEM}.npz")[1]["spec_digests"])
+    assert old is not None and compiled.spec.digests is not None
+    assert describe_changes(old, compiled.spec.digests) == [
         "spin/spin.yaml changed in comments or layout only (no document changed)",
         "spin/model.yaml, spin/paired.yaml unchanged",
     ]
+    routine = load_routine(compiled, PROBLEM, project.models)
+    assert routine.module_path.read_text(encoding="utf-8") == routine.source  # not rewritten
+
+
+def test_the_model_loads_after_what_it_does_not_depend_on_changed(project: Learned) -> None:
+    """The control task's evaluation and another learning problem are not what the model was
+    learned from; its routine module on disk still matches the artifact."""
+    module = project.models / f"routine_{PROBLEM}.py"
+    before = module.read_text(encoding="utf-8")
+    _edit(project.specs / "spin.yaml", "  tasks: 50", "  tasks: 20")
+    other = (project.specs / "spin.yaml").read_text(encoding="utf-8").split("\n---\n")
+    problem = next(d for d in other if f"name: {PROBLEM}" in d)
+    (project.specs / "other.yaml").write_text(
+        problem.replace(f"name: {PROBLEM}", "name: another_problem") + "\n", encoding="utf-8"
+    )
+    compiled = _compile(project)
+    routine = load_routine(compiled, PROBLEM, project.models)
+    assert routine.problem == PROBLEM
+    assert module.read_text(encoding="utf-8") == before
+
+
+def test_the_model_is_refused_after_its_features_changed(project: Learned) -> None:
+    _edit(
+        project.specs / "model.yaml",
+        'expr: "t - t_start", unit: ms',
+        'expr: "t - t_start", unit: s',
+    )
+    assert _changes(_refusal(project))[0] == (
+        "spin/model.yaml: FeatureLanguage 'spin_features' changed"
+    )
+
+
+def test_a_complete_run_resumes_after_the_learning_element_changed(
+    project: Learned, work: Path
+) -> None:
+    db = work / "copy.duckdb"
+    shutil.copy(project.db, db)
+    _edit(project.specs / "spin.yaml", "cycles: 200", "cycles: 150")
+    _edit(project.specs / "spin.yaml", "  tasks: 50", "  tasks: 20")
+    report = collect(_compile(project), db, "spin_experience", "spins")
+    assert report.stored == 0 and report.skipped == report.total > 0
+
+
+def test_a_run_is_not_resumed_nor_learned_from_after_its_features_changed(
+    project: Learned, work: Path
+) -> None:
+    db = work / "copy.duckdb"
+    shutil.copy(project.db, db)
+    _edit(
+        project.specs / "model.yaml",
+        'expr: "t - t_start", unit: ms',
+        'expr: "t - t_start", unit: s',
+    )
+    compiled = _compile(project)
+    with pytest.raises(StorageError, match="was made from other specs"):
+        collect(compiled, db, "spin_experience", "spins")
+    with pytest.raises(TrainError) as info:
+        learn_problem(compiled, db, PROBLEM, work / "new_models")
+    message = str(info.value)
+    assert message.startswith(f"run active:spin_experience/spins/seed=0 in {db} was collected")
+    assert "(FeatureLanguage 'spin_features' differs from these)" in message
+    assert "rpllearn experiences delete spin --db" in message
+    assert not (work / "new_models" / f"{PROBLEM}.npz").exists()
+
+
+def test_learning_from_another_projects_run_of_the_same_class_is_refused(
+    learned: Learned, work: Path
+) -> None:
+    """A database collected from other specs whose experience class has the same name."""
+    shutil.copytree(learned.specs, work / "other")
+    _edit(
+        work / "other" / "model.yaml", "unit: cm, observable: true}", "unit: mm, observable: true}"
+    )
+    compiled = ensure_compiled([Path("other")])
+    with pytest.raises(TrainError, match=r"was collected from other specs \(StateVariables"):
+        learn_problem(compiled, learned.db, PROBLEM, work / "models")
 
 
 def test_the_evaluate_command_prints_what_changed_and_exits_2(project: Learned) -> None:

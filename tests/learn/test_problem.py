@@ -253,12 +253,17 @@ def test_artifact_learned_from_other_specs_is_refused(agilo_db: Path, work: Path
     compiled = ensure_compiled([spec])
     learn_problem(compiled, agilo_db, "variant_2", work / "models")
     assert load_routine(compiled, "variant_2", work / "models").problem == "variant_2"
-    # a changed comment changes the specs' hash
+    # a changed comment changes the specs' hash but no document: the model still loads
     features = spec / "features.yaml"
     text = features.read_text(encoding="utf-8")
     features.write_text(text.replace("# The feature language", "# The feature languages", 1))
+    commented = ensure_compiled([spec])
+    assert commented.ir.sha256 != compiled.ir.sha256
+    assert load_routine(commented, "variant_2", work / "models").problem == "variant_2"
+    # a changed feature is what the model was learned from
+    text = features.read_text(encoding="utf-8")
+    features.write_text(text.replace("heading change since the start", "heading change", 1))
     edited = ensure_compiled([spec])
-    assert edited.ir.sha256 != compiled.ir.sha256
     with pytest.raises(TrainError, match="learned from other specs"):
         load_routine(edited, "variant_2", work / "models")
     result = CliRunner().invoke(

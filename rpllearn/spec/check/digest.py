@@ -15,20 +15,24 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 __all__ = [
+    "NOT_COLLECTED_FROM",
     "SpecDigests",
+    "collected_from_changes",
     "describe_changes",
+    "differing_documents",
     "document_digest",
     "document_key",
     "file_record",
     "project_root",
     "relative_to",
     "spec_digests",
+    "stored_digests",
 ]
 
 
@@ -155,6 +159,60 @@ def spec_digests(
             key = f"{base} #{n}"
         in_file[key] = document_digest(data)
     return SpecDigests(file_sha, docs, root, tuple(paths))
+
+
+#: The kinds of documents collected experiences do not follow from: what is learned from
+#: them and the control tasks that use what is learned. A run may be resumed, and learned
+#: from, after any of them changed.
+NOT_COLLECTED_FROM: frozenset[str] = frozenset(
+    {"ControlTask", "LearningElement", "LearningProblem"}
+)
+
+
+def _kind_and_name(key: str) -> tuple[str, str]:
+    # `Kind 'name'` or `Kind 'name' #2` (see `spec_digests`).
+    kind, _, rest = key.partition(" ")
+    return kind, rest[1 : rest.rindex("'")] if rest.count("'") >= 2 else rest
+
+
+def differing_documents(
+    old: SpecDigests, new: SpecDigests, ignore: Callable[[str, str], bool]
+) -> list[str]:
+    """The documents (`Kind 'name'`, wherever they stand) added, removed or changed from
+    `old` to `new`, and the logs that changed, but for the documents `ignore(kind, name)`
+    is true of; empty when what counts is the same. Comments, layout and moving a document
+    to another file do not count."""
+
+    def flat(d: SpecDigests) -> dict[str, str]:
+        return {key: sha for docs in d.documents.values() for key, sha in docs.items()}
+
+    before, after = flat(old), flat(new)
+    keys = [*after, *(key for key in before if key not in after)]
+    out = [
+        key
+        for key in keys
+        if before.get(key) != after.get(key) and not ignore(*_kind_and_name(key))
+    ]
+    logs = [
+        n for n in {**old.files, **new.files} if n not in old.documents and n not in new.documents
+    ]
+    out += [f"log {n}" for n in logs if old.files.get(n) != new.files.get(n)]
+    return out
+
+
+def stored_digests(stored: str | None) -> SpecDigests | None:
+    """The digests a run recorded, as the episode database stores them (the JSON text of
+    `SpecDigests.to_json`); None when it recorded none."""
+    try:
+        return SpecDigests.from_json(json.loads(stored)) if stored is not None else None
+    except json.JSONDecodeError:
+        return None
+
+
+def collected_from_changes(old: SpecDigests, new: SpecDigests) -> list[str]:
+    """The documents and logs collected experiences follow from that differ from `old` to
+    `new` (`differing_documents` without `NOT_COLLECTED_FROM`)."""
+    return differing_documents(old, new, lambda kind, _name: kind in NOT_COLLECTED_FROM)
 
 
 def _names(items: Sequence[str], most: int = 5) -> str:
