@@ -120,13 +120,10 @@ def test_a_run_is_resumed_only_from_the_specs_it_was_made_from(work: Path) -> No
     other = _invoke("collect", "../agilo", *args, "--db", "../e.duckdb")
     assert other.exit_code == 2, other.output
     assert "was made from other specs" in other.output
-    # it says what changed: the two distributions edited, and the other files unchanged
+    # it says what changed of what the run follows from: its distribution, not the other
     text = _text(other)
-    assert (
-        "../agilo/distributions.yaml: Distribution 'medium_curves' changed, "
-        "Distribution 'medium_curves_fast' changed; ../agilo/experience.yaml, "
-    ) in text
-    assert "and 1 more unchanged), so it cannot be resumed" in text
+    assert "was made from other specs (Distribution 'medium_curves_fast' changed; sha256 " in text
+    assert "'medium_curves' changed" not in text
     assert (
         "rpllearn experiences delete ../agilo --db ../e.duckdb "
         "--run active:nav_experience/medium_curves_fast/seed=0" in _text(other)

@@ -24,6 +24,7 @@ from numpy.typing import NDArray
 
 from rpllearn import __version__
 from rpllearn.compiler.codegen import python_header
+from rpllearn.compiler.depends import collected_from, learned_from
 from rpllearn.compiler.ir import AbstractionIR, LearningProblemIR, ProjectIR
 from rpllearn.compiler.pipeline import Compiled
 from rpllearn.db.store import EpisodeStore, command
@@ -36,7 +37,6 @@ from rpllearn.learn.select import selection_sql
 from rpllearn.records import same_named
 from rpllearn.spec.check.digest import (
     SpecDigests,
-    collected_from_changes,
     describe_changes,
     differing_documents,
     stored_digests,
@@ -132,6 +132,7 @@ def _collected_from_these_specs(
     before a feature, the state or the distribution changed). Runs that recorded no digests
     (older rpllearn versions) cannot tell and are learned from."""
     ir, new = compiled.ir, compiled.spec.digests
+    counts = collected_from(ir, lp.experience_class, lp.distribution)
     runs = store.query(
         "SELECT run_id, spec_sha256 FROM runs WHERE experience_class = ? AND distribution = ?",
         [lp.experience_class, lp.distribution],
@@ -140,17 +141,17 @@ def _collected_from_these_specs(
         old = stored_digests(store.run_digests(str(run_id)))
         if sha == ir.sha256 or old is None or new is None:
             continue
-        changes = collected_from_changes(old, new)
+        changes = differing_documents(old, new, counts)
         if changes:
             delete = command(ir, db, ["experiences", "delete"], ["--run", str(run_id)])
             collect = command(
                 ir, db, ["collect"], ["-e", lp.experience_class, "-d", lp.distribution]
             )
             raise TrainError(
-                f"run {run_id} in {db} was collected from other specs ({', '.join(changes)} "
-                f"{'differs' if len(changes) == 1 else 'differ'} from these), so its "
-                "experiences are not those of these specs; delete "
-                f"it and collect again ({delete}, then {collect}), or learn from another --db"
+                f"run {run_id} in {db} was collected from other specs ({'; '.join(changes)} "
+                "since), so its experiences are not those of these specs: learn from this "
+                "project's own --db, or, if this is it, delete the run and collect again: "
+                f"{delete}, then {collect}"
             )
 
 
@@ -308,8 +309,8 @@ def _learned_from(
     compiled: Compiled, lp: LearningProblemIR, metadata: dict[str, Any]
 ) -> Literal["these specs", "other specs", "unknown specs"] | tuple[str, SpecDigests]:
     """Whether a model of `lp` (its `metadata`) was learned from these specs: from these
-    very specs; from specs that differ only where the model does not depend on them (other
-    learning problems and elements, control tasks), given as their digest and digests; from
+    very specs; from specs that differ only where the model does not depend on them
+    (`rpllearn.compiler.depends.learned_from`), given as their digest and digests; from
     other specs; or from specs it does not describe (models of older rpllearn versions)."""
     sha = metadata.get("spec_sha256")
     if sha == compiled.ir.sha256:
@@ -318,11 +319,8 @@ def _learned_from(
     if old is None or new is None or not isinstance(sha, str):
         return "unknown specs"
 
-    def ignore(kind: str, name: str) -> bool:
-        own = {"LearningProblem": lp.name, "LearningElement": lp.learning_element}
-        return kind == "ControlTask" or (kind in own and name != own[kind])
-
-    return "other specs" if differing_documents(old, new, ignore) else (sha, old)
+    changed = differing_documents(old, new, learned_from(compiled.ir, lp.name))
+    return "other specs" if changed else (sha, old)
 
 
 def _other_specs(
@@ -336,6 +334,16 @@ def _other_specs(
         return TrainError(f"{artifact} was learned from other specs; learn '{problem}' again")
     changes = describe_changes(old, new)
     what = "; ".join(changes) if changes else "no file or document differs, but their hash does"
+    lp = compiled.ir.problem(problem)
+    collected = differing_documents(
+        old, new, collected_from(compiled.ir, lp.experience_class, lp.distribution)
+    )
+    if collected:  # learning again would be refused until they are collected again
+        return TrainError(
+            f"{artifact} was learned from other specs: {what}. Its experiences follow from "
+            f"what changed ({'; '.join(collected)}): collect them again first (learn says "
+            f"how), then learn it again: {command}"
+        )
     return TrainError(f"{artifact} was learned from other specs: {what}. Learn it again: {command}")
 
 

@@ -18,6 +18,7 @@ from functools import partial
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from rpllearn.compiler.depends import Counts, collected_from
 from rpllearn.compiler.pipeline import Compiled
 from rpllearn.db.shards import ShardFiles
 from rpllearn.db.store import EpisodeStore, command, run_key
@@ -26,7 +27,7 @@ from rpllearn.errors import SimError, StorageError
 from rpllearn.runtime.budget import physical_memory, shard_memory_error
 from rpllearn.runtime.collect import CollectOptions, EpisodeBatch, ShardJob, abstract_episodes
 from rpllearn.runtime.generator import Shard, shards
-from rpllearn.spec.check.digest import collected_from_changes, describe_changes, stored_digests
+from rpllearn.spec.check.digest import differing_documents, stored_digests
 
 if TYPE_CHECKING:
     from rpllearn.runtime.passive import Detection
@@ -107,23 +108,24 @@ def _account_files(report: CollectReport, files: ShardFiles, stored: int) -> Non
     report.robot_steps += files.robot_steps
 
 
-def _same_specs(store: EpisodeStore, key: str, compiled: Compiled, db: Path) -> None:
-    """A run is resumed only from the specs its episodes, parameters and abstractions follow
-    from: one run must not mix two projects' episodes. Documents they do not follow from
-    (`NOT_COLLECTED_FROM`: learning elements and problems, control tasks) may have changed;
-    a run that recorded no digests must have been made from these very specs."""
+def _same_specs(
+    store: EpisodeStore, key: str, compiled: Compiled, db: Path, counts: Counts
+) -> None:
+    """A run is resumed only from specs its episodes, parameters and abstractions follow
+    from as they were (`counts`, see `rpllearn.compiler.depends`): one run must not mix two
+    projects' episodes. A run that recorded no digests must have been made from these very
+    specs."""
     row = store.con.execute("SELECT spec_sha256 FROM runs WHERE run_id = ?", [key]).fetchone()
     if row is None or row[0] == compiled.ir.sha256:
         return
     old, new = stored_digests(store.run_digests(key)), compiled.spec.digests
-    if old is not None and new is not None and not collected_from_changes(old, new):
+    changes = differing_documents(old, new, counts) if old is not None and new is not None else None
+    if changes == []:
         return
-    changed = (
-        f": {'; '.join(describe_changes(old, new))}" if old is not None and new is not None else ""
-    )
+    what = f"{'; '.join(changes)}; " if changes else ""
     raise StorageError(
-        f"run {key} in {db} was made from other specs (sha256 {str(row[0])[:12]}, these "
-        f"are {compiled.ir.sha256[:12]}{changed}), so it cannot be resumed from them: collect "
+        f"run {key} in {db} was made from other specs ({what}sha256 {str(row[0])[:12]}, "
+        f"these are {compiled.ir.sha256[:12]}), so it cannot be resumed from them: collect "
         f"with another --seed or --db, or delete the run first: "
         f"{command(compiled.ir, db, ['experiences', 'delete'], ['--run', key])}"
     )
@@ -260,7 +262,9 @@ def collect(
         raise SimError(too_big)  # before a database is created
     key = run_key(experience_class, distribution, seed)
     with EpisodeStore(db, compiled.ir, layout=layout, data_dir=data_dir) as store:
-        _same_specs(store, key, compiled, db)
+        _same_specs(
+            store, key, compiled, db, collected_from(compiled.ir, experience_class, distribution)
+        )
         todo, done = pending_shards(store, key, size, shard_size, seed)
         if max_shards is not None:
             todo = todo[: max(0, max_shards)]
@@ -349,7 +353,7 @@ def collect_passive(
     key = f"passive:{experience_class}/{log.name}/sha256={digest}"
     start = time.perf_counter()
     with EpisodeStore(db, compiled.ir, layout=layout, data_dir=data_dir) as store:
-        _same_specs(store, key, compiled, db)
+        _same_specs(store, key, compiled, db, collected_from(compiled.ir, experience_class, "-"))
         done = store.stored_indices(key)
         if done:
             return PassiveReport(key, 0, skipped=len(done))

@@ -143,28 +143,46 @@ def test_the_advised_command_runs_as_printed_and_learns_a_model_that_loads(
     assert routine.metadata["cycles"] == 150
 
 
-def test_an_added_file_is_named_with_its_documents(project: Learned) -> None:
+def _described(project: Learned) -> tuple[list[str], Compiled]:
+    """What changed since the model was learned, as a refusal would name it, and the specs."""
+    compiled = _compile(project)
+    old = SpecDigests.from_json(load_artifact(project.models / f"{PROBLEM}.npz")[1]["spec_digests"])
+    assert old is not None and compiled.spec.digests is not None
+    return describe_changes(old, compiled.spec.digests), compiled
+
+
+def test_an_added_file_is_named_with_its_documents_and_the_model_still_loads(
+    project: Learned,
+) -> None:
     (project.specs / "extra.yaml").write_text(EXTRA, encoding="utf-8")
-    assert _changes(_refusal(project)) == [
+    described, compiled = _described(project)
+    assert described == [
         "spin/extra.yaml added (Distribution 'one_spin')",
         "spin/model.yaml, spin/paired.yaml, spin/spin.yaml unchanged",
     ]
+    assert load_routine(compiled, PROBLEM, project.models).problem == PROBLEM  # not its own
 
 
-def test_a_removed_file_is_named_with_its_documents(project: Learned) -> None:
+def test_a_removed_file_is_named_with_its_documents_and_the_model_still_loads(
+    project: Learned,
+) -> None:
     (project.specs / "paired.yaml").unlink()
-    assert _changes(_refusal(project)) == [
+    described, compiled = _described(project)
+    assert described == [
         "spin/paired.yaml removed (Distribution 'paired_spins')",
         "spin/model.yaml, spin/spin.yaml unchanged",
     ]
+    assert load_routine(compiled, PROBLEM, project.models).problem == PROBLEM
 
 
 def test_documents_added_and_removed_in_a_file_are_named(project: Learned) -> None:
     paired = project.specs / "paired.yaml"
     paired.write_text(EXTRA, encoding="utf-8")
+    _edit(project.specs / "spin.yaml", "cycles: 200", "cycles: 150")
     assert _changes(_refusal(project)) == [
         "spin/paired.yaml: Distribution 'one_spin' added, Distribution 'paired_spins' removed",
-        "spin/model.yaml, spin/spin.yaml unchanged",
+        "spin/spin.yaml: LearningElement 'spin_net' changed",
+        "spin/model.yaml unchanged",
     ]
 
 
@@ -172,10 +190,8 @@ def test_a_comment_changes_the_hash_but_no_document_and_the_model_still_loads(
     project: Learned,
 ) -> None:
     _edit(project.specs / "spin.yaml", "# the programmed turn", "# the programmed turn,")
-    compiled = _compile(project)
-    old = SpecDigests.from_json(load_artifact(project.models / f"{PROBLEM}.npz")[1]["spec_digests"])
-    assert old is not None and compiled.spec.digests is not None
-    assert describe_changes(old, compiled.spec.digests) == [
+    described, compiled = _described(project)
+    assert described == [
         "spin/spin.yaml changed in comments or layout only (no document changed)",
         "spin/model.yaml, spin/paired.yaml unchanged",
     ]
@@ -200,26 +216,45 @@ def test_the_model_loads_after_what_it_does_not_depend_on_changed(project: Learn
     assert module.read_text(encoding="utf-8") == before
 
 
-def test_the_model_is_refused_after_its_features_changed(project: Learned) -> None:
+def test_the_model_is_refused_after_its_features_changed_saying_to_collect_first(
+    project: Learned,
+) -> None:
     _edit(
         project.specs / "model.yaml",
         'expr: "t - t_start", unit: ms',
         'expr: "t - t_start", unit: s',
     )
-    assert _changes(_refusal(project))[0] == (
-        "spin/model.yaml: FeatureLanguage 'spin_features' changed"
+    message = _refusal(project)
+    assert message.startswith(
+        f"models/{PROBLEM}.npz was learned from other specs: "
+        "spin/model.yaml: FeatureLanguage 'spin_features' changed; "
     )
+    assert (
+        "Its experiences follow from what changed (FeatureLanguage 'spin_features' changed): "
+        "collect them again first (learn says how), then learn it again: rpllearn learn spin"
+    ) in message
 
 
-def test_a_complete_run_resumes_after_the_learning_element_changed(
+def test_a_complete_run_resumes_after_what_its_experiences_do_not_follow_from_changed(
     project: Learned, work: Path
 ) -> None:
+    """The learning element, the control task, another distribution and an added
+    experience class: the complete run stays complete, and is learned from."""
     db = work / "copy.duckdb"
     shutil.copy(project.db, db)
     _edit(project.specs / "spin.yaml", "cycles: 200", "cycles: 150")
     _edit(project.specs / "spin.yaml", "  tasks: 50", "  tasks: 20")
-    report = collect(_compile(project), db, "spin_experience", "spins")
+    spin = (project.specs / "spin.yaml").read_text(encoding="utf-8").split("\n---\n")
+    cls = next(d for d in spin if "kind: ExperienceClass" in d)
+    (project.specs / "more.yaml").write_text(
+        cls.replace("name: spin_experience", "name: other_experience") + "\n", encoding="utf-8"
+    )
+    _edit(project.specs / "paired.yaml", "[-2.0, ", "[-2.5, ")
+    compiled = _compile(project)
+    report = collect(compiled, db, "spin_experience", "spins")
     assert report.stored == 0 and report.skipped == report.total > 0
+    routine = learn_problem(compiled, db, PROBLEM, work / "relearned")
+    assert routine.metadata["cycles"] == 150
 
 
 def test_a_run_is_not_resumed_nor_learned_from_after_its_features_changed(
@@ -233,13 +268,17 @@ def test_a_run_is_not_resumed_nor_learned_from_after_its_features_changed(
         'expr: "t - t_start", unit: s',
     )
     compiled = _compile(project)
-    with pytest.raises(StorageError, match="was made from other specs"):
+    with pytest.raises(StorageError) as refused:
         collect(compiled, db, "spin_experience", "spins")
+    assert "was made from other specs (FeatureLanguage 'spin_features' changed; sha256 " in str(
+        refused.value
+    )
     with pytest.raises(TrainError) as info:
         learn_problem(compiled, db, PROBLEM, work / "new_models")
     message = str(info.value)
     assert message.startswith(f"run active:spin_experience/spins/seed=0 in {db} was collected")
-    assert "(FeatureLanguage 'spin_features' differs from these)" in message
+    assert "(FeatureLanguage 'spin_features' changed since)" in message
+    assert "learn from this project's own --db, or, if this is it, delete the run" in message
     assert "rpllearn experiences delete spin --db" in message
     assert not (work / "new_models" / f"{PROBLEM}.npz").exists()
 
@@ -253,7 +292,10 @@ def test_learning_from_another_projects_run_of_the_same_class_is_refused(
         work / "other" / "model.yaml", "unit: cm, observable: true}", "unit: mm, observable: true}"
     )
     compiled = ensure_compiled([Path("other")])
-    with pytest.raises(TrainError, match=r"was collected from other specs \(StateVariables"):
+    with pytest.raises(
+        TrainError,
+        match=r"was collected from other specs \(StateVariables 'turtle_state' changed since\)",
+    ):
         learn_problem(compiled, learned.db, PROBLEM, work / "models")
 
 

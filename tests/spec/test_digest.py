@@ -4,13 +4,7 @@ from __future__ import annotations
 
 import json
 
-from rpllearn.spec.check.digest import (
-    NOT_COLLECTED_FROM,
-    SpecDigests,
-    collected_from_changes,
-    differing_documents,
-    stored_digests,
-)
+from rpllearn.spec.check.digest import SpecDigests, differing_documents, stored_digests
 
 
 def _digests(
@@ -26,13 +20,13 @@ BASE = {
 }
 
 
-def _never(kind: str, name: str) -> bool:
-    return False
+def _every(kind: str, name: str) -> bool:
+    return True
 
 
 def test_the_same_documents_do_not_differ_even_in_other_files() -> None:
     moved = {"c.yaml": {**BASE["a.yaml"], **BASE["b.yaml"]}}
-    assert differing_documents(_digests(BASE), _digests(moved), _never) == []
+    assert differing_documents(_digests(BASE), _digests(moved), _every) == []
 
 
 def test_changed_added_and_removed_documents_are_named_in_the_new_order() -> None:
@@ -40,37 +34,38 @@ def test_changed_added_and_removed_documents_are_named_in_the_new_order() -> Non
         "a.yaml": {"FeatureLanguage 'f'": "9", "Distribution 'd'": "5"},
         "b.yaml": BASE["b.yaml"],
     }
-    assert differing_documents(_digests(BASE), _digests(new), _never) == [
-        "FeatureLanguage 'f'",
-        "Distribution 'd'",
-        "ControlTask 't'",
+    assert differing_documents(_digests(BASE), _digests(new), _every) == [
+        "FeatureLanguage 'f' changed",
+        "Distribution 'd' added",
+        "ControlTask 't' removed",
     ]
 
 
-def test_ignored_documents_are_left_out_by_kind_and_name() -> None:
+def test_only_the_documents_that_count_are_compared_by_kind_and_name() -> None:
     new = {
         "a.yaml": {"FeatureLanguage 'f'": "1", "ControlTask 't'": "7"},
         "b.yaml": {"LearningProblem 'p'": "8", "LearningProblem 'p' #2": "9"},
     }
     seen: list[tuple[str, str]] = []
 
-    def ignore(kind: str, name: str) -> bool:
+    def counts(kind: str, name: str) -> bool:
         seen.append((kind, name))
-        return kind == "ControlTask" or name == "p"
+        return kind == "LearningProblem"
 
-    assert differing_documents(_digests(BASE), _digests(new), ignore) == []
-    assert ("LearningProblem", "p") in seen and ("ControlTask", "t") in seen
-    assert collected_from_changes(_digests(BASE), _digests(new)) == []
-    assert {"ControlTask", "LearningElement", "LearningProblem"} == NOT_COLLECTED_FROM
+    assert differing_documents(_digests(BASE), _digests(new), counts) == [
+        "LearningProblem 'p' changed",
+        "LearningProblem 'p' #2 changed",
+    ]
+    assert set(seen) == {("ControlTask", "t"), ("LearningProblem", "p")}  # '#2' is 'p' too
 
 
 def test_a_changed_log_counts_and_an_unchanged_one_does_not() -> None:
     old = _digests(BASE, {"logs/run.jsonl": "x"})
-    assert differing_documents(old, _digests(BASE, {"logs/run.jsonl": "x"}), _never) == []
-    assert differing_documents(old, _digests(BASE, {"logs/run.jsonl": "y"}), _never) == [
-        "log logs/run.jsonl"
+    assert differing_documents(old, _digests(BASE, {"logs/run.jsonl": "x"}), _every) == []
+    assert differing_documents(old, _digests(BASE, {"logs/run.jsonl": "y"}), _every) == [
+        "log logs/run.jsonl changed"
     ]
-    assert collected_from_changes(old, _digests(BASE)) == ["log logs/run.jsonl"]
+    assert differing_documents(old, _digests(BASE), _every) == ["log logs/run.jsonl changed"]
 
 
 def test_stored_digests_read_back_what_is_stored_and_nothing_else() -> None:

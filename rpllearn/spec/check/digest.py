@@ -21,9 +21,7 @@ from pathlib import Path
 from typing import Any
 
 __all__ = [
-    "NOT_COLLECTED_FROM",
     "SpecDigests",
-    "collected_from_changes",
     "describe_changes",
     "differing_documents",
     "document_digest",
@@ -161,14 +159,6 @@ def spec_digests(
     return SpecDigests(file_sha, docs, root, tuple(paths))
 
 
-#: The kinds of documents collected experiences do not follow from: what is learned from
-#: them and the control tasks that use what is learned. A run may be resumed, and learned
-#: from, after any of them changed.
-NOT_COLLECTED_FROM: frozenset[str] = frozenset(
-    {"ControlTask", "LearningElement", "LearningProblem"}
-)
-
-
 def _kind_and_name(key: str) -> tuple[str, str]:
     # `Kind 'name'` or `Kind 'name' #2` (see `spec_digests`).
     kind, _, rest = key.partition(" ")
@@ -176,27 +166,28 @@ def _kind_and_name(key: str) -> tuple[str, str]:
 
 
 def differing_documents(
-    old: SpecDigests, new: SpecDigests, ignore: Callable[[str, str], bool]
+    old: SpecDigests, new: SpecDigests, counts: Callable[[str, str], bool]
 ) -> list[str]:
-    """The documents (`Kind 'name'`, wherever they stand) added, removed or changed from
-    `old` to `new`, and the logs that changed, but for the documents `ignore(kind, name)`
-    is true of; empty when what counts is the same. Comments, layout and moving a document
-    to another file do not count."""
+    """What changed from `old` to `new` among the documents `counts(kind, name)` is true
+    of (wherever they stand), as `Kind 'name' changed` (`added`, `removed`) in the new
+    project's order, then `log <name> changed` for every log that changed; empty when what
+    counts is the same. Comments, layout and moving a document to another file do not
+    count."""
 
     def flat(d: SpecDigests) -> dict[str, str]:
         return {key: sha for docs in d.documents.values() for key, sha in docs.items()}
 
     before, after = flat(old), flat(new)
-    keys = [*after, *(key for key in before if key not in after)]
-    out = [
-        key
-        for key in keys
-        if before.get(key) != after.get(key) and not ignore(*_kind_and_name(key))
-    ]
+    out = []
+    for key in [*after, *(key for key in before if key not in after)]:
+        if before.get(key) == after.get(key) or not counts(*_kind_and_name(key)):
+            continue
+        what = "added" if key not in before else "removed" if key not in after else "changed"
+        out.append(f"{key} {what}")
     logs = [
         n for n in {**old.files, **new.files} if n not in old.documents and n not in new.documents
     ]
-    out += [f"log {n}" for n in logs if old.files.get(n) != new.files.get(n)]
+    out += [f"log {n} changed" for n in logs if old.files.get(n) != new.files.get(n)]
     return out
 
 
@@ -207,12 +198,6 @@ def stored_digests(stored: str | None) -> SpecDigests | None:
         return SpecDigests.from_json(json.loads(stored)) if stored is not None else None
     except json.JSONDecodeError:
         return None
-
-
-def collected_from_changes(old: SpecDigests, new: SpecDigests) -> list[str]:
-    """The documents and logs collected experiences follow from that differ from `old` to
-    `new` (`differing_documents` without `NOT_COLLECTED_FROM`)."""
-    return differing_documents(old, new, lambda kind, _name: kind in NOT_COLLECTED_FROM)
 
 
 def _names(items: Sequence[str], most: int = 5) -> str:
