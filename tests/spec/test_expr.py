@@ -162,6 +162,15 @@ def test_unicode_offsets_are_characters() -> None:
     assert (exc.code, pointed(source, exc)) == ("E103", ")")
 
 
+@pytest.mark.parametrize("source", ["d < 16 in", "max(d, 2.5 in) > 1", "d < 1e1 in and d > 0"])
+def test_inches_written_in_say_to_write_inch_and_point_at_it(source: str) -> None:
+    exc = error(source)
+    assert (exc.code, pointed(source, exc)) == ("E103", "in")
+    assert "write the unit as 'inch'" in exc.message
+    fixed = source.replace(" in", " inch")
+    assert parse_expr(fixed).text == fixed
+
+
 # Every error code, with the text its caret must underline.
 ERRORS = [
     # E101 too long: points just past the limit.

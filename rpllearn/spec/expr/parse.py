@@ -308,4 +308,11 @@ def _syntax_error(exc: SyntaxError, source: str) -> ExprError:
     end = exc.end_offset or 0
     length = end - 1 - offset if (exc.end_lineno or 1) == (exc.lineno or 1) else 1
     message = exc.msg or "invalid syntax"
+    inch = _INCH_AFTER_NUMBER.search(source)
+    if inch is not None:  # `16 in` reads as the keyword `in`, not as a unit
+        message += "; 'in' is a keyword in an expression: write the unit as 'inch'"
+        offset, length = inch.start(1), 2
     return ExprError("E103", f"syntax error: {message}", offset, max(1, length))
+
+
+_INCH_AFTER_NUMBER = re.compile(r"(?<![\w.])\d[\d.eE+-]*\s*(in)\b")
