@@ -129,11 +129,17 @@ def test_detect_conditions(
     ts = np.full(n, 1.0)
     tt = ts + elapsed
     dist_cm = np.hypot(now["px"] - home_x, now["py"] - home_y)
-    np.testing.assert_array_equal(exp.start(s, p, tt, ts), dist_cm < 3.0)
-    np.testing.assert_array_equal(exp.end(s, p, tt, ts), (tt - ts) >= run_time)
+    # A lane at a threshold to within rounding may fall either way once converted to SI
+    # (3 cm is 0.03 m only to within an ulp); every other lane must agree.
+    near_start, near_slip = np.isclose(dist_cm, 3.0, rtol=1e-9), np.isclose(dist_cm, 50.0)
+    start = exp.start(s, p, tt, ts)
+    np.testing.assert_array_equal(start[~near_start], (dist_cm < 3.0)[~near_start])
+    at_end = np.isclose(tt - ts, run_time, rtol=1e-9)
+    end = exp.end(s, p, tt, ts)
+    np.testing.assert_array_equal(end[~at_end], ((tt - ts) >= run_time)[~at_end])
     ((name, handler, slipped),) = exp.FAILURES
     assert (name, handler) == ("slipped", "abort")
-    np.testing.assert_array_equal(slipped(s, p, tt, ts), dist_cm > 50.0)
+    np.testing.assert_array_equal(slipped(s, p, tt, ts)[~near_slip], (dist_cm > 50.0)[~near_slip])
     assert exp.informative(s, p, tt, ts).all()
     assert exp.PERTURB == {} and exp.MAX_ATTEMPTS == 3
 
