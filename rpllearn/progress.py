@@ -111,9 +111,11 @@ def learn_summary(routine: LearnedRoutine) -> str:
     """What a learned model is and where it was written (with system SNNS, the network
     file and its normalisation too)."""
     meta = routine.metadata
+    val = meta.get("val_mse")
+    held_out = f", validation mse {val:.4f}" if isinstance(val, float) else ""
     line = (
         f"learned {routine.problem}: {meta['n_selected']} experiences, train mse "
-        f"{meta['train_mse']:.4f} -> {routine.artifact}, {routine.module_path} "
+        f"{meta['train_mse']:.4f}{held_out} -> {routine.artifact}, {routine.module_path} "
         f"(system {routine.system})"
     )
     if routine.snns_files is not None:

@@ -14,6 +14,7 @@ from rpllearn.cli import app
 from rpllearn.compiler.pipeline import Compiled
 from rpllearn.db.store import EpisodeStore
 from rpllearn.errors import TrainError
+from rpllearn.learn.artifact import load_artifact
 from rpllearn.learn.problem import learn_problem
 from rpllearn.runtime.executor import collect
 
@@ -113,5 +114,10 @@ def test_learn_writes_the_artifact_and_the_routine_module(
     )
     assert result.exit_code == 0, result.output
     assert "variant_3: " in result.output and " experiences, train mse " in result.output
+    # the held-out fifth's error (validation_fraction 0.2 by default), as the artifact has it
+    shown = re.search(r", validation mse (\d+\.\d{4}) -> ", result.output)
+    assert shown is not None, result.output
+    _, metadata = load_artifact(work / "m" / "variant_3.npz")
+    assert shown.group(1) == f"{metadata['val_mse']:.4f}"
     assert (work / "m" / "variant_3.npz").is_file()
     assert (work / "m" / "routine_variant_3.py").is_file()
