@@ -111,13 +111,28 @@ def select_training_set(
     with EpisodeStore(db, ir, read_only=True) as store:
         _collected_from_these_specs(compiled, store, db, lp)
         rows = store.arrays(sql, params)
-    n = len(rows[ab.inputs[0]]) if rows else 0
+        n = len(rows[ab.inputs[0]]) if rows else 0
+        passive = (
+            store.query(
+                "SELECT count(*) FROM episodes e JOIN runs r USING (run_id) "
+                "WHERE r.experience_class = ? AND r.distribution = '-'",
+                [lp.experience_class],
+            )[0][0]
+            if n == 0
+            else 0
+        )
     if n == 0:
         run = command(ir, db, ["collect"], ["-e", lp.experience_class, "-d", lp.distribution])
+        also = (
+            f" ({passive} episodes of the class stored from passive runs are not of a "
+            "distribution, so a learning problem does not select them)"
+            if passive
+            else ""
+        )
         raise TrainError(
             f"no experiences selected for learning problem '{problem}' (class "
-            f"'{lp.experience_class}', distribution '{lp.distribution}') in {db}; collect them "
-            f"first: {run}"
+            f"'{lp.experience_class}', distribution '{lp.distribution}') in {db}{also}; collect "
+            f"them first: {run}"
         )
     x = np.column_stack([np.asarray(rows[c], np.float64) for c in ab.inputs])
     y = np.column_stack([np.asarray(rows[c], np.float64) for c in ab.outputs])

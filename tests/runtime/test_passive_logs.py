@@ -20,8 +20,10 @@ from typer.testing import CliRunner
 
 from rpllearn.cli import app
 from rpllearn.compiler.pipeline import Compiled, compile_project, ensure_compiled
+from rpllearn.errors import TrainError
 from rpllearn.evaluate.report import _write_logs
 from rpllearn.fit import read_logs, synth
+from rpllearn.learn.problem import select_training_set
 from rpllearn.logio import (
     LogFormatError,
     LogKeys,
@@ -419,3 +421,19 @@ def test_fit_reads_any_layout_and_drops_steps_without_command(tmp_path: Path) ->
     assert [e.n for e in b.episodes] == [59, 59] and [e.line for e in b.episodes] == [1, 1]
     for ea, eb in zip(a.episodes, b.episodes, strict=True):
         assert np.array_equal(ea.x, eb.x) and np.array_equal(ea.cmd_v, eb.cmd_v)
+
+
+def test_learning_from_passive_runs_only_says_they_are_not_selected(
+    agilo: Compiled, tmp_path: Path
+) -> None:
+    a, b = _course(1.0, 0.5, 31.0, 50, 60), _course(-2.0, 1.0, 45.0, 60, 60)
+    trace = {k: np.column_stack([a[k], b[k]]) for k in a}
+    result = SimpleNamespace(episodes={"fake": SimpleNamespace(n_recorded=2, trace=trace, dt=0.1)})
+    (path,) = _write_logs(agilo, result, tmp_path, 2)  # type: ignore[arg-type]
+    db = tmp_path / "p.duckdb"
+    assert collect_passive(agilo, db, "nav_experience", path).stored == 2
+    with pytest.raises(TrainError) as info:
+        select_training_set(agilo, db, "variant_1")
+    message = str(info.value)
+    assert message.startswith("no experiences selected for learning problem 'variant_1'")
+    assert "(2 episodes of the class stored from passive runs are not of a distribution" in message
