@@ -363,14 +363,20 @@ def _course(x: float, y: float, theta_deg: float, steps: int, n: int) -> dict[st
     return {k: np.concatenate([a, np.full(n - steps, np.nan)]) for k, a in cols.items()}
 
 
-def test_course_logs_record_the_start_pose_and_passive_mode_uses_it(
-    agilo: Compiled, tmp_path: Path
-) -> None:
-    # two courses that turn from 31 and 45 deg past theta_end (170 deg) at 40 deg/s
+def _two_courses(agilo: Compiled, tmp_path: Path) -> Path:
+    """The log of two courses that turn from 31 and 45 deg past theta_end (170 deg) at
+    40 deg/s, as an evaluation writes it."""
     a, b = _course(1.0, 0.5, 31.0, 50, 60), _course(-2.0, 1.0, 45.0, 60, 60)
     trace = {k: np.column_stack([a[k], b[k]]) for k in a}
     result = SimpleNamespace(episodes={"fake": SimpleNamespace(n_recorded=2, trace=trace, dt=0.1)})
     (path,) = _write_logs(agilo, result, tmp_path, 2)  # type: ignore[arg-type]
+    return path
+
+
+def test_course_logs_record_the_start_pose_and_passive_mode_uses_it(
+    agilo: Compiled, tmp_path: Path
+) -> None:
+    path = _two_courses(agilo, tmp_path)
     records = [json.loads(line) for line in path.read_text(encoding="utf-8").splitlines()]
     starts = [r for r in records if r["record"] == "start"]
     assert [(r["exp_id"], r["params"]) for r in starts] == [
@@ -426,10 +432,7 @@ def test_fit_reads_any_layout_and_drops_steps_without_command(tmp_path: Path) ->
 def test_learning_from_passive_runs_only_says_they_are_not_selected(
     agilo: Compiled, tmp_path: Path
 ) -> None:
-    a, b = _course(1.0, 0.5, 31.0, 50, 60), _course(-2.0, 1.0, 45.0, 60, 60)
-    trace = {k: np.column_stack([a[k], b[k]]) for k in a}
-    result = SimpleNamespace(episodes={"fake": SimpleNamespace(n_recorded=2, trace=trace, dt=0.1)})
-    (path,) = _write_logs(agilo, result, tmp_path, 2)  # type: ignore[arg-type]
+    path = _two_courses(agilo, tmp_path)
     db = tmp_path / "p.duckdb"
     assert collect_passive(agilo, db, "nav_experience", path).stored == 2
     with pytest.raises(TrainError) as info:
