@@ -103,7 +103,9 @@ class SpecTask:
         roles = {**self.binding.observed, **self.binding.commanded}
         self._goal_roles = {g.name: roles[g.binds] for g in self.task.goal}
         self._outcomes = tuple(name for name, _ in (*self.spec.success, *self.spec.failure))
-        columns = {role: j for j, role in enumerate(commanded_roles(params))}
+        bounds = {v.name: v.bounds_si for v in ir.variables}
+        self._declared = {role: bounds[var] for var, role in self.binding.commanded.items()}
+        columns = {role: j for j, role in enumerate(commanded_roles(params, self))}
         self._commands = {var: columns[role] for var, role in self.binding.commanded.items()}
         self._test_tasks: TaskDraw | None = None
 
@@ -116,6 +118,11 @@ class SpecTask:
     def outcome_names(self) -> tuple[str, ...]:
         """The success conditions' names, then the failure conditions'."""
         return self._outcomes
+
+    @property
+    def commands(self) -> Mapping[str, tuple[float, float] | None]:
+        """The commands of the spec's control vector (roles), with their declared bounds."""
+        return self._declared
 
     def test_tasks(self) -> TaskDraw:
         """The evaluation's own test tasks (declared count and seed), drawn once."""

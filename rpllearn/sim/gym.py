@@ -23,7 +23,9 @@ only matters for a robot stepped long after leaving the field. Action: ``(transl
 m/s, rotational rad/s)`` within ``±max_wheel_speed`` and ``±2 max_wheel_speed /
 wheel_base`` (in ``"acceleration"`` mode: m/s**2 within ``±max_trans_accel``, rad/s**2
 within ``±max_rot_accel``), followed, with a ball, by the kick (m/s) within ``[0,
-max_kick_speed]``.
+max_kick_speed]``. With a task, the action holds the commands it gives
+(:attr:`EpisodeTask.commands`, in the same order; one it does not give is 0), each box
+narrowed to the range the task declares, and an action is clipped into those ranges.
 
 **Episodes.** Without a task, a reset puts the robot at ``options["pose"] = (x, y,
 theta)`` or a uniformly random field pose, and a ball at rest at ``options["ball"] = (x,
@@ -123,6 +125,13 @@ class EpisodeTask(Protocol):
         """The names of the conditions that end an episode; code ``c`` is ``[c - 1]``."""
         ...
 
+    @property
+    def commands(self) -> Mapping[str, tuple[float, float] | None]:
+        """The simulator's commands (roles) the task gives, each with the range (SI) it
+        declares for it or None: the action holds these, in the catalog's order, within
+        the robot's limits and that range."""
+        ...
+
     def draw(self, rng: np.random.Generator, k: int, options: Mapping[str, Any]) -> Starts:
         """The starts of ``k`` episodes, from ``rng`` (and the reset ``options``)."""
         ...
@@ -144,10 +153,12 @@ def observed_roles(params: PioneerParams) -> tuple[str, ...]:
     )
 
 
-def commanded_roles(params: PioneerParams) -> tuple[str, ...]:
-    """The action's quantities: every command of the catalog, the kick with a ball."""
+def commanded_roles(params: PioneerParams, task: EpisodeTask | None = None) -> tuple[str, ...]:
+    """The action's quantities: every command of the catalog (the kick with a ball), or,
+    with a task, those of them the task gives."""
     ball = params.ball is not None
-    return tuple(q.role for q in catalog.QUANTITIES if q.command and (q.role != "kick" or ball))
+    roles = [q.role for q in catalog.QUANTITIES if q.command and (q.role != "kick" or ball)]
+    return tuple(r for r in roles if task is None or r in task.commands)
 
 
 def _accelerated(role: str, params: PioneerParams) -> bool:
@@ -215,16 +226,33 @@ def _layout(params: PioneerParams, task: EpisodeTask | None) -> _Layout:
         obs += list(task.goal_roles.items())
         if len({name for name, _ in obs}) < len(obs):
             raise SimError(f"a goal component is named like a percept: {[n for n, _ in obs]}")
-    act = commanded_roles(params)
+    act = commanded_roles(params, task)
+    if not act:
+        raise SimError("the task gives none of the simulator's commands")
     units = {
         "observation": {name: _unit(role, params) for name, role in obs},
         "action": {role: _unit(role, params) for role in act},
     }
+    declared = task.commands if task is not None else {}
     return _Layout(
         _box([_bounds(role, params) for _, role in obs]),
-        _box([_bounds(role, params) for role in act]),
+        _box([_within(role, _bounds(role, params), declared.get(role)) for role in act]),
         units,
     )
+
+
+def _within(
+    role: str, limits: tuple[float, float], declared: tuple[float, float] | None
+) -> tuple[float, float]:
+    """A command's box: the robot's limits, narrowed to the range a task declares."""
+    if declared is None:
+        return limits
+    low, high = max(limits[0], declared[0]), min(limits[1], declared[1])
+    if low > high:
+        raise SimError(
+            f"the declared range {list(declared)} of {role} is outside the robot's {list(limits)}"
+        )
+    return low, high
 
 
 def _metadata(base: Mapping[str, Any], layout: _Layout) -> dict[str, Any]:
@@ -368,9 +396,26 @@ class _Configured:
         self._obs_box = layout.observation
         self._sim: PioneerSim | None = None
         self._roles = observed_roles(self.params)
-        self._n_act = len(commanded_roles(self.params))
+        self._act_roles = commanded_roles(self.params, task)
+        # Actions are clipped into the ranges the task declares (the routines' commands
+        # are); beyond the robot's limits the simulator saturates them itself.
+        declared = [task.commands.get(r) if task else None for r in self._act_roles]
+        self._act_clip = (
+            np.array([-math.inf if d is None else d[0] for d in declared]),
+            np.array([math.inf if d is None else d[1] for d in declared]),
+        )
         self._goal = np.zeros((lanes, len(task.goal_roles) if task else 0))  # (lanes, g)
         return layout
+
+    def _command(self, sim: PioneerSim, action: ArrayLike, lanes: int) -> FloatArray:
+        """Step `sim` with `action` of shape ``(lanes, a)`` clipped into the task's declared
+        ranges (a command the action does not hold is 0); the clipped action."""
+        a = np.asarray(action, dtype=np.float64).reshape(lanes, len(self._act_roles))
+        a = np.clip(a, *self._act_clip)
+        given = dict(zip(self._act_roles, a.T, strict=True))
+        zero = np.zeros(lanes)
+        sim.step(given.get("cmd_v", zero), given.get("cmd_omega", zero), given.get("kick"))
+        return a
 
     @property
     def sim(self) -> PioneerSim:
@@ -428,10 +473,10 @@ class PioneerEnv(_Configured, gymnasium.Env[NDArray[Any], NDArray[Any]]):
     def step(
         self, action: NDArray[np.float64]
     ) -> tuple[FloatArray, float, bool, bool, dict[str, Any]]:
-        """Apply ``action = (translational, rotational[, kick])`` for one control cycle."""
+        """Apply ``action`` (its components: ``metadata["units"]["action"]``; clipped into
+        the ranges a task declares) for one control cycle."""
         sim = self.sim
-        a = np.asarray(action, dtype=np.float64).reshape(1, self._n_act)
-        sim.step(a[:, 0], a[:, 1], a[:, 2] if self._n_act == 3 else None)
+        a = self._command(sim, action, 1)
         self._steps += 1
         percept = sim.observe()
         reward, terminated = 0.0, False
@@ -537,10 +582,10 @@ class PioneerVectorEnv(
     def step(
         self, actions: NDArray[np.float64]
     ) -> tuple[FloatArray, FloatArray, BoolArray, BoolArray, dict[str, Any]]:
-        """Apply ``actions`` of shape ``(n, 2)`` (with a ball ``(n, 3)``) for one cycle."""
+        """Apply ``actions`` of shape ``(n, a)`` (each row as :meth:`PioneerEnv.step`
+        applies an action) for one cycle."""
         sim = self.sim
-        a = np.asarray(actions, dtype=np.float64).reshape(self.num_envs, self._n_act)
-        sim.step(a[:, 0], a[:, 1], a[:, 2] if self._n_act == 3 else None)
+        a = self._command(sim, actions, self.num_envs)
         self._steps += 1
 
         # Next-step autoreset: the lanes that finished last step start over now.

@@ -232,3 +232,43 @@ def test_the_task_and_its_options_are_checked(compiled: Compiled) -> None:
         env.reset(options={"test_task": 100})
     with pytest.raises(SimError, match="time_limit"):
         _make(compiled, time_limit=0.0)
+
+
+def test_the_action_box_is_the_declared_command_bounds_within_the_robots(
+    compiled: Compiled,
+) -> None:
+    env = _make(compiled)
+    box = env.action_space
+    assert isinstance(box, gymnasium.spaces.Box)
+    wmax = 2.0 * env.params.max_wheel_speed / env.params.wheel_base  # 7.27 rad/s
+    # c_trans is declared within [-1.2, 1.2] m/s (the robot's own), c_rot [-400, 400] deg/s
+    np.testing.assert_allclose(box.high, [1.2, math.radians(400.0)])
+    np.testing.assert_allclose(box.low, [-1.2, -math.radians(400.0)])
+    assert math.radians(400.0) < wmax
+    env.reset(seed=0)
+    env.step(np.array([0.5, 20.0]))  # beyond the declared rotation: clipped to it
+    assert math.radians(400.0) in env.sim.cmd_rot[:, 0].tolist()
+    assert 0.5 in env.sim.cmd_trans[:, 0].tolist()
+
+
+def test_a_task_that_gives_only_the_kick_acts_by_the_kick_alone(strict_warnings: None) -> None:
+    """The kick skill's control vector is the kick: no drive command in the action, the
+    robot stands, and a kick beyond its declared [0, 3] m/s is clipped."""
+    kick = ROOT / "tests" / "data" / "kick_skill"
+    env = gymnasium.make(ID, specs=str(kick)).unwrapped
+    assert isinstance(env, PioneerEnv)
+    assert env.metadata["units"]["action"] == {"kick": "m/s"}
+    box = env.action_space
+    assert isinstance(box, gymnasium.spaces.Box)
+    assert (box.low.tolist(), box.high.tolist()) == ([0.0], [3.0])
+    check_env(env)
+    env.reset(seed=1)
+    x, y = float(env.sim.x[0]), float(env.sim.y[0])
+    for _ in range(3):
+        env.step(np.array([10.0]))
+    assert env.sim.cmd_kick.max() == 3.0
+    assert (float(env.sim.x[0]), float(env.sim.y[0])) == (x, y)  # no drive command given
+    vector = rpllearn.gym.make_vector_env(4, specs=kick)
+    assert vector.action_space.shape == (4, 1)
+    vector.reset(seed=2)
+    vector.step(np.full((4, 1), 1.5))
