@@ -70,12 +70,13 @@ class StateVariables(_Model):
 
 
 class Feature(_Model):
-    """A named feature: an expression over state variables, parameters and earlier features."""
+    """A named feature: an expression over the state variables and earlier features."""
 
     name: Ident
     """the feature's name"""
     expr: Expr
-    """an expression over the state variables, the parameters, t, t_start and earlier features"""
+    """an expression over the state variables (their initial() and final() values too), t,
+    t_start and earlier features; not over parameters: a language serves every class"""
     unit: Unit
     """the unit the feature is stored in; it must fit the expression's dimension"""
     description: str | None = None
