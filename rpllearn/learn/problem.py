@@ -112,17 +112,15 @@ def select_training_set(
         _collected_from_these_specs(compiled, store, db, lp)
         rows = store.arrays(sql, params)
         n = len(rows[ab.inputs[0]]) if rows else 0
-        passive = (
-            store.query(
+        passive = 0
+        if n == 0:  # passive runs are of no distribution: say so if they are all there is
+            passive = store.query(
                 "SELECT count(*) FROM episodes e JOIN runs r USING (run_id) "
                 "WHERE r.experience_class = ? AND r.distribution = '-'",
                 [lp.experience_class],
             )[0][0]
-            if n == 0
-            else 0
-        )
     if n == 0:
-        run = command(ir, db, ["collect"], ["-e", lp.experience_class, "-d", lp.distribution])
+        run = _collect_command(ir, db, lp)
         also = (
             f" ({passive} episodes of the class stored from passive runs are not of a "
             "distribution, so a learning problem does not select them)"
@@ -153,21 +151,24 @@ def _collected_from_these_specs(
         [lp.experience_class, lp.distribution],
     )
     for run_id, sha in runs:
-        old = stored_digests(store.run_digests(str(run_id)))
-        if sha == ir.sha256 or old is None or new is None:
+        if sha == ir.sha256 or new is None:
             continue
-        changes = differing_documents(old, new, counts)
+        old = stored_digests(store.run_digests(str(run_id)))
+        changes = differing_documents(old, new, counts) if old is not None else []
         if changes:
             delete = command(ir, db, ["experiences", "delete"], ["--run", str(run_id)])
-            collect = command(
-                ir, db, ["collect"], ["-e", lp.experience_class, "-d", lp.distribution]
-            )
+            collect = _collect_command(ir, db, lp)
             raise TrainError(
                 f"run {run_id} in {db} was collected from other specs ({'; '.join(changes)} "
                 "since), so its experiences are not those of these specs: learn from this "
                 "project's own --db, or, if this is it, delete the run and collect again: "
                 f"{delete}, then {collect}"
             )
+
+
+def _collect_command(ir: ProjectIR, db: Path, lp: LearningProblemIR) -> str:
+    """The command that collects the experiences of learning problem `lp` into `db`."""
+    return command(ir, db, ["collect"], ["-e", lp.experience_class, "-d", lp.distribution])
 
 
 def _reflection(ab: AbstractionIR) -> Reflection:
