@@ -401,9 +401,15 @@ class _Configured:
         # are); beyond the robot's limits the simulator saturates them itself.
         declared = [task.commands.get(r) if task else None for r in self._act_roles]
         self._act_clip = (
-            np.array([-math.inf if d is None else d[0] for d in declared]),
-            np.array([math.inf if d is None else d[1] for d in declared]),
+            None
+            if all(d is None for d in declared)
+            else (
+                np.array([-math.inf if d is None else d[0] for d in declared]),
+                np.array([math.inf if d is None else d[1] for d in declared]),
+            )
         )
+        column = {role: j for j, role in enumerate(self._act_roles)}
+        self._act_columns = (column.get("cmd_v"), column.get("cmd_omega"), column.get("kick"))
         self._goal = np.zeros((lanes, len(task.goal_roles) if task else 0))  # (lanes, g)
         return layout
 
@@ -411,10 +417,13 @@ class _Configured:
         """Step `sim` with `action` of shape ``(lanes, a)`` clipped into the task's declared
         ranges (a command the action does not hold is 0); the clipped action."""
         a = np.asarray(action, dtype=np.float64).reshape(lanes, len(self._act_roles))
-        a = np.clip(a, *self._act_clip)
-        given = dict(zip(self._act_roles, a.T, strict=True))
-        zero = np.zeros(lanes)
-        sim.step(given.get("cmd_v", zero), given.get("cmd_omega", zero), given.get("kick"))
+        if self._act_clip is not None:
+            a = np.clip(a, *self._act_clip)
+        v, w, kick = (None if j is None else a[:, j] for j in self._act_columns)
+        if v is None or w is None:  # a command the task does not give is 0
+            zero = np.zeros(lanes)
+            v, w = zero if v is None else v, zero if w is None else w
+        sim.step(v, w, kick)
         return a
 
     @property
