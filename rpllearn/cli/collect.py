@@ -97,7 +97,6 @@ def _collect_passive(
         typer.echo(f"warning: {log}: nothing stored; {why}", err=True)
     elif found.detection is not None:  # None: the log was stored before
         typer.echo(f"detect parameters: {found.detection.parameters()}")
-        remark = found.detection.remark()
-        if remark is not None:
+        for remark in found.detection.remarks():
             typer.echo(f"note: {remark}")
     return found

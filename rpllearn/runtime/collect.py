@@ -91,7 +91,15 @@ def collect_shard(
     raw_cols = list(ir.raw_columns)
     out = Recorder(ir, experience_class, list(exp.PARAMETERS), raw_cols)
     sched = LaneScheduler(sim, queue, shard_params, binding.commanded, out, shard.seed)
-    monitor = Monitor(exp, plan, out, raw_cols, options.max_setup_steps, options.max_episode_steps)
+    monitor = Monitor(
+        exp,
+        plan,
+        out,
+        raw_cols,
+        options.max_setup_steps,
+        options.max_episode_steps,
+        sim.params.control_cycle,
+    )
     # A go_to by routine drives from the last percept; before the first cycle, the truth.
     percept = sim.truth()
     sched.assign(np.ones(sim.n_lanes, np.bool_))

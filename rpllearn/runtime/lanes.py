@@ -37,7 +37,6 @@ class Lanes:
         self.phase = np.full(n, IDLE, np.int8)
         self.step = np.zeros(n, np.int64)  # plan leaf pointer
         self.wait_until = np.full(n, np.nan)
-        self.t_start = np.zeros(n)
         self.setup_cycles = np.zeros(n, np.int64)
         self.ptr = np.zeros(n, np.int64)  # cycles recorded by the current attempt
         self.elapsed = np.zeros(n)  # time of its last recorded cycle since the start
@@ -116,7 +115,6 @@ class LaneScheduler:
         lanes.phase[idx] = SETUP
         lanes.step[idx] = 0
         lanes.wait_until[idx] = np.nan
-        lanes.t_start[idx] = 0.0
         lanes.setup_cycles[idx] = 0
         lanes.settled[idx] = 0
         lanes.ptr[idx] = 0

@@ -1,12 +1,13 @@
 """The monitor (critic) of active collection, wrapped around the performance element.
 
 After every simulated cycle the monitor, in this order: ends the attempts of lanes the
-simulator failed; checks the experience class's failure conditions on recording lanes and
-applies their handlers (`restart` from a perturbed start, up to the class's number of
-attempts, or `abort`); starts lanes whose setup is done and whose start condition holds
-(aborting those that wait too long as 'never_started'); records the recording lanes; ends
-those whose end condition holds (succeeded), whose plan has ended first ('plan_finished')
-or that record too long ('too_long').
+simulator failed; checks the experience class's failure conditions on recording lanes,
+records the step where one holds (the attempt's last) and applies their handlers
+(`restart` from a perturbed start, up to the class's number of attempts, or `abort`);
+starts lanes whose setup is done and whose start condition holds (aborting those that
+wait too long as 'never_started'); records the recording lanes; ends those whose end
+condition holds (succeeded), whose plan has ended first ('plan_finished') or that record
+too long ('too_long').
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ from rpllearn.runtime.recorder import (
     STATUS_SUCCEEDED,
     Recorder,
 )
-from rpllearn.sim import FAILURE_REASONS
+from rpllearn.sim import FAILURE_REASONS, clock_rate
 
 __all__ = ["Monitor"]
 
@@ -43,6 +44,7 @@ class Monitor:
         raw_cols: list[str],
         max_setup_steps: int,
         max_episode_steps: int,
+        control_cycle: float,
     ) -> None:
         self.exp = exp
         self.plan = plan
@@ -50,33 +52,48 @@ class Monitor:
         self.raw_cols = raw_cols
         self.max_setup_steps = max_setup_steps
         self.max_episode_steps = max_episode_steps
+        # The episode's clock counts its cycles as the simulator's does (`clock_rate`).
+        self.cycle = control_cycle
+        self.rate = clock_rate(control_cycle)
 
     def check(self, sched: LaneScheduler, active: BoolArray, s: Any, params: Any) -> None:
         """One cycle of the monitor over the lanes that were `active` in it, in state `s`."""
-        sim, lanes = sched.sim, sched.lanes
+        sim = sched.sim
         live = active.copy()
         broken = live & sim.failed
         for code in np.unique(sim.failure[broken]) if broken.any() else ():
             failure = FAILURE_REASONS[int(code)]
             sched.finish(broken & (sim.failure == code), STATUS_FAILED, failure, None)
         live &= ~broken
-        t_start = np.where(lanes.phase == RECORDING, lanes.t_start, 0.0)
-        live = self._failures(sched, live, s, params, t_start)
-        t_start = self._start(sched, live, s, params, t_start)
-        self._record_and_end(sched, live, s, params, t_start)
+        t = self._clock(sched)
+        t_start = np.zeros_like(t)
+        live = self._failures(sched, live, s, params, t, t_start)
+        t = self._start(sched, live, s, params, t, t_start)
+        self._record_and_end(sched, live, s, params, t, t_start)
+
+    def _clock(self, sched: LaneScheduler) -> NDArray[np.float64]:
+        """The time the conditions read: a recording lane's since its episode started (so
+        `t_start` is 0), the cycles recorded over the control rate, as a log writes it;
+        another lane's since its reset."""
+        lanes = sched.lanes
+        episode = lanes.ptr / self.rate if self.rate else lanes.ptr * self.cycle
+        return np.where(lanes.phase == RECORDING, episode, sched.sim.t)
 
     def _failures(
-        self, sched: LaneScheduler, live: BoolArray, s: Any, params: Any, t_start: Any
+        self, sched: LaneScheduler, live: BoolArray, s: Any, params: Any, t: Any, t_start: Any
     ) -> BoolArray:
         """Failure conditions are about the episode: they apply once it has started (a lane
         that never reaches its start is aborted as 'never_started'). Returns the lanes
         still live."""
         exp, lanes = self.exp, sched.lanes
         for name, handler, cond in exp.FAILURES:
-            hit = live & (lanes.phase == RECORDING) & cond(s, params, sched.sim.t, t_start)
+            hit = live & (lanes.phase == RECORDING) & cond(s, params, t, t_start)
             if not hit.any():
                 continue
             live = live & ~hit
+            # The cycle a failure holds is the episode's last, recorded as an end is (and as
+            # the passive critic finds it in a recorded stream).
+            self._record(sched, np.flatnonzero(hit), s, t)
             if handler == "restart":
                 again = hit & (lanes.attempt < exp.MAX_ATTEMPTS)
                 sched.finish(hit & ~again, STATUS_FAILED, name, None)
@@ -88,17 +105,16 @@ class Monitor:
         return live
 
     def _start(
-        self, sched: LaneScheduler, live: BoolArray, s: Any, params: Any, t_start: Any
+        self, sched: LaneScheduler, live: BoolArray, s: Any, params: Any, t: Any, t_start: Any
     ) -> Any:
         """Lanes past their first step whose start condition holds begin recording.
-        Returns the start times, those of the lanes just started included."""
-        lanes, t = sched.lanes, sched.sim.t
+        Returns the clock, at 0 for the lanes just started."""
+        lanes = sched.lanes
         waiting = live & (lanes.phase == SETUP) & (lanes.step >= 1)
         started = waiting & self.exp.start(s, params, t, t_start) if waiting.any() else waiting
         if started.any():
             lanes.phase[started] = RECORDING
-            lanes.t_start[started] = t[started]
-            t_start = np.where(started, t, t_start)
+            t = np.where(started, 0.0, t)
         lanes.setup_cycles[waiting & ~started] += 1
         sched.finish(
             waiting & ~started & (lanes.setup_cycles >= self.max_setup_steps),
@@ -106,24 +122,14 @@ class Monitor:
             "never_started",
             None,
         )
-        return t_start
+        return t
 
     def _record_and_end(
-        self, sched: LaneScheduler, live: BoolArray, s: Any, params: Any, t_start: Any
+        self, sched: LaneScheduler, live: BoolArray, s: Any, params: Any, t: Any, t_start: Any
     ) -> None:
-        exp, lanes, t = self.exp, sched.lanes, sched.sim.t
+        exp, lanes = self.exp, sched.lanes
         rec = live & (lanes.phase == RECORDING)
-        idx = np.flatnonzero(rec)
-        if len(idx):
-            elapsed = t[idx] - lanes.t_start[idx]
-            self.out.record(
-                lanes.attempt_id[idx],
-                lanes.ptr[idx],
-                elapsed,
-                [getattr(s, col)[idx] for col in self.raw_cols],
-            )
-            lanes.elapsed[idx] = elapsed
-            lanes.ptr[idx] += 1
+        self._record(sched, np.flatnonzero(rec), s, t)
         ended = rec & exp.end(s, params, t, t_start)
         plan_done = rec & ~ended & self.plan.done(lanes.step)
         if ended.any():
@@ -136,3 +142,18 @@ class Monitor:
             "too_long",
             None,
         )
+
+    def _record(self, sched: LaneScheduler, idx: NDArray[np.int64], s: Any, t: Any) -> None:
+        """Record this cycle's step of the recording lanes `idx` at their episode's time."""
+        if not len(idx):
+            return
+        lanes = sched.lanes
+        elapsed = t[idx]
+        self.out.record(
+            lanes.attempt_id[idx],
+            lanes.ptr[idx],
+            elapsed,
+            [getattr(s, col)[idx] for col in self.raw_cols],
+        )
+        lanes.elapsed[idx] = elapsed
+        lanes.ptr[idx] += 1

@@ -165,19 +165,29 @@ class Detection:
             return ", ".join(p.describe(sources=False) for p in used) + f" ({label})"
         return ", ".join(p.describe() for p in used)
 
-    def remark(self) -> str | None:
-        """A note on episodes that are a single cycle (the end condition, or a failure,
-        held where they started): detected as the spec says, but likely not what the log's
-        author meant."""
+    def remarks(self) -> list[str]:
+        """Notes on what was detected: episodes that are a single cycle (the end condition,
+        or a failure, held where they started: detected as the spec says, but likely not
+        what the log's author meant), and episodes left out because their recording ended
+        before they did."""
         if self.batch is None or not self.n_episodes:
-            return None
+            return []
+        notes = []
         single = int(np.count_nonzero(self.batch.episodes["n_steps"] == 1))
-        if not single:
-            return None
-        return (
-            f"{single} of {self.n_episodes} episodes are a single cycle: the end condition "
-            f"`{self.end}` (or a failure) held where they started"
-        )
+        if single:
+            notes.append(
+                f"{single} of {self.n_episodes} episodes are a single cycle: the end condition "
+                f"`{self.end}` (or a failure) held where they started"
+            )
+        if self.unfinished:
+            one = self.unfinished == 1
+            notes.append(
+                f"{self.unfinished} more episode{'' if one else 's'} started but "
+                f"{'its' if one else 'their'} recording ended before the end condition "
+                f"`{self.end}` or a failure held, so {'it is' if one else 'they are'} not "
+                "stored (an active run ends such episodes as plan_finished or too_long)"
+            )
+        return notes
 
     def explain(self) -> str | None:
         """Why no episode was detected (None if some were), which detect parameters were

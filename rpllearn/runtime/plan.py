@@ -36,6 +36,11 @@ def leaves(step: Step) -> list[Step]:
     return [step]
 
 
+#: How much earlier than its duration says a wait may end (s): far below a control cycle,
+#: far above the round-off of a clock summed cycle by cycle.
+WAIT_SLACK = 1e-9
+
+
 class PlanInterpreter:
     """Runs a generated collect plan on the lanes of a scheduler."""
 
@@ -105,7 +110,9 @@ class PlanInterpreter:
                     if leaf.duration is not None:
                         fresh = at & np.isnan(lanes.wait_until)
                         lanes.wait_until[fresh] = sim.t[fresh] + leaf.duration(params)[fresh]
-                        done = at & (sim.t >= lanes.wait_until)
+                        # the clock is a sum of cycles: a wait of ten cycles ends after ten
+                        # whatever its sum's round-off, not after ten or eleven
+                        done = at & (sim.t >= lanes.wait_until - WAIT_SLACK)
                     if leaf.until is not None:
                         done |= at & leaf.until(state, params, sim.t)
                     lanes.wait_until[done] = np.nan

@@ -19,6 +19,7 @@ from rpllearn.sim.params import (
     FAILURE_REASONS,
     BallParams,
     PioneerParams,
+    clock_rate,
 )
 from rpllearn.sim.percept import Percept
 from rpllearn.sim.pioneer import PioneerSim
@@ -37,6 +38,7 @@ __all__ = [
     "PioneerReference",
     "PioneerSim",
     "ScalarPercept",
+    "clock_rate",
     "wrap_angle",
     "wrap_angle_scalar",
 ]

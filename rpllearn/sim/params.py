@@ -21,6 +21,18 @@ FAILURE_NONFINITE_STATE = 2
 #: Names of the failure reason codes stored in :attr:`PioneerSim.failure`, indexed by code.
 FAILURE_REASONS: tuple[str, ...] = ("none", "non-finite command", "non-finite state")
 
+
+def clock_rate(control_cycle: float) -> int:
+    """The control cycles a second when they are a whole number (10 for 0.1 s), else 0.
+
+    The simulator's clock counts cycles: ``k / rate`` s is the decimal that ``k`` cycles make
+    (``3 / 10`` is the ``0.3`` a spec writes), where a sum of cycles drifts from it by its
+    round-off; without a whole rate the time is ``k * control_cycle``.
+    """
+    rate = round(1.0 / control_cycle)
+    return rate if rate >= 1 and abs(rate * control_cycle - 1.0) < 1e-12 else 0
+
+
 #: The values of :attr:`PioneerParams.trans_command` and :attr:`PioneerParams.rot_command`.
 COMMAND_MODES: tuple[str, ...] = ("velocity", "acceleration")
 
@@ -81,6 +93,11 @@ class PioneerParams:
     rot_command: str = "velocity"  # or "acceleration" (rad/s^2)
     robot_radius: float = 0.25  # m, for the ball: kicking reach and pushing
     ball: BallParams | None = None  # no ball by default
+
+    @property
+    def clock_rate(self) -> int:
+        """The control cycles a second, when whole (see :func:`clock_rate`), else 0."""
+        return clock_rate(self.control_cycle)
 
     def validate(self) -> None:
         """Raise :class:`SimError` unless every parameter describes a possible robot."""

@@ -68,7 +68,8 @@ class PioneerSim:
     """``n_lanes`` independent Pioneer I robots advanced together, one control cycle a step.
 
     Public state arrays (lane axis first, shape ``(n,)``, true state in SI units):
-    ``x``, ``y``, ``theta``, ``v``, ``omega``, ``t`` (time since the lane's reset),
+    ``x``, ``y``, ``theta``, ``v``, ``omega``, ``t`` (time since the lane's reset: its
+    control cycles counted, see :func:`~rpllearn.sim.params.clock_rate`),
     ``failed`` (bool) and ``failure`` (int8 code into :data:`FAILURE_REASONS`), the ball's
     ``ball_x``, ``ball_y``, ``ball_vx``, ``ball_vy`` (all zero and unused without a ball;
     with one, every lane's ball starts at the origin, at rest, until a reset places it), and
@@ -100,6 +101,11 @@ class PioneerSim:
         self.v: NDArray[np.float64] = np.zeros(n, f64)  # (n,) m/s
         self.omega: NDArray[np.float64] = np.zeros(n, f64)  # (n,) rad/s
         self.t: NDArray[np.float64] = np.zeros(n, f64)  # (n,) s since reset
+        # The control cycles since each lane's reset: t is their time as a log writes it
+        # (3 cycles of 0.1 s are 0.3 s, not the 0.30000000000000004 a sum gives).
+        # (whole numbers as float64: exact up to 2**53, and cheaper to divide than int64)
+        self._cycles: NDArray[np.float64] = np.zeros(n, f64)
+        self._rate = params.clock_rate
         self.failed: NDArray[np.bool_] = np.zeros(n, np.bool_)  # (n,)
         self.failure: NDArray[np.int8] = np.zeros(n, np.int8)  # (n,) code
         self.cmd_trans: NDArray[np.float64] = np.zeros((lat, n), f64)  # (latency, n) m/s
@@ -191,6 +197,7 @@ class PioneerSim:
         """
         m = self._place(mask, x, y, theta, motion)
         self.t[m] = 0.0
+        self._cycles[m] = 0
 
     def teleport(
         self, mask: ArrayLike, x: PerLane, y: PerLane, theta: PerLane, **motion: Unpack[LaneMotion]
@@ -281,6 +288,7 @@ class PioneerSim:
             raise SimError(f"lanes must be distinct indices in [0, {self._n}), got {idx.tolist()}")
         self.x, self.y, self.theta = self.x[idx], self.y[idx], self.theta[idx]
         self.v, self.omega, self.t = self.v[idx], self.omega[idx], self.t[idx]
+        self._cycles = self._cycles[idx]
         self.failed, self.failure = self.failed[idx], self.failure[idx]
         self.cmd_trans, self.cmd_rot = self.cmd_trans[:, idx], self.cmd_rot[:, idx]
         self.cmd_kick = self.cmd_kick[:, idx]
@@ -312,6 +320,13 @@ class PioneerSim:
         else:
             dst.fill(0.0)
             np.copyto(dst, src, where=ok)
+
+    def _clock(self) -> None:
+        """Each lane's time from its control cycles (see :func:`clock_rate`)."""
+        if self._rate:
+            np.divide(self._cycles, self._rate, out=self.t)
+        else:
+            np.multiply(self._cycles, self._dt, out=self.t)
 
     def step(self, c_trans: ArrayLike, c_rot: ArrayLike, kick: ArrayLike | None = None) -> None:
         """Advance every lane by one control cycle under commands of shape ``(n,)``.
@@ -481,7 +496,8 @@ class PioneerSim:
             np.copyto(self.theta, nth)
             np.copyto(self.v, v1)
             np.copyto(self.omega, w1)
-            np.add(self.t, self._dt, out=self.t)
+            np.add(self._cycles, 1.0, out=self._cycles)
+            self._clock()
             if kernel is not None:
                 bs = kernel.scratch
                 np.copyto(self.ball_x, bs[1])
@@ -495,7 +511,8 @@ class PioneerSim:
             np.copyto(self.theta, nth, where=ok)
             np.copyto(self.v, v1, where=ok)
             np.copyto(self.omega, w1, where=ok)
-            np.add(self.t, self._dt, out=self.t, where=ok)
+            np.add(self._cycles, 1.0, out=self._cycles, where=ok)
+            self._clock()
             if kernel is not None:
                 bs = kernel.scratch
                 np.copyto(self.ball_x, bs[1], where=ok)

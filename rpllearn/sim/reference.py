@@ -80,6 +80,8 @@ class PioneerReference:
         self.x = self.y = self.theta = 0.0  # the pose
         self.v = self.omega = 0.0
         self.t = 0.0
+        self._cycles = 0  # since the reset: t is their time (see clock_rate)
+        self._rate = params.clock_rate
         self.failed = False
         self.failure = FAILURE_NONE
         self.ball_x = self.ball_y = self.ball_vx = self.ball_vy = 0.0
@@ -110,6 +112,7 @@ class PioneerReference:
         """
         self.teleport(x, y, theta, **motion)
         self.t = 0.0
+        self._cycles = 0
 
     def teleport(self, x: float, y: float, theta: float, **motion: Unpack[Motion[float]]) -> None:
         """Like :meth:`reset` (same ``v``, ``omega`` and ball) but keep ``t``."""
@@ -216,7 +219,8 @@ class PioneerReference:
         if self.failed:
             return
         self.x, self.y, self.theta, self.v, self.omega = nx, ny, nth, v1, w1
-        self.t += dt
+        self._cycles += 1
+        self.t = self._cycles / self._rate if self._rate else self._cycles * dt
         if ball is not None:
             self.ball_x, self.ball_y, self.ball_vx, self.ball_vy = ball
 

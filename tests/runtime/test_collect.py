@@ -313,9 +313,10 @@ def test_restart_handler_retries_with_a_perturbed_start_then_fails(work: Path) -
             assert start is not None
             x0, y0 = start
             assert math.hypot(x0 - x_s, y0 - y_s) < 0.05  # it started where it was put
-        # the recording of the last attempt is kept, ending before the failing cycle
+        # the recording of the last attempt is kept, to the cycle its failure held: the
+        # first past 1 s on the episode's clock, which counts 10 Hz cycles exactly
         durations = con.execute("SELECT n_steps, duration FROM episodes").fetchall()
-        assert all(n > 0 and d <= 1.0 + 1e-9 for n, d in durations)
+        assert durations == [(12, 1.1)] * 2
         for table in (PLAIN, REFLECTED):
             assert con.execute(f'SELECT count(*) FROM "{table}"').fetchone() == (0,)
 

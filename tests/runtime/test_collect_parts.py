@@ -48,7 +48,14 @@ class _Parts:
         )
         self.plan = PlanInterpreter(self.exp.PLAN, self.binding)
         limits = {"max_setup_steps": 2000, "max_episode_steps": 2000, **monitor}
-        self.monitor = Monitor(self.exp, self.plan, self.out, self.raw_cols, **limits)
+        self.monitor = Monitor(
+            self.exp,
+            self.plan,
+            self.out,
+            self.raw_cols,
+            control_cycle=ir.robot.control_cycle,
+            **limits,
+        )
         self.percept = self.sim.truth()
 
     def params(self) -> Any:
@@ -212,6 +219,30 @@ def test_a_wait_lasts_its_duration(brake: Compiled) -> None:
     assert float(parts.sim.t[0]) - t0 >= 0.5
     assert cycles == pytest.approx(0.5 / parts.sim.params.control_cycle, abs=1.01)
     assert plan.done(parts.sched.lanes.step).tolist() == [True]
+
+
+def test_equal_waits_last_equally_many_cycles_wherever_they_start(brake: Compiled) -> None:
+    """The clock sums 0.1 s cycles (ten of them make 0.9999999999999999 s): each wait of 1 s
+    still lasts ten cycles, the one from the reset and those after it."""
+    binding = Binding(brake.ir, brake.state())
+    parts = _Parts(brake, 1, range(1))
+
+    def second(p: Any) -> np.ndarray:
+        return np.ones(1)
+
+    plan = PlanInterpreter(
+        Step("seq", tuple(Step("wait", duration=second) for _ in range(3))), binding
+    )
+    parts.sched.assign(np.ones(1, np.bool_))
+    ends, cycle = [], 0
+    while parts.sched.lanes.step[0] < 3:
+        before = int(parts.sched.lanes.step[0])
+        plan.advance(parts.sched, parts.params(), parts.percept)
+        ends += [cycle] * (int(parts.sched.lanes.step[0]) - before)
+        binding.step(parts.sim, parts.sched.commands, parts.sched.active())
+        parts.percept = parts.sim.observe()
+        cycle += 1
+    assert ends == [10, 20, 30]
 
 
 # -- monitor -----------------------------------------------------------------------------

@@ -8,6 +8,7 @@ from __future__ import annotations
 import contextlib
 import json
 import math
+import shutil
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -272,7 +273,7 @@ def test_the_papers_excerpt_is_one_episode_with_its_parameters(agilo: Compiled) 
     assert found.parameters() == (
         "x_s = -4.3 m, y_s = -2.4 m, theta_s = 0.85 deg, theta_end = 2.19 deg (given with --param)"
     )
-    assert found.explain() is None and found.remark() is None
+    assert found.explain() is None and found.remarks() == []
 
 
 def test_nothing_detected_is_explained(agilo: Compiled) -> None:
@@ -406,6 +407,26 @@ def test_course_logs_record_the_start_pose_and_passive_mode_uses_it(
     assert "never held in its 110 steps (2 recordings)" in (again.detection.explain() or "")
 
 
+def test_an_episode_whose_recording_ends_first_is_left_out_and_said_so(
+    agilo: Compiled, tmp_path: Path
+) -> None:
+    path = _two_courses(agilo, tmp_path)
+    lines = path.read_text(encoding="utf-8").splitlines()
+    # the second course without its last 30 steps: it never turns as far as theta_end
+    second = max(i for i, line in enumerate(lines) if json.loads(line)["record"] == "start")
+    steps = [i for i, line in enumerate(lines) if json.loads(line)["record"] == "step"]
+    cut = [i for i in steps if i > second][-30:]
+    path.write_text("\n".join(x for i, x in enumerate(lines) if i not in cut) + "\n", "utf-8")
+    report = collect_passive(agilo, tmp_path / "p.duckdb", "nav_experience", path)
+    assert report.stored == 1 and report.detection is not None
+    assert report.detection.unfinished == 1
+    assert report.detection.remarks() == [
+        "1 more episode started but its recording ended before the end condition "
+        "`angle_diff(theta, theta_end) >= 0 deg` or a failure held, so it is not stored (an "
+        "active run ends such episodes as plan_finished or too_long)"
+    ]
+
+
 def test_fit_reads_any_layout_and_drops_steps_without_command(tmp_path: Path) -> None:
     ir = compile_project([AGILO]).ir
     rng = np.random.default_rng(0)
@@ -439,4 +460,35 @@ def test_learning_from_passive_runs_only_says_they_are_not_selected(
         select_training_set(agilo, db, "variant_1")
     message = str(info.value)
     assert message.startswith("no experiences selected for learning problem 'variant_1'")
-    assert "(2 episodes of the class stored from passive runs are not of a distribution" in message
+    assert (
+        "(2 episodes of the class are stored from passive runs, which are of no distribution: "
+        "set `passive: true` in the problem's experiences to learn from them too)"
+    ) in message
+
+
+def test_a_problem_with_passive_true_learns_from_the_passive_runs_too(
+    agilo: Compiled, tmp_path: Path
+) -> None:
+    specs = tmp_path / "agilo"
+    shutil.copytree(AGILO, specs)
+    learning = specs / "learning.yaml"
+    text = learning.read_text(encoding="utf-8")
+    own = "  distribution: medium_curves\n  selection:"
+    assert text.count(own) == 2  # variant_1 first, variant_2 (variant_3 uses another)
+    learning.write_text(text.replace(own, own.replace("  sel", "  passive: true\n  sel"), 1))
+    passive = ensure_compiled([specs], tmp_path / "build")
+    assert passive.ir.problem("variant_1").passive and not passive.ir.problem("variant_2").passive
+    db = tmp_path / "p.duckdb"
+    assert collect_passive(passive, db, "nav_experience", _two_courses(agilo, tmp_path)).stored == 2
+    x, y, sql = select_training_set(passive, db, "variant_1")
+    assert "r.distribution IN (?, ?)" in sql
+    # the rows of the two passive episodes that the selection keeps: some, and only theirs
+    with contextlib.closing(duckdb.connect(str(db), read_only=True)) as con:
+        rows = con.execute(
+            'SELECT count(*) FROM "abstract_nav_experience__plain" a JOIN episodes e '
+            "USING (episode_id) JOIN runs r USING (run_id) WHERE r.mode = 'passive' AND a.d >= 0.1"
+        ).fetchone()
+    assert rows is not None and 0 < x.shape[0] <= rows[0]
+    assert x.shape == (x.shape[0], 2) and y.shape == (x.shape[0], 2)
+    with pytest.raises(TrainError, match="set `passive: true`"):
+        select_training_set(passive, db, "variant_2")  # the others still select none

@@ -2,11 +2,12 @@
 the ball were added; ``test_no_ball_unchanged.py`` checks that the simulator without a ball
 still behaves bit-identically to it.
 
-One amendment since it was frozen, and only this one: its standard normals are drawn by
+Two amendments since it was frozen, and only these: its standard normals are drawn by
 :class:`rpllearn.sim.noise.NormalDraws` (the Box-Muller transform that replaced
-``Generator.standard_normal`` in the simulator, issue 15), in the same places and numbers,
-so that the comparison goes on checking everything else bit for bit. The two calls are
-marked ``amended``.
+``Generator.standard_normal`` in the simulator, issue 15), in the same places and numbers;
+and its clock counts control cycles, ``t = cycles / rate``, as the simulator's came to (a
+sum of cycles drifts by its round-off). So the comparison goes on checking everything else
+bit for bit. The two draws and the clock are marked ``amended``.
 
 Vectorized simulator of Pioneer I differential-drive soccer robots.
 
@@ -199,6 +200,8 @@ class PioneerSim:
         self.v: NDArray[np.float64] = np.zeros(n, f64)  # (n,) m/s
         self.omega: NDArray[np.float64] = np.zeros(n, f64)  # (n,) rad/s
         self.t: NDArray[np.float64] = np.zeros(n, f64)  # (n,) s since reset
+        # amended: the clock counts cycles (10 Hz in these tests)
+        self._cycles: NDArray[np.int64] = np.zeros(n, np.int64)
         self.failed: NDArray[np.bool_] = np.zeros(n, np.bool_)  # (n,)
         self.failure: NDArray[np.int8] = np.zeros(n, np.int8)  # (n,) code
         self.cmd_trans: NDArray[np.float64] = np.zeros((lat, n), f64)  # (latency, n) m/s
@@ -266,6 +269,7 @@ class PioneerSim:
         """
         m = self._place(mask, x, y, theta, v, omega)
         self.t[m] = 0.0
+        self._cycles[m] = 0
 
     def teleport(
         self,
@@ -354,6 +358,7 @@ class PioneerSim:
             raise SimError(f"lanes must be distinct indices in [0, {self._n}), got {idx.tolist()}")
         self.x, self.y, self.theta = self.x[idx], self.y[idx], self.theta[idx]
         self.v, self.omega, self.t = self.v[idx], self.omega[idx], self.t[idx]
+        self._cycles = self._cycles[idx]
         self.failed, self.failure = self.failed[idx], self.failure[idx]
         self.cmd_trans, self.cmd_rot = self.cmd_trans[:, idx], self.cmd_rot[:, idx]
         n = self._n = len(idx)
@@ -513,7 +518,8 @@ class PioneerSim:
             np.copyto(self.theta, nth)
             np.copyto(self.v, v1)
             np.copyto(self.omega, w1)
-            np.add(self.t, self._dt, out=self.t)
+            self._cycles += 1
+            np.divide(self._cycles, round(1.0 / self._dt), out=self.t)
         else:
             np.logical_not(failed, out=ok)
             np.copyto(self.x, nx, where=ok)
@@ -521,7 +527,8 @@ class PioneerSim:
             np.copyto(self.theta, nth, where=ok)
             np.copyto(self.v, v1, where=ok)
             np.copyto(self.omega, w1, where=ok)
-            np.add(self.t, self._dt, out=self.t, where=ok)
+            np.add(self._cycles, 1, out=self._cycles, where=ok)
+            np.divide(self._cycles, round(1.0 / self._dt), out=self.t)
 
     # -- perception -------------------------------------------------------------------
 

@@ -281,9 +281,11 @@ def test_default_reset_matches_the_expectation_recorded_before_speeds_existed() 
     # (`python tests/sim/test_moving_start.py` prints it) when issue 15 changed the noise
     # draws: perception noise off, the generator's state added. Its percepts and states are
     # those of the code before the change byte for byte (they do not depend on the draws).
-    # It covers the state after reset/teleport, the buffers and the random stream.
+    # It covers the state after reset/teleport, the buffers and the random stream. Re-recorded
+    # once more when the clock began counting cycles: with t = 0.1 + 0.1 + 0.1 (the sum it
+    # was) in place of 0.3 the digest is the one before, fde457ba...
     digest = _rest_digest()
-    assert digest == "fde457ba3140461ab9a9675efa292d1c0bae56625137706f915dfc7259143dab"
+    assert digest == "be81721cb8b8b5aff65e823c4f6107626238e1ef1a274e9c3e1f05815fdc1d19"
 
 
 if __name__ == "__main__":

@@ -10,7 +10,8 @@ in the frozen copy too). The Box-Muller normals go through ``log``, ``cos`` and 
 the digest scenarios now run without perception noise (as they always ran without actuation
 noise): their percepts and states do not depend on the values drawn, only the generator's
 state at the end does, and that is integer arithmetic. The digests were re-recorded from the
-frozen copy with ``python tests/sim/test_no_ball_unchanged.py``, which prints them.
+frozen copy with ``python tests/sim/test_no_ball_unchanged.py``, which prints them; and
+again when the clock began counting control cycles (in the frozen copy too).
 """
 
 from __future__ import annotations
@@ -117,9 +118,9 @@ def _trig_free_digest(lat: int, mod: Any = None) -> str:
 @pytest.mark.parametrize(
     ("lat", "digest"),
     [
-        (0, "def1b4e7c0a232f0ecf036434e7c14a33997e419bb21efc6cf4bec6b3f0d0f34"),
-        (1, "fa8b84e8e796d53f9ca13f910e58ffde24d777b9a6f6c59c3f3188f4ddd1f6b6"),
-        (3, "edb8c40053d3d56bcea780f7ac85eb0a173f814215e10c8eeb6f4ce736476517"),
+        (0, "8bdf795add960ec46f200ca6963d7c6c326350046edcfa4d5f7dd1461b8b5756"),
+        (1, "4db11ed3af37848595f960164159807cbffa9e939bef3a4d6decd3e19508d81f"),
+        (3, "6930d59ef8d72aa478cbc3b0da951850caba1e656dc0c3f77bda688b71bab018"),
     ],
 )
 def test_matches_the_digest_recorded_before_modes_and_ball(lat: int, digest: str) -> None:
