@@ -76,7 +76,7 @@ class StateModule(Protocol):
 
 
 class FeaturesModule(Protocol):
-    """`features`: each feature language as a function of (s, s0, t, t_start, sf=None)."""
+    """`features`: each feature language as a function of (s, s0, t, t_start, sf=None, tf=None)."""
 
     LANGUAGES: dict[str, Callable[..., Any]]
 

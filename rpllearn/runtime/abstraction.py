@@ -50,6 +50,8 @@ def abstract_episodes(compiled: Compiled, batch: EpisodeBatch) -> None:
     used = ir.initial_names
     s0 = state_mod.state_from_mapping({k: v[src] if k in used else v for k, v in values.items()})
     sf = s
+    t = np.asarray(kept(batch.raw["t"]), np.float64)
+    tf = t
     if ir.final_names:
         # The final state of every row: the values at its episode's last step.
         last_step = np.full(max(batch.n_episodes, 1), -1, np.int64)
@@ -60,13 +62,13 @@ def abstract_episodes(compiled: Compiled, batch: EpisodeBatch) -> None:
         end = last_row[episode]
         final = {k: v[end] if k in ir.final_names else v for k, v in values.items()}
         sf = state_mod.state_from_mapping(final)
-    t = np.asarray(kept(batch.raw["t"]), np.float64)
+        tf = t[end] if "t" in ir.final_names else t
     zero = np.zeros_like(t)
     # Every abstraction of a class shares its feature language: compute the features once.
     language = ir.experience_class(batch.experience_class).language
-    features = compiled.features().LANGUAGES[language](s, s0, t, zero, sf)
+    features = compiled.features().LANGUAGES[language](s, s0, t, zero, sf, tf)
     for name, fn in exp.ABSTRACTIONS.items():
-        cols = fn(s, s0, t, zero, features, sf)
+        cols = fn(s, s0, t, zero, features, sf, tf)
         batch.abstract[name] = {
             "episode": episode,
             "step": step,

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from typing import Any, TypeVar
 
 import pint
@@ -166,14 +166,15 @@ class CheckContext:
         unit: pint.Unit | None = None,
         allowed: Iterable[str] | None = None,
         unknown_code: str = "E107",
-        unknown_msg: str = "'{name}' is not available here",
+        unknown_msg: str | Callable[[str], str] = "'{name}' is not available here",
         final: bool = False,
     ) -> pint.Unit | None:
         """Parse and dimension-check one expression; record it for the compiler.
 
-        With `allowed`, names outside it are `unknown_code` errors, `unknown_msg` saying why.
+        With `allowed`, names outside it are `unknown_code` errors, `unknown_msg` saying why
+        (a format of `name`, or a function of it).
         `final(x)` is allowed only with `final` (where the episode's end is known), and
-        only of a state variable.
+        only of a state variable or of t (the time the episode ended).
         """
         try:
             expr = parse_expr(source)
@@ -188,10 +189,11 @@ class CheckContext:
                         max(0, node.offset - len("final(")),
                         node.length + len("final()"),
                     )
-                if node.id not in self.state:
+                if node.id not in self.state and node.id != "t":
+                    hint = ": t_start is the same all through an episode" * (node.id == "t_start")
                     raise ExprError(
                         "E107",
-                        f"final() reads a state variable; '{node.id}' is none",
+                        f"final() reads a state variable or t; '{node.id}' is neither{hint}",
                         node.offset,
                         node.length,
                     )
@@ -200,7 +202,12 @@ class CheckContext:
                 for node in name_nodes(expr):
                     if node.id not in allowed:
                         hint = did_you_mean(node.id, allowed)
-                        msg = unknown_msg.format(name=node.id) + hint
+                        said = (
+                            unknown_msg(node.id)
+                            if callable(unknown_msg)
+                            else unknown_msg.format(name=node.id)
+                        )
+                        msg = said + hint
                         raise ExprError(unknown_code, msg, node.offset, node.length)
             typ = check_expr(expr, env)
         except ExprError as exc:

@@ -3,7 +3,8 @@
 
 The brake skill (tests/data/brake_skill) drives until its speed reaches a cruise speed,
 holds it until x passes the brake point, then brakes until at rest; its feature
-`stop_dist = final(x) - initial(x)` is the distance the braking took. The kick skill's
+`stop_dist = final(x) - initial(x)` is the distance the braking took, `to_go = final(t) - t`
+the time it had left. The kick skill's
 `roll` is how far the ball rolled.
 """
 
@@ -64,14 +65,17 @@ def test_generated_features_read_final_values(brake: Compiled) -> None:
         {"x": rng.uniform(-5, 5, n), "speed": rng.uniform(0, 1, n)} for _ in range(3)
     )
     s, s0, sf = (_state(brake, **v) for v in (now, start, end))
-    t, t0 = np.full(n, 3.0), np.full(n, 1.0)
-    f = features.brake_features(s, s0, t, t0, sf)
+    t, t0, tf = np.full(n, 3.0), np.full(n, 1.0), rng.uniform(3, 9, n)
+    f = features.brake_features(s, s0, t, t0, sf, tf)
     np.testing.assert_array_equal(f.stop_dist, end["x"] - start["x"])
     np.testing.assert_array_equal(f.v0, start["speed"])
     np.testing.assert_array_equal(f.took, t - t0)
-    # without a final state (a routine's goal), the current state is the end
+    np.testing.assert_array_equal(f.to_go, tf - t)
+    # without a final state and time (a routine's goal), the current state and time are
+    # the end
     g = features.brake_features(s, s0, t, t0)
     np.testing.assert_array_equal(g.stop_dist, now["x"] - start["x"])
+    np.testing.assert_array_equal(g.to_go, np.zeros(n))
 
 
 def _rows(db: Path, sql: str) -> list[tuple[object, ...]]:
@@ -116,6 +120,22 @@ def test_a_collection_brakes_where_until_says_and_abstracts_the_final_state(
     assert len(got) > 297  # every recorded step, with its episode's final state
     for stop, expected in got:
         assert stop == pytest.approx(expected, abs=1e-9)
+    # to_go = final(t) - t of every row is the time its episode had left: 0 at the last
+    # recorded step, and took + to_go is the episode's duration on every row
+    left = _rows(
+        db,
+        """
+        SELECT a.to_go, max(r.t) OVER (PARTITION BY r.episode_id) - r.t,
+            a.took + a.to_go, max(r.t) OVER (PARTITION BY r.episode_id) - min(r.t) OVER
+            (PARTITION BY r.episode_id), a.step = max(a.step) OVER (PARTITION BY a.episode_id)
+        FROM "abstract_brake_experience__braking" a JOIN raw_steps r USING (episode_id, step)
+        """,
+    )
+    assert len(left) == len(got)
+    for to_go, expected, duration, expected_duration, last in left:
+        assert to_go == pytest.approx(expected, abs=1e-9)
+        assert duration == pytest.approx(expected_duration, abs=1e-9)
+        assert (to_go == 0.0) == last
     # and the physics: v0^2 / (2 decel) from where the brake began, less half a cycle at v0
     # (each cycle moves at its end speed), to within what the actuation noise adds up to
     # (accelerations integrate it into the speed: 10-15 %). The noise has a tail: with the

@@ -38,13 +38,15 @@ def name_map(
     goal: Sequence[str] = (),
     feature_prefix: str = "f.",
 ) -> dict[str, str]:
-    """How generated code spells each name: `s.x`, `s0.x` for initial(x), `p.x`, `f.d`, `g.x`."""
+    """How generated code spells each name: `s.x`, `s0.x` for initial(x), `sf.x` for
+    final(x), `tf` for final(t), `p.x`, `f.d`, `g.x`."""
     names: dict[str, str] = {"t": "t", "t_start": "t_start"}
     for n in state:
         names[n] = f"s.{n}"
         names[f"initial({n})"] = f"s0.{n}"
         names[f"final({n})"] = f"sf.{n}"
     names["initial(t)"] = "t_start"
+    names["final(t)"] = "tf"
     names.update({n: f"p.{n}" for n in params})
     names.update({n: f"{feature_prefix}{n}" for n in features})
     names.update({n: f"g.{n}" for n in goal})

@@ -42,6 +42,7 @@ def lower_evaluation(
     names = name_map(ctx.state_names, goal=list(goal_units))
     names.update({k: f"LIMITS.{k}" for k in limits})
     names.update({f"final({v})": f"s.{v}" for v in ctx.state_names})  # s is the end
+    names["final(t)"] = "t"
     names["time_limit"] = "time_limit"
     metric_env = {**base, "time_limit": SECOND}
     metrics = tuple(

@@ -10,7 +10,7 @@ parameters.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from typing import Any
 
 from rpllearn.spec import models as m
@@ -153,7 +153,17 @@ def check_plan(
     punits: UnitEnv,
 ) -> None:
     """One node of a collect plan (and the nodes under it)."""
-    plan_msg = f"'{{name}}' is not a parameter of '{doc.model.parameters}'"
+    of = f"is not a parameter of '{doc.model.parameters}'"
+
+    def plan_msg(name: str) -> str:
+        if name not in ctx.state:
+            return f"'{name}' {of}"
+        return (
+            f"'{name}' is a state variable, and {of}: a plan step's values are expressions over "
+            "the class's parameters (the state is read by an `until`, or by a control task's "
+            "routine)"
+        )
+
     if node.seq is not None:
         if not node.seq:
             ctx.err(doc, "E043", "an empty 'seq'", (*path, "seq"))
@@ -164,6 +174,17 @@ def check_plan(
         need = ("observable", "go_to needs observable state variables")
         _bindings(ctx, doc, node.go_to.pose, (*gpath, "pose"), punits, need, plan_msg)
         ctx.quantity(doc, node.go_to.tolerance, (*gpath, "tolerance"), "length")
+        robot = ctx.p.one(m.Robot)
+        modes = (robot.model.trans_command, robot.model.rot_command) if robot else ()
+        if node.go_to.via == "routine" and "acceleration" in modes:
+            ctx.err(
+                doc,
+                "E043",
+                "go_to via 'routine' steers by velocity commands, and this robot's commands "
+                "include accelerations (Robot trans_command/rot_command): reach the pose with "
+                "via: teleport",
+                (*gpath, "via"),
+            )
     elif node.drive is not None:
         need = ("controllable", "drive sets controllable state variables")
         _bindings(ctx, doc, node.drive, (*path, "drive"), punits, need, plan_msg)
@@ -191,7 +212,7 @@ def _bindings(
     path: PathT,
     punits: UnitEnv,
     need: tuple[str, str],
-    plan_msg: str,
+    plan_msg: Callable[[str], str],
 ) -> None:
     """Plan bindings `variable: expression over parameters` (go_to poses, drive values);
     `need` is the flag each variable must have and the message if it has not."""

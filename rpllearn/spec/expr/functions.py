@@ -121,8 +121,8 @@ _TABLE: Final[dict[str, FunctionDef]] = (
             _fn("initial", (1, 1), "initial(name)",
                 "the value of a name at the start of the episode", rule_same, None, None),
             _fn("final", (1, 1), "final(name)",
-                "the value of a name at the end of the episode (in features, reflections and"
-                " metrics)", rule_same, None, None),
+                "the value of a name (a state variable, or t) at the end of the episode (in"
+                " features, reflections and metrics)", rule_same, None, None),
         ]
     )
 )  # fmt: skip

@@ -22,6 +22,7 @@ features:
   - {name: v0, description: speed when braking began, expr: "initial(speed)", unit: m/s}
   - {name: stop_dist, description: distance to where the robot came to rest, expr: "final(x) - initial(x)", unit: m}
   - {name: took, expr: "t - t_start", unit: s}
+  - {name: to_go, description: time left until the robot is at rest, expr: "final(t) - t", unit: s}
 ---
 kind: DistributionParameters
 name: brake_parameters
@@ -50,7 +51,7 @@ abstractions:
   - name: braking
     inputs: [v0, stop_dist]
     outputs: [accel]
-    keep: [took]
+    keep: [took, to_go]
 detect:
   parameters: [decel]
   # the experience is the braking: from the brake command until the robot is at rest

@@ -228,13 +228,15 @@ def abstract_plain(
     t_start: FloatArray,
     f: NavFeatures | None = None,
     sf: State | None = None,
+    tf: FloatArray | None = None,
 ) -> dict[str, FloatArray]:
     """Abstraction `plain`: (d, phi) -> (c_trans, c_rot), declared units.
 
-    `sf` is the state at the end of each row's episode (`s` itself if not given).
+    `sf` is the state at the end of each row's episode and `tf` the time it ended (`s`
+    and `t` if not given).
     """
     if f is None:
-        f = nav_features(s, s0, t, t_start, sf)
+        f = nav_features(s, s0, t, t_start, sf, tf)
     return {
         "d": f.d,
         "phi": f.phi / 0.017453292519943295,
@@ -271,7 +273,13 @@ def routine_outputs_plain(y: FloatArray, mask: BoolArray) -> dict[str, FloatArra
 
 
 def _reflect_reflected(
-    s: State, s0: State, f: NavFeatures, t: FloatArray, t_start: FloatArray, sf: State
+    s: State,
+    s0: State,
+    f: NavFeatures,
+    t: FloatArray,
+    t_start: FloatArray,
+    sf: State,
+    tf: FloatArray,
 ) -> BoolArray:
     """Reflection factor of `reflected`: phi < 0 deg -> negate phi, c_rot, dtheta.
 
@@ -287,15 +295,21 @@ def abstract_reflected(
     t_start: FloatArray,
     f: NavFeatures | None = None,
     sf: State | None = None,
+    tf: FloatArray | None = None,
 ) -> dict[str, FloatArray]:
     """Abstraction `reflected`: (d, phi) -> (c_trans, c_rot), declared units.
 
-    `sf` is the state at the end of each row's episode (`s` itself if not given).
+    `sf` is the state at the end of each row's episode and `tf` the time it ended (`s`
+    and `t` if not given).
     """
     if f is None:
-        f = nav_features(s, s0, t, t_start, sf)
+        f = nav_features(s, s0, t, t_start, sf, tf)
     sign = np.where(
-        _reflect_reflected(s, s0, f, t, t_start, s if sf is None else sf), -1.0, 1.0
+        _reflect_reflected(
+            s, s0, f, t, t_start, s if sf is None else sf, t if tf is None else tf
+        ),
+        -1.0,
+        1.0,
     )
     return {
         "d": f.d,
@@ -316,7 +330,7 @@ def routine_inputs_reflected(now: State, goal: State) -> tuple[FloatArray, BoolA
     """
     zero = np.zeros_like(now.x)
     f = nav_features(goal, now, zero, zero)
-    mask = _reflect_reflected(goal, now, f, zero, zero, goal)
+    mask = _reflect_reflected(goal, now, f, zero, zero, goal, zero)
     sign = np.where(mask, -1.0, 1.0)
     columns = [
         f.d,
@@ -335,7 +349,7 @@ def routine_outputs_reflected(y: FloatArray, mask: BoolArray) -> dict[str, Float
 
 
 # Each takes (s, s0, t, t_start) and, optionally, the features already computed from
-# them and the episodes' final states.
+# them and the episodes' final states and times.
 ABSTRACTIONS: dict[str, Callable[..., dict[str, FloatArray]]] = {
     "plain": abstract_plain,
     "reflected": abstract_reflected,

@@ -34,10 +34,16 @@ class NavFeatures:
 
 
 def nav_features(
-    s: State, s0: State, t: FloatArray, t_start: FloatArray, sf: State | None = None
+    s: State,
+    s0: State,
+    t: FloatArray,
+    t_start: FloatArray,
+    sf: State | None = None,
+    tf: FloatArray | None = None,
 ) -> NavFeatures:
     """Compute `nav_features` for state `s`, relative to the initial state `s0` (and the
-    final state `sf` of the episode; `s` itself by default, as for a routine's goal).
+    final state `sf` of the episode and the time `tf` it ended; `s` and `t` by default,
+    as for a routine's goal).
     """
     # specs/agilo/features.yaml:9: hypot(x - initial(x), y - initial(y))
     f_d = np.broadcast_to(np.hypot((s.x - s0.x), (s.y - s0.y)), t.shape).astype(
@@ -62,7 +68,8 @@ def nav_features(
     )
 
 
-# Each computes its features from (s, s0, t, t_start) and, optionally, the final state.
+# Each computes its features from (s, s0, t, t_start) and, optionally, the final state
+# and time.
 LANGUAGES: dict[str, Callable[..., object]] = {
     "nav_features": nav_features,
 }

@@ -250,14 +250,16 @@ def abstract_tuple_only(
     t_start: FloatArray,
     f: SinkFeatures | None = None,
     sf: State | None = None,
+    tf: FloatArray | None = None,
 ) -> dict[str, FloatArray]:
     """Abstraction `tuple_only`: (dist, bearing, v, speed_ratio, shaped, near), declared
     units.
 
-    `sf` is the state at the end of each row's episode (`s` itself if not given).
+    `sf` is the state at the end of each row's episode and `tf` the time it ended (`s`
+    and `t` if not given).
     """
     if f is None:
-        f = sink_features(s, s0, t, t_start, sf)
+        f = sink_features(s, s0, t, t_start, sf, tf)
     return {
         "dist": f.dist,
         "bearing": f.bearing / 0.017453292519943295,
@@ -295,7 +297,13 @@ def routine_outputs_tuple_only(y: FloatArray, mask: BoolArray) -> dict[str, Floa
 
 
 def _reflect_mirrored(
-    s: State, s0: State, f: SinkFeatures, t: FloatArray, t_start: FloatArray, sf: State
+    s: State,
+    s0: State,
+    f: SinkFeatures,
+    t: FloatArray,
+    t_start: FloatArray,
+    sf: State,
+    tf: FloatArray,
 ) -> BoolArray:
     """Reflection factor of `mirrored`: bearing < 0 deg and (t - t_start > 0 s or not
     initial(x) > 10 m) -> negate bearing, cw, w, heading_change.
@@ -318,15 +326,21 @@ def abstract_mirrored(
     t_start: FloatArray,
     f: SinkFeatures | None = None,
     sf: State | None = None,
+    tf: FloatArray | None = None,
 ) -> dict[str, FloatArray]:
     """Abstraction `mirrored`: (dist, bearing, w) -> (cv, cw), declared units.
 
-    `sf` is the state at the end of each row's episode (`s` itself if not given).
+    `sf` is the state at the end of each row's episode and `tf` the time it ended (`s`
+    and `t` if not given).
     """
     if f is None:
-        f = sink_features(s, s0, t, t_start, sf)
+        f = sink_features(s, s0, t, t_start, sf, tf)
     sign = np.where(
-        _reflect_mirrored(s, s0, f, t, t_start, s if sf is None else sf), -1.0, 1.0
+        _reflect_mirrored(
+            s, s0, f, t, t_start, s if sf is None else sf, t if tf is None else tf
+        ),
+        -1.0,
+        1.0,
     )
     return {
         "dist": f.dist,
@@ -349,7 +363,7 @@ def routine_inputs_mirrored(now: State, goal: State) -> tuple[FloatArray, BoolAr
     """
     zero = np.zeros_like(now.x)
     f = sink_features(goal, now, zero, zero)
-    mask = _reflect_mirrored(goal, now, f, zero, zero, goal)
+    mask = _reflect_mirrored(goal, now, f, zero, zero, goal, zero)
     sign = np.where(mask, -1.0, 1.0)
     columns = [
         f.dist,
@@ -369,7 +383,7 @@ def routine_outputs_mirrored(y: FloatArray, mask: BoolArray) -> dict[str, FloatA
 
 
 # Each takes (s, s0, t, t_start) and, optionally, the features already computed from
-# them and the episodes' final states.
+# them and the episodes' final states and times.
 ABSTRACTIONS: dict[str, Callable[..., dict[str, FloatArray]]] = {
     "tuple_only": abstract_tuple_only,
     "mirrored": abstract_mirrored,

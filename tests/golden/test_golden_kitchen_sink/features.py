@@ -39,11 +39,16 @@ class SinkFeatures:
 
 
 def sink_features(
-    s: State, s0: State, t: FloatArray, t_start: FloatArray, sf: State | None = None
+    s: State,
+    s0: State,
+    t: FloatArray,
+    t_start: FloatArray,
+    sf: State | None = None,
+    tf: FloatArray | None = None,
 ) -> SinkFeatures:
     """Compute `sink_features` for state `s`, relative to the initial state `s0` (and
-    the final state `sf` of the episode; `s` itself by default, as for a routine's
-    goal).
+    the final state `sf` of the episode and the time `tf` it ended; `s` and `t` by
+    default, as for a routine's goal).
     """
     # tests/compiler/data/kitchen_sink/state.yaml:22: x - initial(x)
     f_dx = np.broadcast_to(s.x - s0.x, t.shape).astype(np.float64)
@@ -93,7 +98,8 @@ def sink_features(
     )
 
 
-# Each computes its features from (s, s0, t, t_start) and, optionally, the final state.
+# Each computes its features from (s, s0, t, t_start) and, optionally, the final state
+# and time.
 LANGUAGES: dict[str, Callable[..., object]] = {
     "sink_features": sink_features,
 }

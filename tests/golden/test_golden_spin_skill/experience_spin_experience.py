@@ -205,13 +205,15 @@ def abstract_by_turn(
     t_start: FloatArray,
     f: SpinFeatures | None = None,
     sf: State | None = None,
+    tf: FloatArray | None = None,
 ) -> dict[str, FloatArray]:
     """Abstraction `by_turn`: (turned) -> (cmd_turn), declared units.
 
-    `sf` is the state at the end of each row's episode (`s` itself if not given).
+    `sf` is the state at the end of each row's episode and `tf` the time it ended (`s`
+    and `t` if not given).
     """
     if f is None:
-        f = spin_features(s, s0, t, t_start, sf)
+        f = spin_features(s, s0, t, t_start, sf, tf)
     return {
         "turned": f.turned,
         "cmd_turn": s.cmd_turn,
@@ -244,7 +246,13 @@ def routine_outputs_by_turn(y: FloatArray, mask: BoolArray) -> dict[str, FloatAr
 
 
 def _reflect_mirrored(
-    s: State, s0: State, f: SpinFeatures, t: FloatArray, t_start: FloatArray, sf: State
+    s: State,
+    s0: State,
+    f: SpinFeatures,
+    t: FloatArray,
+    t_start: FloatArray,
+    sf: State,
+    tf: FloatArray,
 ) -> BoolArray:
     """Reflection factor of `mirrored`: turned < 0 rad -> negate turned, cmd_turn.
 
@@ -260,15 +268,21 @@ def abstract_mirrored(
     t_start: FloatArray,
     f: SpinFeatures | None = None,
     sf: State | None = None,
+    tf: FloatArray | None = None,
 ) -> dict[str, FloatArray]:
     """Abstraction `mirrored`: (turned) -> (cmd_turn), declared units.
 
-    `sf` is the state at the end of each row's episode (`s` itself if not given).
+    `sf` is the state at the end of each row's episode and `tf` the time it ended (`s`
+    and `t` if not given).
     """
     if f is None:
-        f = spin_features(s, s0, t, t_start, sf)
+        f = spin_features(s, s0, t, t_start, sf, tf)
     sign = np.where(
-        _reflect_mirrored(s, s0, f, t, t_start, s if sf is None else sf), -1.0, 1.0
+        _reflect_mirrored(
+            s, s0, f, t, t_start, s if sf is None else sf, t if tf is None else tf
+        ),
+        -1.0,
+        1.0,
     )
     return {
         "turned": sign * f.turned,
@@ -286,7 +300,7 @@ def routine_inputs_mirrored(now: State, goal: State) -> tuple[FloatArray, BoolAr
     """
     zero = np.zeros_like(now.px)
     f = spin_features(goal, now, zero, zero)
-    mask = _reflect_mirrored(goal, now, f, zero, zero, goal)
+    mask = _reflect_mirrored(goal, now, f, zero, zero, goal, zero)
     sign = np.where(mask, -1.0, 1.0)
     columns = [
         sign * f.turned,
@@ -303,7 +317,7 @@ def routine_outputs_mirrored(y: FloatArray, mask: BoolArray) -> dict[str, FloatA
 
 
 # Each takes (s, s0, t, t_start) and, optionally, the features already computed from
-# them and the episodes' final states.
+# them and the episodes' final states and times.
 ABSTRACTIONS: dict[str, Callable[..., dict[str, FloatArray]]] = {
     "by_turn": abstract_by_turn,
     "mirrored": abstract_mirrored,

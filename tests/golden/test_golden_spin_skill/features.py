@@ -30,11 +30,16 @@ class SpinFeatures:
 
 
 def spin_features(
-    s: State, s0: State, t: FloatArray, t_start: FloatArray, sf: State | None = None
+    s: State,
+    s0: State,
+    t: FloatArray,
+    t_start: FloatArray,
+    sf: State | None = None,
+    tf: FloatArray | None = None,
 ) -> SpinFeatures:
     """Compute `spin_features` for state `s`, relative to the initial state `s0` (and
-    the final state `sf` of the episode; `s` itself by default, as for a routine's
-    goal).
+    the final state `sf` of the episode and the time `tf` it ended; `s` and `t` by
+    default, as for a routine's goal).
     """
     # tests/data/spin_skill/model.yaml:18: angle_diff(heading, initial(heading))
     f_turned = np.broadcast_to(
@@ -53,7 +58,8 @@ def spin_features(
     )
 
 
-# Each computes its features from (s, s0, t, t_start) and, optionally, the final state.
+# Each computes its features from (s, s0, t, t_start) and, optionally, the final state
+# and time.
 LANGUAGES: dict[str, Callable[..., object]] = {
     "spin_features": spin_features,
 }
