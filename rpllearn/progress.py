@@ -24,6 +24,7 @@ __all__ = [
     "evaluate_progress",
     "learn_progress",
     "learn_summary",
+    "mse_text",
     "report_lines",
     "task_progress",
 ]
@@ -107,16 +108,36 @@ def collect_summary(report: CollectReport, db: Path) -> str:
     )
 
 
+def mse_text(train: float, val: float | None) -> str:
+    """A model's training and validation errors, and what their scale is: the trainer's
+    outputs are z-normalised, so 1.0 is what predicting their mean scores."""
+    held_out = f", validation mse {val:.4f}" if val is not None else ""
+    worst = train if val is None else max(train, val)
+    hint = "; no better than their mean: check the selection and the inputs" * (worst >= 1.0)
+    return f"train mse {train:.4f}{held_out} (of outputs scaled to variance 1{hint})"
+
+
 def learn_summary(routine: LearnedRoutine) -> str:
     """What a learned model is and where it was written (with system SNNS, the network
     file and its normalisation too)."""
     meta = routine.metadata
     val = meta.get("val_mse")
-    held_out = f", validation mse {val:.4f}" if isinstance(val, float) else ""
+    rmse = meta.get("val_rmse")
+    units = meta.get("units", {})
+    per_output = (
+        "; validation rmse "
+        + ", ".join(
+            f"{name} {rmse[name]:.4g} {units.get(name) or ''}".rstrip()
+            for name in meta.get("outputs", rmse)
+            if name in rmse
+        )
+        if isinstance(rmse, dict) and rmse
+        else ""
+    )
     line = (
-        f"learned {routine.problem}: {meta['n_selected']} experiences, train mse "
-        f"{meta['train_mse']:.4f}{held_out} -> {routine.artifact}, {routine.module_path} "
-        f"(system {routine.system})"
+        f"learned {routine.problem}: {meta['n_selected']} experiences, "
+        f"{mse_text(meta['train_mse'], val if isinstance(val, float) else None)}{per_output} "
+        f"-> {routine.artifact}, {routine.module_path} (system {routine.system})"
     )
     if routine.snns_files is not None:
         net, norm = routine.snns_files

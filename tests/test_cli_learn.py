@@ -16,6 +16,7 @@ from rpllearn.db.store import EpisodeStore
 from rpllearn.errors import TrainError
 from rpllearn.learn.artifact import load_artifact
 from rpllearn.learn.problem import learn_problem
+from rpllearn.progress import mse_text
 from rpllearn.runtime.executor import collect
 
 REPO = Path(__file__).resolve().parents[1]
@@ -115,9 +116,30 @@ def test_learn_writes_the_artifact_and_the_routine_module(
     assert result.exit_code == 0, result.output
     assert "variant_3: " in result.output and " experiences, train mse " in result.output
     # the held-out fifth's error (validation_fraction 0.2 by default), as the artifact has it
-    shown = re.search(r", validation mse (\d+\.\d{4}) -> ", result.output)
+    shown = re.search(
+        r", validation mse (\d+\.\d{4}) \(of outputs scaled to variance 1\); validation rmse "
+        r"c_trans (\S+) m/s, c_rot (\S+) deg/s -> ",
+        result.output,
+    )
     assert shown is not None, result.output
     _, metadata = load_artifact(work / "m" / "variant_3.npz")
     assert shown.group(1) == f"{metadata['val_mse']:.4f}"
+    # each output's held-out error in its declared unit, as the artifact records it
+    rmse = metadata["val_rmse"]
+    assert set(rmse) == {"c_trans", "c_rot"}
+    assert (shown.group(2), shown.group(3)) == (f"{rmse['c_trans']:.4g}", f"{rmse['c_rot']:.4g}")
+    assert 0.0 < rmse["c_trans"] < 1.2 and 0.0 < rmse["c_rot"] < 400.0
     assert (work / "m" / "variant_3.npz").is_file()
     assert (work / "m" / "routine_variant_3.py").is_file()
+
+
+def test_the_errors_say_their_scale_and_when_they_are_no_better_than_the_mean() -> None:
+    assert mse_text(0.01234, 0.02) == (
+        "train mse 0.0123, validation mse 0.0200 (of outputs scaled to variance 1)"
+    )
+    assert mse_text(0.5, None) == "train mse 0.5000 (of outputs scaled to variance 1)"
+    # z-normalised outputs: an error of 1 is what predicting their mean scores
+    for train, val in ((0.3, 1.2), (1.0, None)):
+        assert mse_text(train, val).endswith(
+            "; no better than their mean: check the selection and the inputs)"
+        )

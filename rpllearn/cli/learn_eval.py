@@ -258,5 +258,12 @@ def run_(
     options = replace(
         opts, problems=names, models=models, n_tasks=tasks, task_seed=task_seed, baseline=baseline
     )
-    _run(lambda: run_all(compiled, db, target, options, RunDisplay(db, typer.echo)))
-    typer.echo(f"report and plots in {target / 'report'}")
+    result = _run(lambda: run_all(compiled, db, target, options, RunDisplay(db, typer.echo)))
+    if result.reports:
+        typer.echo(f"report and plots in {target / 'report'}")
+    else:
+        typer.echo(
+            "nothing evaluated: no control task declares an evaluation and uses a routine "
+            "learned from these problems (rpllearn evaluate SPECS --control-task TASK "
+            "evaluates a task's routines without one)"
+        )

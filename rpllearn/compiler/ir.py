@@ -355,6 +355,12 @@ class LearningProblemIR:
     distribution: str
     selection: SelectionIR
     learning_element: str
+    passive: bool = False  # also the class's passive runs (distribution "-")
+
+    @property
+    def distributions(self) -> tuple[str, ...]:
+        """The `runs.distribution` values it learns from: its own, and "-" with passive."""
+        return (self.distribution, "-") if self.passive else (self.distribution,)
 
 
 @dataclass(frozen=True)

@@ -113,7 +113,7 @@ def select_training_set(
         rows = store.arrays(sql, params)
         n = len(rows[ab.inputs[0]]) if rows else 0
         passive = 0
-        if n == 0:  # passive runs are of no distribution: say so if they are all there is
+        if n == 0 and not lp.passive:  # say so if passive runs are all there is
             passive = store.query(
                 "SELECT count(*) FROM episodes e JOIN runs r USING (run_id) "
                 "WHERE r.experience_class = ? AND r.distribution = '-'",
@@ -122,8 +122,9 @@ def select_training_set(
     if n == 0:
         run = _collect_command(ir, db, lp)
         also = (
-            f" ({passive} episodes of the class stored from passive runs are not of a "
-            "distribution, so a learning problem does not select them)"
+            f" ({passive} episodes of the class are stored from passive runs, which are of no "
+            "distribution: set `passive: true` in the problem's experiences to learn from "
+            "them too)"
             if passive
             else ""
         )
@@ -145,19 +146,29 @@ def _collected_from_these_specs(
     before a feature, the state or the distribution changed). Runs that recorded no digests
     (older rpllearn versions) cannot tell and are learned from."""
     ir, new = compiled.ir, compiled.spec.digests
-    counts = collected_from(ir, lp.experience_class, lp.distribution)
     runs = store.query(
-        "SELECT run_id, spec_sha256 FROM runs WHERE experience_class = ? AND distribution = ?",
-        [lp.experience_class, lp.distribution],
+        "SELECT run_id, spec_sha256, distribution FROM runs WHERE experience_class = ? AND "
+        f"distribution IN ({', '.join('?' for _ in lp.distributions)})",
+        [lp.experience_class, *lp.distributions],
     )
-    for run_id, sha in runs:
+    for run_id, sha, distribution in runs:
         if sha == ir.sha256 or new is None:
             continue
         old = stored_digests(store.run_digests(str(run_id)))
+        counts = collected_from(ir, lp.experience_class, str(distribution))
         changes = differing_documents(old, new, counts) if old is not None else []
         if changes:
             delete = command(ir, db, ["experiences", "delete"], ["--run", str(run_id)])
-            collect = _collect_command(ir, db, lp)
+            collect = (
+                _collect_command(ir, db, lp)
+                if distribution != "-"  # a passive run's id names its log's file
+                else command(
+                    ir,
+                    db,
+                    ["collect"],
+                    ["-e", lp.experience_class, "--passive", str(run_id).split("/")[1]],
+                )
+            )
             raise TrainError(
                 f"run {run_id} in {db} was collected from other specs ({'; '.join(changes)} "
                 "since), so its experiences are not those of these specs: learn from this "
@@ -232,7 +243,7 @@ def learn_problem(
     progress: Callable[[int, float, float], None] | None = None,
 ) -> LearnedRoutine:
     """Train the learning element of `problem` on its selected experiences and export it."""
-    from rpllearn.learn.train import RpropParams, TrainConfig, train
+    from rpllearn.learn.train import RpropParams, TrainConfig, train, validation_rows
 
     ir = compiled.ir
     lp = ir.problem(problem)
@@ -247,6 +258,13 @@ def learn_problem(
     net = train(x, y, config, progress=progress)
     ab = ir.experience_class(lp.experience_class).abstraction(lp.abstraction)
     train_mse, val_mse = net.history[-1] if net.history else (float("nan"), float("nan"))
+    held_out = validation_rows(x.shape[0], config)
+    # the held-out error of each output in its declared unit, what the scaled mse means
+    val_rmse = (
+        np.sqrt(np.mean((net.predict(x[held_out]) - y[held_out]) ** 2, axis=0))
+        if len(held_out)
+        else None
+    )
     metadata: dict[str, Any] = {
         "problem": problem,
         "rpllearn_version": __version__,
@@ -254,6 +272,7 @@ def learn_problem(
         "experience_class": lp.experience_class,
         "abstraction": lp.abstraction,
         "distribution": lp.distribution,
+        "passive": lp.passive,
         "learning_element": le.name,
         "system": le.system,
         "inputs": list(ab.inputs),
@@ -264,6 +283,9 @@ def learn_problem(
         "n_selected": int(x.shape[0]),
         "train_mse": float(train_mse),
         "val_mse": None if np.isnan(val_mse) else float(val_mse),
+        "val_rmse": None
+        if val_rmse is None
+        else {name: float(v) for name, v in zip(ab.outputs, val_rmse, strict=True)},
         "cycles": le.cycles,
     }
     if compiled.spec.digests is not None:  # so that a model of other specs says what differs

@@ -104,9 +104,9 @@ def selection_sql(ir: ProjectIR, problem: LearningProblemIR) -> tuple[str, list[
         "e.status = 'succeeded'",
         "e.informative",
         "r.experience_class = ?",
-        "r.distribution = ?",
+        f"r.distribution IN ({', '.join('?' for _ in problem.distributions)})",
     ]
-    params: list[object] = [cls.name, problem.distribution]
+    params: list[object] = [cls.name, *problem.distributions]
     sel = problem.selection
     if sel.where is not None:
         columns = {n: _si_column(ab, n, "a.") for n in elements}

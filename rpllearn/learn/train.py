@@ -35,6 +35,7 @@ __all__ = [
     "TrainConfig",
     "TrainedNet",  # re-exported: it is defined torch-free in rpllearn.learn
     "train",
+    "validation_rows",
 ]
 
 # A column whose standard deviation is below this is treated as constant and scaled by 1.
@@ -198,6 +199,11 @@ def _normaliser(a: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np
     std = a.std(axis=0)
     std = np.where(std < _STD_FLOOR, 1.0, std)
     return mean, std
+
+
+def validation_rows(n: int, config: TrainConfig) -> NDArray[np.intp]:
+    """The rows of ``n`` that :func:`train` holds out for validation under ``config``."""
+    return _split(n, config.validation_fraction, config.seed)[1]
 
 
 def _split(n: int, fraction: float, seed: int) -> tuple[NDArray[np.intp], NDArray[np.intp]]:

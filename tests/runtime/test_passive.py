@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import contextlib
 import re
+import shutil
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 import duckdb
 import pytest
@@ -176,3 +178,45 @@ def test_critic_segments_a_stream_without_markers_into_episodes(work: Path) -> N
     assert count(db, "SELECT count(*) FROM episodes WHERE status = 'succeeded'") == 2
     for table in TABLES:
         assert count(db, f'SELECT count(*) FROM "{table}"') == len(want)
+
+
+def test_passive_mode_finds_the_aborted_episodes_where_the_active_run_ended_them(
+    work: Path,
+) -> None:
+    # The agilo class with a time-out of 2 s: most curves are aborted by it. Each aborted
+    # episode's last recorded step is the cycle its failure held, so the critic over the
+    # exported stream ends it there too, with the same status and failure.
+    specs = work / "agilo"
+    shutil.copytree(AGILO, specs)
+    experience = specs / "experience.yaml"
+    text = experience.read_text(encoding="utf-8")
+    assert "when: t - t_start > 12 s" in text
+    experience.write_text(text.replace("t - t_start > 12 s", "t - t_start > 2 s"), "utf-8")
+    compiled = ensure_compiled([specs])
+    active = work / "active.duckdb"
+    collect(compiled, active, "nav_experience", "medium_curves_fast")
+    by_status = (
+        "SELECT status, failure, count(*) FROM episodes e WHERE "
+        + FIRST_ATTEMPT
+        + " GROUP BY ALL ORDER BY ALL"
+    )
+    statuses = dict(((s, f), c) for s, f, c in _rows(active, by_status))
+    assert statuses[("aborted", "time_out")] > 100
+    cli(work, "experiences", "export", str(specs), "--db", str(active), "-o", "logs", "-f", "jsonl")
+    passive = work / "passive.duckdb"
+    collect_passive(compiled, passive, "nav_experience", work / "logs" / "experiences.jsonl")
+    assert dict(((s, f), c) for s, f, c in _rows(passive, by_status)) == statuses
+    aborted = "e.status = 'aborted' AND " + FIRST_ATTEMPT
+    expected = raw_by_index(active, aborted)
+    assert_rows_close(raw_by_index(passive, "e.status = 'aborted'"), expected)
+    # the episode's clock counts cycles as a log writes them: step k is at k / 10 s exactly,
+    # and the last step of each aborted episode is the first past the 2 s
+    steps = _rows(active, "SELECT step, t FROM raw_steps")
+    assert all(t == k / 10 for k, t in steps)
+    last = "SELECT DISTINCT max(r.t) FROM raw_steps r JOIN episodes e USING (episode_id) WHERE "
+    assert _rows(active, last + aborted + " GROUP BY e.episode_id") == [(2.1,)]
+
+
+def _rows(db: Path, sql: str) -> list[tuple[Any, ...]]:
+    with contextlib.closing(duckdb.connect(str(db), read_only=True)) as con:
+        return con.execute(sql).fetchall()

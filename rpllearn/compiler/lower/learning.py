@@ -63,4 +63,5 @@ def lower_problem(ctx: LowerContext, doc: Checked[m.LearningProblem]) -> Learnin
             cells_si=tuple((n, parse_quantity(q).si) for n, q in me.cells.items()) if me else (),
         ),
         learning_element=lp.learning_element,
+        passive=exp.passive,
     )

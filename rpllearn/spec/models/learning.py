@@ -6,7 +6,7 @@ from collections.abc import Mapping
 from types import MappingProxyType
 from typing import Final, Literal
 
-from pydantic import ConfigDict, Field, StrictFloat, StrictInt
+from pydantic import ConfigDict, Field, StrictBool, StrictFloat, StrictInt
 
 from rpllearn import catalog
 from rpllearn.spec.models.base import Expr, Ident, QuantityText, _Model
@@ -114,6 +114,9 @@ class ExperienceSet(_Model):
     """the abstraction of that class to learn from"""
     distribution: Ident | None = None
     """the Distribution whose experiences are used [default: the class's]"""
+    passive: StrictBool = False
+    """also learn from the class's passive runs: the episodes its critic recognised in
+    recorded streams (`rpllearn collect --passive`), which are of no distribution"""
     selection: Selection = Selection()
     """which of the stored experiences to use"""
 
