@@ -71,6 +71,19 @@ def test_summary_counts_the_documents_of_the_files_that_parse(tmp_path: Path) ->
     assert out.splitlines()[-1] == "14 documents, 1 error"
 
 
+@pytest.mark.parametrize("command", [["compile"], ["learn"], ["collect", "-e", "nav_experience"]])
+def test_other_commands_count_the_documents_as_validate_does(
+    tmp_path: Path, command: list[str]
+) -> None:
+    for path in (REPO / "specs" / "agilo").glob("*.yaml"):
+        (tmp_path / path.name).write_bytes(path.read_bytes())
+    (tmp_path / "broken.yaml").write_text("kind: [\n", encoding="utf-8")
+    _, validated = _run("validate", str(tmp_path))
+    result = CliRunner().invoke(app, [command[0], str(tmp_path), *command[1:]])
+    assert result.exit_code == 2
+    assert result.output.splitlines()[-1] == validated.splitlines()[-1] == "14 documents, 1 error"
+
+
 def test_json_format() -> None:
     code, out = _run("validate", TWO_ERRORS, "--format", "json")
     assert code == 2

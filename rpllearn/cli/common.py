@@ -161,9 +161,11 @@ def _run(fn: Callable[[], R]) -> R:
         result = fn()
     except SpecError as exc:
         from rpllearn.diagnostics import render
+        from rpllearn.spec.check import InvalidProject
 
         _discard_output()
-        typer.echo(render(exc.diagnostics, "text", 0), err=True)
+        n = exc.n_documents if isinstance(exc, InvalidProject) else 0
+        typer.echo(render(exc.diagnostics, "text", n), err=True)
         raise typer.Exit(ExitCode.ERROR) from None
     except RpllearnError as exc:
         _discard_output()

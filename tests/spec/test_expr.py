@@ -107,10 +107,24 @@ def test_equality_ignores_spacing_but_offsets_are_kept() -> None:
         (".5 rad", 0.5, "rad"),
         ("1_000 mm", 1000.0, "mm"),
         ("3", 3.0, None),
+        # an inverse unit, written as everywhere else in a spec
+        ("3 1/s", 3.0, "1/s"),
+        ("0.5 1/m", 0.5, "1/m"),
+        ("2 1/s**2", 2.0, "1/s**2"),
     ],
 )
 def test_quantity_literals(source: str, value: float, unit: str | None) -> None:
     assert parse_expr(source) == Num(value, unit)
+
+
+def test_an_inverse_unit_literal_is_a_rate_in_a_product() -> None:
+    env = {"d": parse_unit("m")}
+    typ = check_expr(parse_expr("3 1/s * d"), env)
+    assert typ.unit is not None and typ.unit.dimensionality == parse_unit("m/s").dimensionality
+    # `1` alone after a number is no unit: two numbers side by side are still an error
+    with pytest.raises(ExprError) as info:
+        parse_expr("3 1")
+    assert info.value.code == "E103"
 
 
 def test_literal_offsets_point_into_the_original() -> None:

@@ -207,6 +207,12 @@ def _pydantic_diag(raw: RawDocument, err: Any, loc: PathT) -> Diagnostic:
             f"{err['input']!r} is not a valid name: use letters, digits and '_', "
             "starting with a letter"
         )
+    value = err.get("input")
+    if err["type"] == "string_type" and type(value) in (int, float):
+        msg = (
+            f"expected text, got the number {value!r}: a quantity is written with its unit "
+            f"(e.g. '{value} s' or '{value} m'); quote it for the text '{value}'"
+        )
     return raw.diag("E012", f"{where}: {msg}" if where else msg, loc, key=False)
 
 

@@ -63,7 +63,8 @@ class _TaskChecker:
 
     def goal(self, env: dict[str, pint.Unit]) -> None:
         """Each goal parameter binds a state variable in a unit that fits it; the goal's
-        units are added to `env` (the conditions' names)."""
+        units are added to `env` (the conditions' names), the variable's for a goal whose
+        unit does not fit it."""
         ctx = self.ctx
         for name, goal in self.task.goal.items():
             path: PathT = ("goal", name)
@@ -85,6 +86,8 @@ class _TaskChecker:
                     f"goal unit '{goal.unit}' does not fit '{goal.binds}' ({var.unit})",
                     (*path, "unit"),
                 )
+                # its uses are checked in the variable's unit: the one error is said once
+                unit = ctx.units[goal.binds]
             if unit is not None:
                 env[name] = unit
                 self.goal_units[name] = unit
@@ -156,6 +159,33 @@ class _TaskChecker:
                     f"'{self.task.name}'",
                     (*path, "learned_from", k),
                 )
+            elif lp is not None:
+                self.learned_outputs(lp.model, (*path, "learned_from", k))
+
+    def learned_outputs(self, lp: m.LearningProblem, path: PathT) -> None:
+        """A routine runs what its model predicts: the abstraction's outputs must be
+        commands of the task (a model of, say, the time to go is no routine)."""
+        exp = lp.experiences
+        cls = self.ctx.p.of_kind(m.ExperienceClass).get(exp.experience_class)
+        abstractions = cls.model.abstractions if cls is not None else []
+        ab = next((a for a in abstractions if a.name == exp.abstraction), None)
+        if ab is None:
+            return  # the learning problem's own check says what is missing
+        controls = self._controls()
+        other = [o for o in ab.outputs if o not in controls]
+        if other:
+            listed = ", ".join(sorted(controls)) or "none"
+            self.err(
+                "E068",
+                f"learning problem '{lp.name}' predicts {', '.join(repr(o) for o in other)}, "
+                f"which is not a command of '{self.task.name}' (commands: {listed}): a learned "
+                "routine gives the outputs of its abstraction as its commands",
+                path,
+            )
+
+    def _controls(self) -> set[str]:
+        """The task's commands: its `controls`, else every controllable variable."""
+        return set(self.task.controls) or {v for v, s in self.ctx.state.items() if s.controllable}
 
     def sequence(self, r: RoutineLike, steps: list[m.RoutineStep], path: PathT) -> bool:
         """A sequence's steps each end (by themselves or by `until`) before the next."""
@@ -198,9 +228,7 @@ class _TaskChecker:
 
     def expression_routine(self, r: RoutineLike, outputs: Mapping[str, str], path: PathT) -> None:
         """Each output is a command of the task, computed in its unit from what it reads."""
-        controls = set(self.task.controls) or {
-            v for v, s in self.ctx.state.items() if s.controllable
-        }
+        controls = self._controls()
         env = {**self.percept_env(), **self.params_env(r, path)}
         for var, source in outputs.items():
             opath: PathT = (*path, "outputs", var)

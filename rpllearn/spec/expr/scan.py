@@ -25,9 +25,10 @@ _NUMBER_RE: Final = re.compile(
 )
 _IDENT_RE: Final = re.compile(r"[^\W\d]\w*")
 # A unit right after a number: names joined by * or /, each with an optional integer power,
-# without spaces; ``2 m / s`` is therefore (2 m) / s, with ``s`` a name.
+# without spaces, or such a unit under ``1/`` (``3 1/s``, as units are written elsewhere in
+# a spec); ``2 m / s`` is therefore (2 m) / s, with ``s`` a name.
 _UNIT_PART: Final = r"[A-Za-z_][A-Za-z0-9_]*(?:(?:\*\*|\^)-?[0-9]+)?"
-_UNIT_RE: Final = re.compile(rf" *(?P<unit>{_UNIT_PART}(?:[*/](?!\*){_UNIT_PART})*)")
+_UNIT_RE: Final = re.compile(rf" *(?P<unit>(?:1/)?{_UNIT_PART}(?:[*/](?!\*){_UNIT_PART})*)")
 _KEYWORDS: Final = frozenset(keyword.kwlist)
 
 # Whitespace that may split a long YAML string over lines; each becomes one space so the

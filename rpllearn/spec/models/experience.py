@@ -101,7 +101,8 @@ class GoToStep(_Model):
     pose: dict[Ident, Expr] = Field(min_length=1)
     """state variable -> the expression of its target value"""
     via: catalog.GoToVia = "teleport"
-    """teleport the robot there (simulator only), or drive there with a routine"""
+    """teleport the robot there (simulator only), or drive there with a routine (it steers
+    by velocity commands: a robot commanded by accelerations is teleported)"""
     tolerance: QuantityText = "0.05 m"
     """how close driving there must come"""
 
@@ -213,8 +214,9 @@ class RandomValues(_Model):
 
     n: StrictInt
     """how many values"""
-    seed: StrictInt | None = None
-    """the seed the values are drawn with (required)"""
+    # Optional to pydantic so that the checker says where a seed is missing (E052).
+    seed: StrictInt | None = Field(None, json_schema_extra={"x-required": True})
+    """the seed the values are drawn with"""
     range: tuple[StrictFloat, StrictFloat] | None = None
     """[low, high] in the parameter's unit [default: the parameter's range]"""
 
