@@ -124,14 +124,25 @@ PROGRAMMED: Mapping[str, Callable[[ProgrammedContext], Routine]] = {
 
 class ExpressionRoutine(_Never):
     """A routine written in the spec as expressions: command -> generated function of the
-    state, the goal and t."""
+    state, the goal and t; each command clipped into its declared bounds (SI), as a learned
+    routine's are."""
 
-    def __init__(self, outputs: Sequence[tuple[str, Callable[..., FloatArray]]]) -> None:
+    def __init__(
+        self,
+        outputs: Sequence[tuple[str, Callable[..., FloatArray]]],
+        bounds: Mapping[str, tuple[float, float]] | None = None,
+    ) -> None:
         self.outputs = tuple(outputs)
+        self.bounds = dict(bounds or {})
 
     def step(self, s: Any, g: Any, t: FloatArray) -> Commands:
         zero = np.zeros_like(t)
-        return {var: np.asarray(fn(s, g, t, zero), np.float64) for var, fn in self.outputs}
+        out: Commands = {}
+        for var, fn in self.outputs:
+            value = np.asarray(fn(s, g, t, zero), np.float64)
+            lo_hi = self.bounds.get(var)
+            out[var] = np.clip(value, *lo_hi) if lo_hi else value
+        return out
 
 
 class SequenceRoutine:

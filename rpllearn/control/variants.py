@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from rpllearn.compiler.ir import ControlTaskIR, RoutineIR
+from rpllearn.compiler.ir import ControlTaskIR, ProjectIR, RoutineIR
 from rpllearn.compiler.pipeline import Compiled
 from rpllearn.control.base import Roles, Routine
 from rpllearn.control.routines import (
@@ -85,7 +85,8 @@ class _Expander:
             return [_Choice((p,), (p,), self.learned(task, p)) for p in r.learned_from]
         if r.kind == "expression":
             outputs = tuple(spec.outputs)
-            return [_Choice((), (), lambda n: ExpressionRoutine(outputs))]
+            bounds = _bounds(self.compiled.ir)
+            return [_Choice((), (), lambda n: ExpressionRoutine(outputs, bounds))]
         if r.kind == "sequence":
             per_step = [
                 self.choices(task, step, sspec)
@@ -167,7 +168,7 @@ class _Expander:
         exp = self.compiled.experience(lp.experience_class)
         state_mod = self.compiled.state()
         predict = routine.module().predict
-        bounds = {v.name: v.bounds_si for v in ir.variables if v.bounds_si is not None}
+        bounds = _bounds(ir)
         goal_binds = tuple((g.name, g.binds) for g in task.goal)
         inputs = exp.ROUTINE_INPUTS[ab.name]
         outputs = exp.ROUTINE_OUTPUTS[ab.name]
@@ -175,6 +176,12 @@ class _Expander:
         return lambda: LearnedApproach(
             goal_binds, state_mod.state_from_mapping, variables, inputs, outputs, predict, bounds
         )
+
+
+def _bounds(ir: ProjectIR) -> dict[str, tuple[float, float]]:
+    """The declared bounds (SI) of the variables that have them: a routine's commands are
+    clipped into them."""
+    return {v.name: v.bounds_si for v in ir.variables if v.bounds_si is not None}
 
 
 def _sequence(steps: Sequence[tuple[Build, Any]]) -> Build:

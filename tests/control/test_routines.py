@@ -428,3 +428,16 @@ def test_the_robot_limits_of_generated_code_are_the_catalogs() -> None:
     assert [f.name for f in dataclasses.fields(RobotLimits)] == [
         lim.name for lim in catalog.ROBOT_LIMITS
     ]
+
+
+def test_an_expression_routine_clips_its_commands_into_their_declared_bounds() -> None:
+    def accel(s: Any, g: Any, t: np.ndarray, t_start: np.ndarray) -> np.ndarray:
+        return np.array([-7.4, 0.5, 3.0])
+
+    def turn(s: Any, g: Any, t: np.ndarray, t_start: np.ndarray) -> np.ndarray:
+        return np.array([9.0, -9.0, 0.0])
+
+    routine = ExpressionRoutine((("acc", accel), ("turn", turn)), {"acc": (-1.2, 1.2)})
+    out = routine.step(None, None, np.zeros(3))
+    assert out["acc"].tolist() == [-1.2, 0.5, 1.2]
+    assert out["turn"].tolist() == [9.0, -9.0, 0.0]  # declared without bounds: as computed
