@@ -26,7 +26,10 @@ task="navigate_with_orientation")`` compiles the spec project and returns a
 Observation: the perceived robot (and ball) quantities, then the goal's components in the
 task's order; action: the translational and rotational commands (and a kick); every value
 SI (m, rad, s), not in the spec's declared units: a goal written in ``deg`` is observed in
-``rad``. ``env.metadata["units"]`` maps each component to its unit, in box order.
+``rad``. ``env.metadata["units"]`` maps each component to its unit, in box order, and
+``env.metadata["variables"]`` to the spec's name of it (its state variable or goal
+parameter; None for a quantity the spec declares no variable of): the components are
+named as the simulator names them (``x``, ``theta``, ``v``, ``cmd_v``, ...).
 ``gymnasium.make_vec("rpllearn/ControlTask-v0", num_envs=64, specs=...)`` gives a
 :class:`~rpllearn.sim.gym.PioneerVectorEnv` over one vectorized simulator instead.
 ``rpllearn/Pioneer-v0`` is the bare simulator (no spec; ``params``, ``goal`` and
@@ -123,6 +126,17 @@ class SpecTask:
     def commands(self) -> Mapping[str, tuple[float, float] | None]:
         """The commands of the spec's control vector (roles), with their declared bounds."""
         return self._declared
+
+    def variables(self, units: Mapping[str, Mapping[str, str]]) -> dict[str, dict[str, str | None]]:
+        """For ``metadata["units"]``'s components (the simulator's names, and the goal's),
+        the spec's name of each: its state variable, its goal parameter, or None for a
+        quantity the spec declares no variable of."""
+        spec = {
+            role: var
+            for var, role in (*self.binding.observed.items(), *self.binding.commanded.items())
+        }
+        spec.update({name: name for name in self._goal_roles})
+        return {part: {name: spec.get(name) for name in names} for part, names in units.items()}
 
     def test_tasks(self) -> TaskDraw:
         """The evaluation's own test tasks (declared count and seed), drawn once."""
@@ -229,9 +243,11 @@ def make_env(
     ``time_limit`` (s) to the evaluation's.
     """
     episodes, params = spec_task(specs, task)
-    return PioneerEnv(
+    env = PioneerEnv(
         params, max_episode_steps=_max_steps(episodes, params, time_limit), task=episodes
     )
+    env.metadata["variables"] = episodes.variables(env.metadata["units"])
+    return env
 
 
 def make_vector_env(
@@ -244,7 +260,9 @@ def make_vector_env(
     """``num_envs`` robots on a control task of ``specs`` in one vectorized simulator."""
     episodes, params = spec_task(specs, task)
     steps = _max_steps(episodes, params, time_limit)
-    return PioneerVectorEnv(num_envs, params, max_episode_steps=steps, task=episodes)
+    env = PioneerVectorEnv(num_envs, params, max_episode_steps=steps, task=episodes)
+    env.metadata["variables"] = episodes.variables(env.metadata["units"])
+    return env
 
 
 def _register() -> None:

@@ -36,15 +36,14 @@ judges, every step, whether one of its conditions ends the episode (reward ``1.0
 step it succeeds, else ``0.0``; ``info["outcome"]`` names the condition, ``info["is_success"]``
 says whether it was a success). Either way ``truncated`` comes after ``max_episode_steps``
 steps, on leaving the field, or when the simulated robot fails (``info["failure"]`` names
-the reason).
+the reason); ``info["truncation"]`` says which (:data:`TRUNCATIONS`).
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass
-from typing import Any, Final, Protocol, TypedDict, Unpack
+from typing import Any, Final, TypedDict, Unpack
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -55,6 +54,15 @@ from rpllearn.errors import SimError
 from rpllearn.sim.params import FAILURE_REASONS, PioneerParams
 from rpllearn.sim.percept import Percept
 from rpllearn.sim.pioneer import PioneerSim
+from rpllearn.sim.spaces import (
+    OBSERVATION_MARGIN,
+    SI_UNITS,
+    Layout,
+    commanded_roles,
+    layout,
+    observed_roles,
+)
+from rpllearn.sim.task import EpisodeTask, Starts
 
 try:
     import gymnasium
@@ -70,6 +78,7 @@ __all__ = [
     "GOAL_RADIUS",
     "OBSERVATION_MARGIN",
     "SI_UNITS",
+    "TRUNCATIONS",
     "EnvOptions",
     "EpisodeTask",
     "PioneerEnv",
@@ -81,183 +90,6 @@ __all__ = [
 
 #: Without a task, a fixed goal counts as reached closer than this by default (m).
 GOAL_RADIUS = 0.1
-#: How far beyond the field the observation box reaches (m).
-OBSERVATION_MARGIN = 1.0
-#: The SI unit of every dimension of :data:`rpllearn.catalog.QUANTITIES`.
-SI_UNITS: Final[Mapping[str, str]] = {
-    "length": "m",
-    "angle": "rad",
-    "length/time": "m/s",
-    "angle/time": "rad/s",
-    "length/time**2": "m/s**2",
-    "angle/time**2": "rad/s**2",
-}
-
-
-@dataclass(frozen=True)
-class Starts:
-    """How ``k`` episodes start, SI.
-
-    ``initial`` maps simulator roles (``x``, ``y``, ``theta``, ``v``, ``omega``, ``ball_x``,
-    ...) to a scalar or an array of shape ``(k,)``; a robot quantity left out starts at 0, a
-    ball left out lies at rest at a random place. ``goal`` has shape ``(k, g)``: the goal
-    components of :attr:`EpisodeTask.goal_roles`, in order.
-    """
-
-    initial: Mapping[str, ArrayLike]
-    goal: FloatArray
-
-
-class EpisodeTask(Protocol):
-    """What the environments' episodes are about: their starts, goals and endings.
-
-    The simulator knows nothing of specs; :mod:`rpllearn.gym` implements this for a
-    control task of a spec project.
-    """
-
-    @property
-    def goal_roles(self) -> Mapping[str, str]:
-        """Each goal component's name and the simulator role it is a value of, in order."""
-        ...
-
-    @property
-    def outcome_names(self) -> tuple[str, ...]:
-        """The names of the conditions that end an episode; code ``c`` is ``[c - 1]``."""
-        ...
-
-    @property
-    def commands(self) -> Mapping[str, tuple[float, float] | None]:
-        """The simulator's commands (roles) the task gives, each with the range (SI) it
-        declares for it or None: the action holds these, in the catalog's order, within
-        the robot's limits and that range."""
-        ...
-
-    def draw(self, rng: np.random.Generator, k: int, options: Mapping[str, Any]) -> Starts:
-        """The starts of ``k`` episodes, from ``rng`` (and the reset ``options``)."""
-        ...
-
-    def judge(
-        self, percept: Percept, action: FloatArray, goal: FloatArray, t: FloatArray
-    ) -> tuple[BoolArray, NDArray[np.int8]]:
-        """Per lane: whether the task succeeded, and the code of the condition that ends
-        the episode (0 while none holds), given the percept, the action in force ``(n, a)``,
-        the goal ``(n, g)`` and the time since the reset ``(n,)``."""
-        ...
-
-
-def observed_roles(params: PioneerParams) -> tuple[str, ...]:
-    """The observation's quantities: every percept of the catalog, the ball's with a ball."""
-    ball = params.ball is not None
-    return tuple(
-        q.role for q in catalog.QUANTITIES if not q.command and (q.entity != "ball" or ball)
-    )
-
-
-def commanded_roles(params: PioneerParams, task: EpisodeTask | None = None) -> tuple[str, ...]:
-    """The action's quantities: every command of the catalog (the kick with a ball), or,
-    with a task, those of them the task gives."""
-    ball = params.ball is not None
-    roles = [q.role for q in catalog.QUANTITIES if q.command and (q.role != "kick" or ball)]
-    return tuple(r for r in roles if task is None or r in task.commands)
-
-
-def _accelerated(role: str, params: PioneerParams) -> bool:
-    """Whether the command ``role`` is an acceleration under ``params``."""
-    mode = catalog.COMMAND_MODES.get(role)
-    return mode is not None and getattr(params, mode) == "acceleration"
-
-
-def _unit(role: str, params: PioneerParams) -> str:
-    """The SI unit of one quantity (a command's depends on its mode)."""
-    q = catalog.BY_ROLE[role]
-    dimension = q.dimension
-    if _accelerated(role, params) and q.accel_dimension is not None:
-        dimension = q.accel_dimension
-    return SI_UNITS[dimension]
-
-
-def _bounds(role: str, params: PioneerParams) -> tuple[float, float]:
-    """The box of one quantity, SI, from what it is (its meaning and dimension)."""
-    q = catalog.BY_ROLE[role]
-    vmax = params.max_wheel_speed
-    wmax = 2.0 * vmax / params.wheel_base
-    (x0, x1), (y0, y1) = params.field_x, params.field_y
-    m = OBSERVATION_MARGIN
-    if q.quantity == "position":
-        return (x0 - m, x1 + m) if q.dims[0] == "x" else (y0 - m, y1 + m)
-    if q.dimension == "angle":
-        return -math.pi, math.pi
-    if q.quantity == "distance":
-        return 0.0, math.hypot(x1 - x0 + 2.0 * m, y1 - y0 + 2.0 * m)
-    if role == "kick":
-        assert params.ball is not None
-        return 0.0, params.ball.max_kick_speed
-    if q.command:
-        if _accelerated(role, params):
-            a = params.max_trans_accel if q.dims[0] == "translational" else params.max_rot_accel
-            return -a, a
-        top = vmax if q.dims[0] == "translational" else wmax
-        return -top, top
-    if q.entity == "ball":  # pushed or kicked, never faster than the kick or the robot
-        fast = 2.0 * max(vmax, params.ball.max_kick_speed if params.ball else 0.0)
-        return -fast, fast
-    top = vmax if q.dimension == "length/time" else wmax
-    return -2.0 * top, 2.0 * top
-
-
-@dataclass(frozen=True)
-class _Layout:
-    """The single-robot boxes, and each component's name and unit (in box order)."""
-
-    observation: spaces.Box
-    action: spaces.Box
-    units: dict[str, dict[str, str]]
-
-
-def _box(bounds: list[tuple[float, float]]) -> spaces.Box:
-    low = np.array([b[0] for b in bounds], dtype=np.float64)
-    return spaces.Box(low, np.array([b[1] for b in bounds]), dtype=np.float64)
-
-
-def _layout(params: PioneerParams, task: EpisodeTask | None) -> _Layout:
-    """Observation (percepts, then the task's goal) and action, with their SI units."""
-    obs = [(r, r) for r in observed_roles(params)]
-    if task is not None:
-        obs += list(task.goal_roles.items())
-        if len({name for name, _ in obs}) < len(obs):
-            raise SimError(f"a goal component is named like a percept: {[n for n, _ in obs]}")
-    act = commanded_roles(params, task)
-    if not act:
-        raise SimError("the task gives none of the simulator's commands")
-    units = {
-        "observation": {name: _unit(role, params) for name, role in obs},
-        "action": {role: _unit(role, params) for role in act},
-    }
-    declared = task.commands if task is not None else {}
-    return _Layout(
-        _box([_bounds(role, params) for _, role in obs]),
-        _box([_within(role, _bounds(role, params), declared.get(role)) for role in act]),
-        units,
-    )
-
-
-def _within(
-    role: str, limits: tuple[float, float], declared: tuple[float, float] | None
-) -> tuple[float, float]:
-    """A command's box: the robot's limits, narrowed to the range a task declares."""
-    if declared is None:
-        return limits
-    low, high = max(limits[0], declared[0]), min(limits[1], declared[1])
-    if low > high:
-        raise SimError(
-            f"the declared range {list(declared)} of {role} is outside the robot's {list(limits)}"
-        )
-    return low, high
-
-
-def _metadata(base: Mapping[str, Any], layout: _Layout) -> dict[str, Any]:
-    """An instance's metadata: the class's, and the units of its spaces."""
-    return {**base, "units": layout.units}
 
 
 def _ball_field(params: PioneerParams) -> tuple[list[float], list[float]]:
@@ -359,6 +191,19 @@ def _observe(
     return obs
 
 
+#: Why an episode was truncated (``info["truncation"]``), first cause first.
+TRUNCATIONS: Final = ("failure", "outside_field", "time_limit")
+
+
+def _truncation(sim: PioneerSim, steps: NDArray[np.int64], max_steps: int) -> NDArray[np.str_]:
+    """Per lane, why its episode is truncated now (:data:`TRUNCATIONS`), or ``""``."""
+    why = np.full(sim.n_lanes, "", dtype="<U13")
+    why[steps >= max_steps] = "time_limit"
+    why[sim.outside_field()] = "outside_field"
+    why[sim.failed] = "failure"
+    return why
+
+
 def _goal_distance(sim: PioneerSim, goal: tuple[float, float]) -> FloatArray:
     """The true distance of every lane to a fixed goal (m)."""
     out: FloatArray = np.hypot(sim.x - goal[0], sim.y - goal[1])
@@ -382,7 +227,7 @@ class _Configured:
 
     metadata: dict[str, Any]
 
-    def _configure(self, lanes: int, params: PioneerParams | None, options: EnvOptions) -> _Layout:
+    def _configure(self, lanes: int, params: PioneerParams | None, options: EnvOptions) -> Layout:
         """Check and keep the arguments of ``__init__``; the single-robot layout of spaces."""
         self.params = params if params is not None else PioneerParams()
         self.params.validate()
@@ -391,9 +236,9 @@ class _Configured:
         self.goal_radius = _check_task(task, goal, options.get("goal_radius", GOAL_RADIUS))
         self.task = task
         self.max_episode_steps = _check_max_steps(options.get("max_episode_steps", 600))
-        layout = _layout(self.params, task)
-        self.metadata = _metadata(type(self).metadata, layout)
-        self._obs_box = layout.observation
+        boxes = layout(self.params, task)
+        self.metadata = {**type(self).metadata, "units": boxes.units}
+        self._obs_box = boxes.observation
         self._sim: PioneerSim | None = None
         self._roles = observed_roles(self.params)
         self._act_roles = commanded_roles(self.params, task)
@@ -411,7 +256,7 @@ class _Configured:
         column = {role: j for j, role in enumerate(self._act_roles)}
         self._act_columns = (column.get("cmd_v"), column.get("cmd_omega"), column.get("kick"))
         self._goal = np.zeros((lanes, len(task.goal_roles) if task else 0))  # (lanes, g)
-        return layout
+        return boxes
 
     def _command(self, sim: PioneerSim, action: ArrayLike, lanes: int) -> FloatArray:
         """Step `sim` with `action` of shape ``(lanes, a)`` clipped into the task's declared
@@ -449,9 +294,9 @@ class PioneerEnv(_Configured, gymnasium.Env[NDArray[Any], NDArray[Any]]):
     def __init__(self, params: PioneerParams | None = None, **options: Unpack[EnvOptions]) -> None:
         """Create the environment (the keywords: :class:`EnvOptions`); call :meth:`reset`
         before :meth:`step`."""
-        layout = self._configure(1, params, options)
-        self.observation_space = layout.observation
-        self.action_space = layout.action
+        boxes = self._configure(1, params, options)
+        self.observation_space = boxes.observation
+        self.action_space = boxes.action
         self._steps = 0
         self._all = np.ones(1, dtype=np.bool_)
 
@@ -504,8 +349,10 @@ class PioneerEnv(_Configured, gymnasium.Env[NDArray[Any], NDArray[Any]]):
             reward, terminated = -dist, dist < self.goal_radius
         if failed:
             info["failure"] = FAILURE_REASONS[int(sim.failure[0])]
-        truncated = self._steps >= self.max_episode_steps or bool(sim.outside_field()[0]) or failed
-        return self._observation(percept), reward, terminated, truncated, info
+        why = str(_truncation(sim, np.array([self._steps]), self.max_episode_steps)[0])
+        if why:
+            info["truncation"] = why
+        return self._observation(percept), reward, terminated, bool(why), info
 
 
 class PioneerVectorEnv(
@@ -536,9 +383,9 @@ class PioneerVectorEnv(
         if isinstance(num_envs, bool) or int(num_envs) < 1:
             raise SimError(f"num_envs must be >= 1, got {num_envs!r}")
         self.num_envs = int(num_envs)
-        layout = self._configure(self.num_envs, params, options)
-        self.single_observation_space = layout.observation
-        self.single_action_space = layout.action
+        boxes = self._configure(self.num_envs, params, options)
+        self.single_observation_space = boxes.observation
+        self.single_action_space = boxes.action
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self._steps = np.zeros(self.num_envs, dtype=np.int64)  # (n,)
@@ -605,10 +452,13 @@ class PioneerVectorEnv(
         percept = sim.observe()
         info: dict[str, Any] = {}
         rewards, terminated = self._judge(percept, a, info)
-        truncated = (self._steps >= self.max_episode_steps) | sim.outside_field() | sim.failed
+        why = _truncation(sim, self._steps, self.max_episode_steps)
+        why[done_before] = ""
+        truncated = why != ""
+        if truncated.any():
+            info["truncation"], info["_truncation"] = why.astype(object), truncated.copy()
         rewards[done_before] = 0.0
         terminated[done_before] = False
-        truncated[done_before] = False
         for key in ("outcome", "is_success"):
             if key in info:
                 info[f"_{key}"] &= ~done_before

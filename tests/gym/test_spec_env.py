@@ -113,6 +113,7 @@ def test_robot_spaces_and_units_from_the_spec(compiled: Compiled) -> None:
         },
         "action": {"cmd_v": "m/s", "cmd_omega": "rad/s"},
     }  # fmt: skip
+    assert env.metadata["variables"]["action"] == {"cmd_v": "c_trans", "cmd_omega": "c_rot"}
     box = env.observation_space
     assert isinstance(box, gymnasium.spaces.Box)
     assert box.high[5:].tolist() == [7.0, 5.0, math.pi]  # the goal in its quantities' boxes
@@ -178,14 +179,14 @@ def test_failure_conditions_terminate_and_the_time_limit_truncates(compiled: Com
     env.reset(seed=1)
     env.sim.teleport(np.ones(1, dtype=bool), 6.5, 0.0, 0.0)  # abs(x) > 6 m: out_of_bounds
     _, reward, terminated, truncated, info = env.step(np.zeros(2))
-    assert (
-        terminated and reward == 0.0 and info == {"is_success": False, "outcome": "out_of_bounds"}
-    )
+    assert terminated and reward == 0.0
     assert truncated  # off the field too
+    assert info == {"is_success": False, "outcome": "out_of_bounds", "truncation": "outside_field"}
     env = _make(compiled, time_limit=0.5)
     env.reset(seed=1)
-    flags = [env.step(np.zeros(2))[2:4] for _ in range(5)]
-    assert flags == [(False, False)] * 4 + [(False, True)]
+    steps = [env.step(np.zeros(2)) for _ in range(5)]
+    assert [step[2:4] for step in steps] == [(False, False)] * 4 + [(False, True)]
+    assert steps[-1][4]["truncation"] == "time_limit"
 
 
 def test_vector_env_judges_every_lane_and_draws_new_tasks(compiled: Compiled) -> None:
@@ -258,6 +259,20 @@ def test_a_task_that_gives_only_the_kick_acts_by_the_kick_alone(strict_warnings:
     env = gymnasium.make(ID, specs=str(kick)).unwrapped
     assert isinstance(env, PioneerEnv)
     assert env.metadata["units"]["action"] == {"kick": "m/s"}
+    # the simulator's names of the components, and the spec's: its variables, its goal, and
+    # None for the speeds it declares no variables of
+    assert env.metadata["variables"] == {
+        "observation": {
+            "x": "rx", "y": "ry", "theta": "heading", "v": None, "omega": None,
+            "ball_x": "bx", "ball_y": "by", "ball_vx": "bvx", "ball_vy": "bvy",
+            "ball_distance": "ball_dist", "ball_bearing": "ball_dir",
+            "bx_goal": "bx_goal", "by_goal": "by_goal",
+        },
+        "action": {"kick": "kick"},
+    }  # fmt: skip
+    assert list(env.metadata["variables"]["observation"]) == list(
+        env.metadata["units"]["observation"]
+    )
     box = env.action_space
     assert isinstance(box, gymnasium.spaces.Box)
     assert (box.low.tolist(), box.high.tolist()) == ([0.0], [3.0])

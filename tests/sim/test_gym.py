@@ -88,16 +88,19 @@ def test_reset_pose_option_and_goal_reward() -> None:
 def test_truncated_after_max_steps_and_outside_field() -> None:
     env = PioneerEnv(max_episode_steps=5)
     env.reset(seed=1, options={"pose": (0.0, 0.0, 0.0)})
-    flags = [env.step(np.zeros(2))[3] for _ in range(5)]
-    assert flags == [False] * 4 + [True]
+    steps = [env.step(np.zeros(2)) for _ in range(5)]
+    assert [step[3] for step in steps] == [False] * 4 + [True]
+    assert ["truncation" in step[4] for step in steps] == [False] * 4 + [True]
+    assert steps[-1][4]["truncation"] == "time_limit"
     env = PioneerEnv()
     env.reset(seed=1, options={"pose": (5.95, 0.0, 0.0)})
-    truncated = False
+    truncated, info = False, {}
     for _ in range(20):
-        *_, truncated, _ = env.step(np.array([1.2, 0.0]))
+        *_, truncated, info = env.step(np.array([1.2, 0.0]))
         if truncated:
             break
     assert truncated and env.sim.outside_field()[0]
+    assert info["truncation"] == "outside_field"
 
 
 def test_failure_truncates_with_reason() -> None:
@@ -105,6 +108,7 @@ def test_failure_truncates_with_reason() -> None:
     env.reset(seed=2)
     *_, truncated, info = env.step(np.array([math.nan, 0.0]))
     assert truncated and info["failure"] == "non-finite command"
+    assert info["truncation"] == "failure"
 
 
 def test_bad_config_raises() -> None:
@@ -127,11 +131,16 @@ def test_vector_env_steps_autoresets_and_stays_in_space() -> None:
     assert obs.shape == (n, 5) and obs in env.observation_space
     env.action_space.seed(3)
     for k in range(1, 30):
-        obs, rewards, terminated, truncated, _ = env.step(env.action_space.sample())
+        obs, rewards, terminated, truncated, info = env.step(env.action_space.sample())
         assert obs in env.observation_space
         assert rewards.shape == terminated.shape == truncated.shape == (n,)
         # Every lane truncates at steps 7, 15, 23; the step after each is its reset step.
         assert truncated.tolist() == [k % 8 == 7] * n
+        if k % 8 == 7:
+            assert info["truncation"].tolist() == ["time_limit"] * n
+            assert info["_truncation"].all()
+        else:
+            assert "truncation" not in info
         if k % 8 == 0:
             assert (env.sim.t == 0.0).all()
 
@@ -173,6 +182,8 @@ def test_vector_env_failed_lane_autoresets() -> None:
     _, _, _, truncated, info = env.step(act)
     assert truncated.tolist() == [False, True, False]
     assert info["failure"][1] == "non-finite command" and info["_failure"].tolist()[1]
+    assert info["truncation"][1] == "failure"
+    assert info["_truncation"].tolist() == [False, True, False]
     _, _, _, truncated, _ = env.step(np.zeros((3, 2)))
     assert not truncated.any() and not env.sim.failed.any()
 
