@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import re
+import shutil
 from collections import Counter
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -193,6 +194,23 @@ def test_run_brake_skill_acceleration_commands_stop_at_a_point(work: Path) -> No
     assert s["full_brake"]["success_rate"] == 0.0
     assert s["full_brake"]["outcomes"] == {"stopped_short": 60}
     assert abs(s["brake_problem"]["stop_error_median"]) < 15.0  # cm
+
+
+def test_run_says_when_no_task_uses_a_routine_it_learned(work: Path) -> None:
+    specs = work / "brake_skill"
+    shutil.copytree(REPO / "tests" / "data" / "brake_skill", specs)
+    spec = specs / "brake.yaml"
+    text = spec.read_text(encoding="utf-8")
+    learned = "  - {name: learned, learned_from: [brake_problem]}\n"
+    assert learned in text
+    spec.write_text(text.replace(learned, ""), encoding="utf-8")
+    output = _invoke("run", str(specs))
+    assert "learned brake_problem: " in output
+    assert output.splitlines()[-1].startswith(
+        "nothing evaluated: no control task declares an evaluation and uses a routine learned "
+        "from these problems"
+    )
+    assert not (work / "runs" / "brake_skill" / "report").exists()
 
 
 def _screen(stream: bytes) -> list[str]:

@@ -23,6 +23,14 @@ from rpllearn.evaluate.run import TaskResult
 __all__ = ["EvalReport", "write_report"]
 
 
+def _ratio_cell(s: dict[str, Any], metric: str) -> str:
+    """The median ratio to the lower bound, and over how many tasks when a bound of 0 (a
+    task already done at its start) left some out."""
+    cell = _fmt(s.get(f"{metric}_ratio_median"))
+    k = s.get(f"{metric}_ratio_tasks", s["n"])
+    return cell if k == s["n"] else f"{cell} ({k} of {s['n']} tasks)"
+
+
 def _fmt(v: Any, digits: int = 3, signed: bool = False) -> str:
     if v is None or (isinstance(v, float) and not math.isfinite(v)):
         return "-"
@@ -66,7 +74,7 @@ class EvalReport:
                 f"{s['success_rate']:.3f} ({s['success_ci_lo']:.3f}-{s['success_ci_hi']:.3f})",
             ]
             cells += [f"{_fmt(s[f'{m}_mean'])} / {_fmt(s[f'{m}_median'])}" for m, _ in self.metrics]
-            cells += [_fmt(s.get(f"{m}_ratio_median")) for m in self.bounded]
+            cells += [_ratio_cell(s, m) for m in self.bounded]
             rows.append(cells)
         return _markdown(cols, rows)
 

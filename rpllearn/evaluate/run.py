@@ -174,6 +174,8 @@ class TaskResult:
                     ratio = summary(sc.ratios[metric], ok)
                     row[f"{metric}_ratio_mean"] = ratio["mean"]
                     row[f"{metric}_ratio_median"] = ratio["median"]
+                    # tasks whose bound is 0 (already there) have no ratio
+                    row[f"{metric}_ratio_tasks"] = ep.n - int(ratio["n_missing"])
             out[name] = row
         return out
 
