@@ -132,7 +132,8 @@ QUANTITIES: Final[tuple[Quantity, ...]] = (
     _q("ball_vy", "velocity", "ball", ("y",), "length/time", "the ball's velocity along y",
        settable=True),
     _q("ball_distance", "distance", "ball", (None,), "length",
-       "distance from the robot to the ball"),
+       "distance from the robot's centre to the ball's (they touch at the robot's radius"
+       " plus the ball's: robot_radius + radius)"),
     _q("ball_bearing", "bearing", "ball", (None,), "angle",
        "bearing of the ball from the robot's heading"),
 )  # fmt: skip

@@ -73,7 +73,8 @@ def _type(hint: Any, seen: list[type[BaseModel]]) -> str:
 
 
 def _default(info: FieldInfo) -> str:
-    if info.is_required():
+    extra = info.json_schema_extra
+    if info.is_required() or (isinstance(extra, dict) and extra.get("x-required")):
         return "required"
     value = info.get_default()
     if value is None:
@@ -152,6 +153,12 @@ def _reference() -> str:
         "  starts when `start` holds and ends when `end` holds (a success) or a `failures`\n"
         "  condition does. Only *informative* episodes are abstracted and learned from: those\n"
         "  that succeeded and, if `informative` is given, for which it holds at their end.\n"
+        "  The cycle where a failure holds is the episode's last recorded step. While an\n"
+        "  episode records, `t` is its own clock: 0 at its start (so `t_start` is 0), counting\n"
+        "  control cycles as a log writes them (`0.3`, not a sum's `0.30000000000000004`),\n"
+        "  so a passive run over an exported log ends every episode where the active run\n"
+        "  did; before the start, `t` is the time since the robot was reset (its cycles\n"
+        "  counted the same way).\n"
         "- A feature describes a step relative to the start of its episode: `initial(x)` is\n"
         "  the value at the start, `x` the value at the step. When a learned routine runs, it\n"
         "  computes its input features with `initial(x)` the current state and `x` the goal:\n"
@@ -202,15 +209,17 @@ def _expressions() -> str:
     return (
         "# The expression language\n\n"
         "Conditions, features, plan bindings, routine outputs and metrics are expressions:\n"
-        "Python syntax on an allow-list (numbers, quantity literals such as `5 s`, `2 deg` or\n"
-        "`0.6 m/s`, names, `+ - * / **`, comparisons, `and`, `or`, `not`, `a if c else b` and\n"
-        "the functions below), dimension-checked with pint when the specs are validated and\n"
-        "compiled to numpy; nothing is ever evaluated from text. An angle is compatible with a\n"
-        "plain number (the radian is 1), never with a length or a time.\n\n"
+        "Python syntax on an allow-list (numbers, quantity literals such as `5 s`, `2 deg`,\n"
+        "`0.6 m/s` or `3 1/s`, names, `+ - * / **`, comparisons, `and`, `or`, `not`,\n"
+        "`a if c else b` and the functions below), dimension-checked with pint when the specs\n"
+        "are validated and compiled to numpy; nothing is ever evaluated from text. An angle is\n"
+        "compatible with a plain number (the radian is 1), never with a length or a time.\n\n"
         "Names are state variables (the current value), parameters, features, goal parameters\n"
         "and `t`, `t_start`. `initial(x)` is the value at the start of the episode; `final(x)`\n"
         "the value at its end, known only where the episode is over: in features, reflections\n"
-        "and an evaluation's metrics (elsewhere it is error E112).\n\n"
+        "and an evaluation's metrics (elsewhere it is error E112). `initial(t)` is `t_start`,\n"
+        "and `final(t)` the time the episode ended: a feature `final(t) - t` is the time an\n"
+        "experience had left at each step.\n\n"
         "| function | meaning | units (arguments; result) | example |\n"
         "|---|---|---|---|\n"
         f"{rows}\n"
@@ -256,7 +265,12 @@ def _simulator() -> str:
         f"{quantities}\n"
         "The translational and rotational commands are velocity set-points under the robot's\n"
         "acceleration limits, or accelerations (`trans_command: acceleration`, `rot_command:\n"
-        "acceleration` in the `Robot` document).\n\n"
+        "acceleration` in the `Robot` document). The `Robot`'s `actuation_noise` perturbs each\n"
+        "wheel's executed speed by a random factor (its relative standard deviation). Under\n"
+        "velocity set-points the error does not add up, as every cycle steers back to the\n"
+        "set-point; under accelerations every cycle adds to the perturbed velocity, so the\n"
+        "velocity drifts (a zero acceleration does not hold a moving robot's speed: steer\n"
+        "it back with feedback, or lower the noise).\n\n"
         "## Robot limits\n\n"
         "Names that evaluation expressions (metrics and their lower bounds, test-task draws)\n"
         "may read, from the `Robot` document:\n\n"

@@ -21,8 +21,9 @@ SeedOpt = Annotated[
         "--seed",
         min=0,
         max=MAX_SEED,
-        help="Seed of the collection run (its parameterizations and noise): same seed, same "
-        "episodes.",
+        help="Seed of the collection run: the simulator's noise and the perturbed starts of "
+        "restarts (a distribution's random values have their own seed in the spec). Same "
+        "seed, same episodes.",
     ),
 ]
 LanesOpt = Annotated[int, typer.Option("--lanes", min=1, help="Robots simulated at once.")]
