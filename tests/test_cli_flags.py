@@ -7,12 +7,14 @@ from __future__ import annotations
 import json
 from collections import defaultdict
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any
 
 import pytest
+import typer
 from typer.testing import CliRunner
 
 from rpllearn.cli import app
+from rpllearn.cli.options import options_of
 from tests.test_cli_help import COMMANDS, WIDE
 
 REPO = Path(__file__).resolve().parents[1]
@@ -122,3 +124,26 @@ def test_each_evaluation_writes_its_own_report_directory(work: Path) -> None:
     chosen = work / "mine"
     _invoke("evaluate", str(SPIN), "--tasks", "2", "--models", str(models), "-o", str(chosen))
     assert json.loads((chosen / "report.json").read_text(encoding="utf-8"))["n_tasks"] == 2
+
+
+def _pair(lo: int = 1, hi: Annotated[int, typer.Option("--hi", min=2)] = 9) -> tuple[int, int]:
+    return (lo, hi)
+
+
+def test_a_command_gets_what_its_option_group_makes_of_its_options() -> None:
+    got: list[Any] = []
+    demo = typer.Typer()
+
+    @demo.command()
+    @options_of(bounds=_pair)
+    def show(name: str, *, bounds: tuple[int, int], loud: bool = False) -> None:
+        got.append((name, bounds, loud))
+
+    runner = CliRunner()
+    assert runner.invoke(demo, ["x", "--lo", "3", "--loud"]).exit_code == 0
+    assert got == [("x", (3, 9), True)]
+    # the group's options stand where its parameter does, with their own declarations
+    help_text = runner.invoke(demo, ["--help"], env=WIDE).output
+    assert help_text.index("--lo") < help_text.index("--hi") < help_text.index("--loud")
+    assert runner.invoke(demo, ["x", "--hi", "1"]).exit_code == 2  # min=2 holds
+    assert "bounds" not in help_text

@@ -9,29 +9,24 @@ import typer
 
 from rpllearn.cli.common import SpecsArg, _run, app
 from rpllearn.cli.options import (
-    AddressOpt,
-    DataDirOpt,
     DbOpt,
     DistributionOpt,
-    ExecutorOpt,
-    LanesOpt,
-    LayoutOpt,
     ParamOpt,
     PassiveOpt,
-    SeedOpt,
-    ShardSizeOpt,
-    ShardStepsOpt,
+    _collection,
     _parse_params,
-    _run_options,
+    options_of,
 )
-from rpllearn.defaults import DEFAULT_DB, LANES, SHARD_SIZE, Executor, StorageLayout
+from rpllearn.defaults import DEFAULT_DB, StorageLayout
 
 if TYPE_CHECKING:
     from rpllearn.compiler.pipeline import Compiled
+    from rpllearn.pipeline import RunOptions
     from rpllearn.runtime.executor import CollectReport
 
 
 @app.command()
+@options_of(collection=_collection)
 def collect(
     paths: SpecsArg,
     experience_class: Annotated[
@@ -39,16 +34,10 @@ def collect(
     ],
     distribution: DistributionOpt = None,
     db: DbOpt = DEFAULT_DB,
-    seed: SeedOpt = 0,
     passive: PassiveOpt = None,
     param: ParamOpt = [],  # noqa: B006 - typer reads the default
-    executor: ExecutorOpt = Executor.local,
-    address: AddressOpt = None,
-    shard_size: ShardSizeOpt = SHARD_SIZE,
-    shard_steps: ShardStepsOpt = None,
-    lanes: LanesOpt = LANES,
-    layout: LayoutOpt = None,
-    data_dir: DataDirOpt = None,
+    *,
+    collection: RunOptions,  # --seed to --data-dir, declared once in cli.options
 ) -> None:
     """Collect experiences into the episode database (active or passive), resumably.
 
@@ -62,18 +51,17 @@ def collect(
     compiled = _run(lambda: ensure_compiled(paths))
     overrides = _parse_params(param)  # a usage error, reported by typer (exit 2)
     if passive is not None:
-        storage = (layout, data_dir)
+        storage = (collection.layout, collection.data_dir)
         report = _collect_passive(compiled, db, experience_class, passive, overrides, storage)
         typer.echo(collect_summary(report, db))
         return
     from rpllearn.pipeline import collect_stage
     from rpllearn.progress import RunDisplay
 
-    opts = _run_options(seed, shard_size, shard_steps, lanes, executor, address, layout, data_dir)
     ir = compiled.ir
     dist = distribution or _run(lambda: ir.experience_class(experience_class).distribution)
     display = RunDisplay(db, typer.echo)  # the progress bar, then the summary line
-    _run(lambda: collect_stage(compiled, db, experience_class, dist, opts, display))
+    _run(lambda: collect_stage(compiled, db, experience_class, dist, collection, display))
 
 
 def _collect_passive(

@@ -12,29 +12,21 @@ import typer
 from rpllearn.cli.common import ExitCode, SpecsArg, _described, _output_dir, _run, app
 from rpllearn.cli.options import (
     MAX_SEED,
-    AddressOpt,
-    BaselineOpt,
-    DataDirOpt,
     DbOpt,
-    ExecutorOpt,
-    LanesOpt,
-    LayoutOpt,
     ModelsOpt,
     ProblemOpt,
-    SeedOpt,
-    ShardSizeOpt,
-    ShardStepsOpt,
-    TaskSeedOpt,
-    TasksOpt,
+    _collection,
     _problem_names,
-    _run_options,
+    _test_tasks,
+    options_of,
 )
-from rpllearn.defaults import DEFAULT_DB, LANES, SHARD_SIZE, Executor
+from rpllearn.defaults import DEFAULT_DB
 
 if TYPE_CHECKING:
     from rpllearn.compiler.pipeline import Compiled
     from rpllearn.evaluate import EvalChoices, EvalReport
     from rpllearn.learn.problem import LearnedRoutine
+    from rpllearn.pipeline import RunOptions
 
 
 @app.command()
@@ -99,15 +91,15 @@ ReportOutOpt = Annotated[
 
 
 @app.command("evaluate")
+@options_of(tests=_test_tasks)
 def evaluate_(
     paths: SpecsArg,
     problem: ProblemOpt = None,
     control_task: ControlTaskOpt = None,
-    tasks: TasksOpt = None,
-    task_seed: TaskSeedOpt = None,
     models: ModelsOpt = None,
     out: ReportOutOpt = None,
-    baseline: BaselineOpt = True,
+    *,
+    tests: EvalChoices,  # --tasks, --task-seed, --baseline, declared once in cli.options
     db: Annotated[
         Path,
         typer.Option("--db", help="Episode database, for the plots of the selected experiences."),
@@ -127,7 +119,6 @@ def evaluate_(
     --problem variant_2 --problem variant_3 --task-seed 1
     """
     from rpllearn.compiler.pipeline import ensure_compiled
-    from rpllearn.evaluate import EvalChoices
     from rpllearn.progress import report_lines
 
     compiled = _run(lambda: ensure_compiled(paths))
@@ -135,8 +126,8 @@ def evaluate_(
     names = _problem_names([*(problem or []), *(problems or [])])
     _run(lambda: [ir.problem(name) for name in names or []])  # an unknown name is an error
     chosen = _evaluated_tasks(compiled, [*(control_task or []), *(task or [])], names)
-    seed = task_seed if task_seed is not None else seed
-    choices = EvalChoices(names, tasks, seed, models, baseline)
+    seed = tests.seed if tests.seed is not None else seed
+    choices = replace(tests, problems=names, seed=seed, models_dir=models)
     for task_name in chosen:
         if out is None:
             target = _evaluation_dir(compiled, task_name, choices)
@@ -218,23 +209,16 @@ RunModelsOpt = Annotated[
 
 
 @app.command("run")
+@options_of(collection=_collection, tests=_test_tasks)
 def run_(
     paths: SpecsArg,
     db: DbOpt = DEFAULT_DB,
     out: RunOutOpt = None,
     problem: ProblemOpt = None,
-    seed: SeedOpt = 0,
-    lanes: LanesOpt = LANES,
-    shard_size: ShardSizeOpt = SHARD_SIZE,
-    shard_steps: ShardStepsOpt = None,
-    executor: ExecutorOpt = Executor.local,
-    address: AddressOpt = None,
-    layout: LayoutOpt = None,
-    data_dir: DataDirOpt = None,
+    *,
+    collection: RunOptions,  # --seed to --data-dir, declared once in cli.options
     models: RunModelsOpt = None,
-    tasks: TasksOpt = None,
-    task_seed: TaskSeedOpt = None,
-    baseline: BaselineOpt = True,
+    tests: EvalChoices,  # --tasks, --task-seed, --baseline
 ) -> None:
     """The whole pipeline: validate, compile, collect, learn every problem, evaluate, report.
 
@@ -253,10 +237,14 @@ def run_(
     n_docs = compiled.spec.n_documents
     typer.echo(compile_summary(compiled.ir.name, n_docs, compiled.out, done.written))
     target = out or Path("runs") / compiled.ir.name
-    opts = _run_options(seed, shard_size, shard_steps, lanes, executor, address, layout, data_dir)
     names = _problem_names(problem)
     options = replace(
-        opts, problems=names, models=models, n_tasks=tasks, task_seed=task_seed, baseline=baseline
+        collection,
+        problems=names,
+        models=models,
+        n_tasks=tests.n_tasks,
+        task_seed=tests.seed,
+        baseline=tests.baseline,
     )
     result = _run(lambda: run_all(compiled, db, target, options, RunDisplay(db, typer.echo)))
     if result.reports:

@@ -2,16 +2,23 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable, Collection
+from functools import wraps
+from inspect import Parameter, Signature, signature
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated
+from types import SimpleNamespace
+from typing import TYPE_CHECKING, Annotated, Any, TypeVar, cast, get_type_hints
 
 import typer
 
 from rpllearn.cli.common import _described, _help
-from rpllearn.defaults import Executor, StorageLayout
+from rpllearn.defaults import LANES, SHARD_SIZE, Executor, StorageLayout
 
 if TYPE_CHECKING:
+    from rpllearn.evaluate import EvalChoices
     from rpllearn.pipeline import RunOptions
+
+F = TypeVar("F", bound=Callable[..., Any])
 
 DbOpt = Annotated[Path, typer.Option("--db", help="Episode database (DuckDB file).")]
 MAX_SEED = 2**63 - 1  # seeds are stored as BIGINT
@@ -132,17 +139,17 @@ def _parse_params(items: list[str]) -> dict[str, float]:
     return out
 
 
-def _run_options(
-    seed: int,
-    shard_size: int,
-    shard_steps: int | None,
-    lanes: int,
-    executor: Executor,
-    address: str | None,
-    layout: StorageLayout | None,
-    data_dir: Path | None,
+def _collection(
+    seed: SeedOpt = 0,
+    lanes: LanesOpt = LANES,
+    shard_size: ShardSizeOpt = SHARD_SIZE,
+    shard_steps: ShardStepsOpt = None,
+    executor: ExecutorOpt = Executor.local,
+    address: AddressOpt = None,
+    layout: LayoutOpt = None,
+    data_dir: DataDirOpt = None,
 ) -> RunOptions:
-    """The run options of the collection options a command took (`--seed` to `--data-dir`)."""
+    """The collection options (`--seed` to `--data-dir`), as the run options they make."""
     from rpllearn.pipeline import RunOptions
 
     return RunOptions(
@@ -155,6 +162,57 @@ def _run_options(
         layout=layout,
         data_dir=data_dir,
     )
+
+
+def _test_tasks(
+    tasks: TasksOpt = None, task_seed: TaskSeedOpt = None, baseline: BaselineOpt = True
+) -> EvalChoices:
+    """The options of the test tasks (`--tasks`, `--task-seed`, `--baseline`) as choices."""
+    from rpllearn.evaluate import EvalChoices
+
+    return EvalChoices(n_tasks=tasks, seed=task_seed, baseline=baseline)
+
+
+def _hints(fn: Callable[..., object], skip: Collection[str] = ()) -> dict[str, Any]:
+    """The evaluated annotations of `fn`'s parameters but `skip` (typer reads objects)."""
+    own = {k: v for k, v in fn.__annotations__.items() if k != "return" and k not in skip}
+    return get_type_hints(SimpleNamespace(__annotations__=own), fn.__globals__, None, True)
+
+
+def options_of(**groups: Callable[..., object]) -> Callable[[F], F]:
+    """Gives a command the options of each group in place of its parameter of that name.
+
+    typer sees (and `--help` lists) a group's parameters where its name stands, and the
+    command receives what the group makes of them: options that several commands take are
+    declared once, with their defaults, in the group's signature.
+    """
+    taken = {
+        name: [
+            p.replace(kind=Parameter.KEYWORD_ONLY, annotation=_hints(group)[p.name])
+            for p in signature(group).parameters.values()
+        ]
+        for name, group in groups.items()
+    }
+
+    def decorate(command: F) -> F:
+        own = _hints(command, skip=groups)
+        params = [
+            q
+            for p in signature(command).parameters.values()
+            for q in (taken[p.name] if p.name in taken else [p.replace(annotation=own[p.name])])
+        ]
+
+        @wraps(command)
+        def wrapper(**kwargs: Any) -> Any:
+            for name, group in groups.items():
+                kwargs[name] = group(**{p.name: kwargs.pop(p.name) for p in taken[name]})
+            return command(**kwargs)
+
+        wrapper.__signature__ = Signature(params)  # type: ignore[attr-defined]
+        wrapper.__annotations__ = {p.name: p.annotation for p in params}
+        return cast(F, wrapper)
+
+    return decorate
 
 
 def _problem_names(values: list[str] | None) -> list[str] | None:
