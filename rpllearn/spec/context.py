@@ -22,7 +22,7 @@ from pydantic import BaseModel
 from rpllearn.diagnostics import Diagnostic
 from rpllearn.errors import ExprError
 from rpllearn.spec import models as m
-from rpllearn.spec.expr import Name, check_expr, name_uses, parse_expr
+from rpllearn.spec.expr import Expr, Name, check_expr, name_uses, parse_expr
 from rpllearn.spec.project import Checked, PathT, Quantity, SpecProject, parse_quantity
 from rpllearn.spec.units import (
     UnitEnv,
@@ -178,37 +178,9 @@ class CheckContext:
         """
         try:
             expr = parse_expr(source)
-            for node, around in name_uses(expr):
-                if around != "final":
-                    continue
-                if not final:
-                    raise ExprError(
-                        "E112",
-                        "final() is the value at the end of an episode: known in features, "
-                        "reflections and metrics, not here",
-                        max(0, node.offset - len("final(")),
-                        node.length + len("final()"),
-                    )
-                if node.id not in self.state and node.id != "t":
-                    hint = ": t_start is the same all through an episode" * (node.id == "t_start")
-                    raise ExprError(
-                        "E107",
-                        f"final() reads a state variable or t; '{node.id}' is neither{hint}",
-                        node.offset,
-                        node.length,
-                    )
+            self._check_final(expr, final)
             if allowed is not None:
-                allowed = set(allowed)
-                for node in name_nodes(expr):
-                    if node.id not in allowed:
-                        hint = did_you_mean(node.id, allowed)
-                        said = (
-                            unknown_msg(node.id)
-                            if callable(unknown_msg)
-                            else unknown_msg.format(name=node.id)
-                        )
-                        msg = said + hint
-                        raise ExprError(unknown_code, msg, node.offset, node.length)
+                _check_names(expr, set(allowed), unknown_code, unknown_msg)
             typ = check_expr(expr, env)
         except ExprError as exc:
             self.err(doc, exc.code, exc.message, path, offset=exc.offset, length=exc.length)
@@ -238,6 +210,29 @@ class CheckContext:
         self.p.exprs[(doc.name, path)] = expr
         return typ.unit
 
+    def _check_final(self, expr: Expr, final: bool) -> None:
+        """Raise unless every `final(x)` in `expr` may stand there (`final`) and reads a
+        state variable or t."""
+        for node, around in name_uses(expr):
+            if around != "final":
+                continue
+            if not final:
+                raise ExprError(
+                    "E112",
+                    "final() is the value at the end of an episode: known in features, "
+                    "reflections and metrics, not here",
+                    max(0, node.offset - len("final(")),
+                    node.length + len("final()"),
+                )
+            if node.id not in self.state and node.id != "t":
+                hint = ": t_start is the same all through an episode" * (node.id == "t_start")
+                raise ExprError(
+                    "E107",
+                    f"final() reads a state variable or t; '{node.id}' is neither{hint}",
+                    node.offset,
+                    node.length,
+                )
+
     def base_env(self) -> dict[str, pint.Unit]:
         """What an expression over the state reads: the state variables, t and t_start."""
         env = dict(self.units)
@@ -255,3 +250,12 @@ class CheckContext:
                 hint = f" ('{name}' is a composite: name its parts, {parts})"
             self.err(doc, "E021", f"no state variable named '{name}'{hint}", path, length=len(name))
         return var
+
+
+def _check_names(expr: Expr, allowed: set[str], code: str, msg: str | Callable[[str], str]) -> None:
+    """Raise `code` at the first name of `expr` outside `allowed`, `msg` saying why (a
+    format of `name`, or a function of it)."""
+    for node in name_nodes(expr):
+        if node.id not in allowed:
+            said = msg(node.id) if callable(msg) else msg.format(name=node.id)
+            raise ExprError(code, said + did_you_mean(node.id, allowed), node.offset, node.length)
