@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import sys
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated
+from typing import TYPE_CHECKING, Annotated, TypedDict
 
 import typer
 
 from rpllearn.cli.common import ExitCode, SpecsArg, _output_dir, _run, app
-from rpllearn.cli.options import DbOpt
+from rpllearn.cli.options import DbOpt, options_of
 from rpllearn.defaults import DEFAULT_DB, ExportFormat
 
 if TYPE_CHECKING:
@@ -36,6 +36,21 @@ StatusOpt = Annotated[
     str | None, typer.Option("--status", help="Episode status: succeeded, aborted or failed.")
 ]
 ClassOpt = Annotated[str | None, typer.Option("--experience-class", "-e", help="Experience class.")]
+
+
+class EpisodeFilter(TypedDict):
+    """Which episodes `delete` and `export` take: every one that matches all that is given."""
+
+    run: str | None
+    status: str | None
+    experience_class: str | None
+
+
+def _episodes(
+    run: RunOpt = None, status: StatusOpt = None, experience_class: ClassOpt = None
+) -> EpisodeFilter:
+    """The episode filter options (`--run`, `--status`, `--experience-class`)."""
+    return EpisodeFilter(run=run, status=status, experience_class=experience_class)
 
 
 @experiences_app.command("list")
@@ -76,12 +91,12 @@ def experiences_show(
 
 
 @experiences_app.command("delete")
+@options_of(where=_episodes)
 def experiences_delete(
     paths: SpecsArg,
     db: DbOpt = DEFAULT_DB,
-    run: RunOpt = None,
-    status: StatusOpt = None,
-    experience_class: ClassOpt = None,
+    *,
+    where: EpisodeFilter,  # --run, --status, --experience-class
     dry_run: Annotated[
         bool, typer.Option("--dry-run", help="Say what would be deleted; delete nothing.")
     ] = False,
@@ -94,9 +109,7 @@ def experiences_delete(
     _, store = _store(paths, db, read_only=False)
 
     def delete(dry: bool) -> Deleted:
-        return delete_episodes(
-            store, run=run, status=status, experience_class=experience_class, dry_run=dry
-        )
+        return delete_episodes(store, **where, dry_run=dry)
 
     if not (dry_run or yes):
         plan = _run(lambda: delete(True))
@@ -121,6 +134,7 @@ def experiences_delete(
 
 
 @experiences_app.command("export")
+@options_of(where=_episodes)
 def experiences_export(
     paths: SpecsArg,
     out: Annotated[
@@ -130,19 +144,14 @@ def experiences_export(
         ExportFormat, typer.Option("--format", "-f", help="parquet, jsonl or paper.")
     ] = ExportFormat.parquet,
     db: DbOpt = DEFAULT_DB,
-    run: RunOpt = None,
-    status: StatusOpt = None,
-    experience_class: ClassOpt = None,
+    *,
+    where: EpisodeFilter,  # --run, --status, --experience-class
 ) -> None:
     """Export episodes to Parquet (with units as field metadata), JSON Lines or the paper's
     log format."""
     from rpllearn.db.export import export
 
     compiled, store = _store(paths, db)
-    files = _run(
-        lambda: export(
-            compiled, store, out, fmt, run=run, status=status, experience_class=experience_class
-        )
-    )
+    files = _run(lambda: export(compiled, store, out, fmt, **where))
     for f in files:
         typer.echo(f"wrote {f}")
