@@ -11,16 +11,12 @@ from typing import Any
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import given
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
-from numpy.typing import NDArray
 
-Arr = NDArray[np.float64]
-SETTINGS = settings(max_examples=60, deadline=None)
-TOL = {"rtol": 1e-12, "atol": 1e-9}
+from tests.compiler.references import SETTINGS, TOL, Arr, lanes_of, si_state, wrap
 
-# (low, high) of each variable in its declared unit
 DECLARED = {
     "x": (-8.0, 8.0),
     "y": (-6.0, 6.0),
@@ -32,26 +28,9 @@ DECLARED = {
 }
 
 
-def wrap(a: Arr) -> Arr:
-    """An angle in rad wrapped into [-pi, pi) with the arithmetic `angle_diff` lowers to,
-    rounding at the interval ends included (5 pi - eps wraps to -pi, not to pi)."""
-    w = a - 2.0 * np.pi * np.floor((a + np.pi) * (1.0 / (2.0 * np.pi)))
-    w = np.where(w < -np.pi, w + 2.0 * np.pi, w)
-    return np.where(w >= np.pi, w - 2.0 * np.pi, w)
-
-
-@st.composite
-def lanes(draw: st.DrawFn, n: int | None = None) -> dict[str, Arr]:
+def lanes(n: int | None = None) -> st.SearchStrategy[dict[str, Arr]]:
     """Declared-unit arrays of every state variable, one value per lane."""
-    size = n if n is not None else draw(st.integers(1, 6))
-    return {
-        name: draw(hnp.arrays(np.float64, size, elements=st.floats(lo, hi)))
-        for name, (lo, hi) in DECLARED.items()
-    }
-
-
-def si_state(state: ModuleType, declared: dict[str, Arr]) -> Any:
-    return state.state_from_mapping({n: state.to_si(n, v) for n, v in declared.items()})
+    return lanes_of(DECLARED, n)
 
 
 def test_state_module(agilo: dict[str, ModuleType]) -> None:

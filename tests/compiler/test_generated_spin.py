@@ -3,17 +3,13 @@
 from __future__ import annotations
 
 from types import ModuleType
-from typing import Any
 
 import numpy as np
-from hypothesis import given, settings
+from hypothesis import given
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
-from numpy.typing import NDArray
 
-Arr = NDArray[np.float64]
-SETTINGS = settings(max_examples=60, deadline=None)
-TOL = {"rtol": 1e-12, "atol": 1e-9}
+from tests.compiler.references import SETTINGS, TOL, Arr, lanes_of, si_state, wrap
 
 DECLARED = {  # declared units: cm, cm, rad, cm/s, rad/s, cm/s, rad/s
     "px": (-400.0, 400.0),
@@ -26,25 +22,8 @@ DECLARED = {  # declared units: cm, cm, rad, cm/s, rad/s, cm/s, rad/s
 }
 
 
-def wrap(a: Arr) -> Arr:
-    """An angle in rad wrapped into [-pi, pi) with the arithmetic `angle_diff` lowers to,
-    rounding at the interval ends included (5 pi - eps wraps to -pi, not to pi)."""
-    w = a - 2.0 * np.pi * np.floor((a + np.pi) * (1.0 / (2.0 * np.pi)))
-    w = np.where(w < -np.pi, w + 2.0 * np.pi, w)
-    return np.where(w >= np.pi, w - 2.0 * np.pi, w)
-
-
-@st.composite
-def lanes(draw: st.DrawFn) -> dict[str, Arr]:
-    n = draw(st.integers(1, 6))
-    return {
-        name: draw(hnp.arrays(np.float64, n, elements=st.floats(lo, hi)))
-        for name, (lo, hi) in DECLARED.items()
-    }
-
-
-def si_state(state: ModuleType, declared: dict[str, Arr]) -> Any:
-    return state.state_from_mapping({n: state.to_si(n, v) for n, v in declared.items()})
+def lanes() -> st.SearchStrategy[dict[str, Arr]]:
+    return lanes_of(DECLARED)
 
 
 def test_units(spin: dict[str, ModuleType]) -> None:

@@ -15,18 +15,12 @@ from rpllearn.runtime.steering import (
     pure_pursuit,
     turn_rate,
 )
-from rpllearn.sim import Percept, PioneerParams, PioneerSim
+from rpllearn.sim import Percept, PioneerSim
+from tests.sim.helpers import QUIET
 
 PP = catalog.PROGRAMMED_ROUTINES["pure_pursuit"].defaults()
 TURN = catalog.PROGRAMMED_ROUTINES["turn"].defaults()
 
-QUIET = PioneerParams(
-    actuation_noise=0.0,
-    perception_noise_xy=0.0,
-    perception_noise_theta=0.0,
-    perception_noise_v=0.0,
-    perception_noise_omega=0.0,
-)
 
 TARGETS = {
     "ahead": (3.0, 0.0),

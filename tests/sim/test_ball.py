@@ -12,15 +12,10 @@ import pytest
 from rpllearn.errors import SimError
 from rpllearn.sim import BallParams, Percept, PioneerParams, PioneerReference, PioneerSim
 from rpllearn.sim.noise import NormalDraws
+from tests.sim import helpers
+from tests.sim.helpers import state_arrays
 
-QUIET = PioneerParams(
-    actuation_noise=0.0,
-    perception_noise_xy=0.0,
-    perception_noise_theta=0.0,
-    perception_noise_v=0.0,
-    perception_noise_omega=0.0,
-    latency_cycles=0,
-)
+QUIET = dataclasses.replace(helpers.QUIET, latency_cycles=0)
 BALL = BallParams()  # radius 0.11, friction 0.4, restitution 0.5, reach 0.12, 30 deg, 3 m/s
 BQ = dataclasses.replace(QUIET, ball=BALL)
 DT = 0.1
@@ -41,26 +36,6 @@ def _ball(sim: PioneerSim, lane: int = 0) -> tuple[float, float, float, float]:
         float(sim.ball_vx[lane]),
         float(sim.ball_vy[lane]),
     )
-
-
-def _state(sim: PioneerSim) -> list[np.ndarray]:
-    return [
-        sim.x,
-        sim.y,
-        sim.theta,
-        sim.v,
-        sim.omega,
-        sim.t,
-        sim.failed,
-        sim.failure,
-        sim.cmd_trans,
-        sim.cmd_rot,
-        sim.cmd_kick,
-        sim.ball_x,
-        sim.ball_y,
-        sim.ball_vx,
-        sim.ball_vy,
-    ]
 
 
 # -- rolling ----------------------------------------------------------------------------
@@ -418,7 +393,7 @@ def test_one_lane_equals_scalar_reference_with_a_ball(
         ref.step(c_trans, c_rot, kick)
         faster += math.hypot(ref.ball_vx, ref.ball_vy) > math.hypot(*before)
         bounced += ref.ball_vx * before[0] < 0 or ref.ball_vy * before[1] < 0
-        got = [a[0] for a in _state(sim)[:6] + _state(sim)[-4:]]
+        got = [a[0] for a in state_arrays(sim, ball=True)[:6] + state_arrays(sim, ball=True)[-4:]]
         want = [ref.x, ref.y, ref.theta, ref.v, ref.omega, ref.t]
         want += [ref.ball_x, ref.ball_y, ref.ball_vx, ref.ball_vy]
         assert got == pytest.approx(want, abs=1e-12, rel=0)
@@ -454,12 +429,12 @@ def test_select_keeps_balls() -> None:
             sim.step(ct, cr, kc)
     keep = np.array([5, 1, 2])
     part.select(keep)
-    for a, b in zip(_state(whole), _state(part), strict=True):
+    for a, b in zip(state_arrays(whole, ball=True), state_arrays(part, ball=True), strict=True):
         np.testing.assert_array_equal(a[..., keep], b)
     for ct, cr, kc in cmds[10:]:
         whole.step(ct, cr, kc)
         part.step(ct[keep], cr[keep], kc[keep])
-    for a, b in zip(_state(whole), _state(part), strict=True):
+    for a, b in zip(state_arrays(whole, ball=True), state_arrays(part, ball=True), strict=True):
         np.testing.assert_array_equal(a[..., keep], b)
     for a, b in zip(whole.observe(), part.observe(), strict=True):
         assert a.shape == (6,) and b.shape == (3,)
@@ -488,11 +463,11 @@ def test_reset_and_teleport_place_the_ball_by_mask_or_leave_it() -> None:
 def test_bad_ball_placement_raises_and_changes_nothing(kwargs: dict[str, Any], match: str) -> None:
     sim = _sim(n=2)
     sim.reset(np.ones(2, bool), 0.0, 0.0, 0.0, ball_x=1.0)
-    before = [a.copy() for a in _state(sim)]
+    before = [a.copy() for a in state_arrays(sim, ball=True)]
     for method in (sim.reset, sim.teleport):
         with pytest.raises(SimError, match=match):
             method(np.ones(2, bool), 2.0, 2.0, 2.0, **{"ball_x": 3.0, **kwargs})
-    for a, b in zip(before, _state(sim), strict=True):
+    for a, b in zip(before, state_arrays(sim, ball=True), strict=True):
         np.testing.assert_array_equal(a, b)
     sim.reset(np.array([True, False]), 0.0, 0.0, 0.0, ball_x=np.array([0.5, math.nan]))
     assert sim.ball_x.tolist() == [0.5, 1.0]  # unmasked entries are not looked at

@@ -10,14 +10,8 @@ import pytest
 
 from rpllearn.errors import SimError
 from rpllearn.sim import COMMAND_MODES, PioneerParams, PioneerReference, PioneerSim
+from tests.sim.helpers import QUIET
 
-QUIET = PioneerParams(
-    actuation_noise=0.0,
-    perception_noise_xy=0.0,
-    perception_noise_theta=0.0,
-    perception_noise_v=0.0,
-    perception_noise_omega=0.0,
-)
 ACCEL = dataclasses.replace(QUIET, trans_command="acceleration", rot_command="acceleration")
 DT = QUIET.control_cycle  # 0.1 s; max_trans_accel 1.5 m/s^2, max_rot_accel 6 rad/s^2
 

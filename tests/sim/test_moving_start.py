@@ -13,29 +13,7 @@ import pytest
 
 from rpllearn.errors import SimError
 from rpllearn.sim import PioneerParams, PioneerReference, PioneerSim
-
-QUIET = PioneerParams(
-    actuation_noise=0.0,
-    perception_noise_xy=0.0,
-    perception_noise_theta=0.0,
-    perception_noise_v=0.0,
-    perception_noise_omega=0.0,
-)
-
-
-def _state(sim: PioneerSim) -> list[np.ndarray]:
-    return [
-        sim.x,
-        sim.y,
-        sim.theta,
-        sim.v,
-        sim.omega,
-        sim.t,
-        sim.failed,
-        sim.failure,
-        sim.cmd_trans,
-        sim.cmd_rot,
-    ]
+from tests.sim.helpers import QUIET, state_arrays
 
 
 def _arc(x: float, y: float, theta: float, v: float, w: float, dt: float) -> tuple[float, ...]:
@@ -119,11 +97,11 @@ def test_reset_with_speed_by_mask_touches_only_masked_lanes() -> None:
             ct[1] = math.nan  # lane 1 fails; the reset below revives it
         for s in (sim, twin):
             s.step(ct, cr)
-    before = [a.copy() for a in _state(sim)]
+    before = [a.copy() for a in state_arrays(sim)]
     mask = np.array([False, True, False, True, False])
     v = np.array([9.0, 0.4, 9.0, -0.3, 9.0])  # unmasked entries are ignored
     sim.reset(mask, np.arange(5.0), -1.0, 0.25, v=v, omega=-0.7)
-    for a, b in zip(before, _state(sim), strict=True):
+    for a, b in zip(before, state_arrays(sim), strict=True):
         np.testing.assert_array_equal(a[..., ~mask], b[..., ~mask])
     assert sim.x[mask].tolist() == [1.0, 3.0]
     assert sim.y[mask].tolist() == [-1.0, -1.0]
@@ -140,10 +118,10 @@ def test_reset_with_speed_by_mask_touches_only_masked_lanes() -> None:
         ct, cr = cmd_rng.uniform(-1, 1, n), cmd_rng.uniform(-3, 3, n)
         for s in (sim, twin):
             s.step(ct, cr)
-    before = [a.copy() for a in _state(sim)]
+    before = [a.copy() for a in state_arrays(sim)]
     tmask = np.array([True, False, False, True, False])
     sim.teleport(tmask, 2.0, 2.0, 1.0, v=0.5, omega=np.full(n, 1.5))
-    for a, b in zip(before, _state(sim), strict=True):
+    for a, b in zip(before, state_arrays(sim), strict=True):
         np.testing.assert_array_equal(a[..., ~tmask], b[..., ~tmask])
     np.testing.assert_array_equal(sim.t, before[5])
     assert sim.v[tmask].tolist() == [0.5, 0.5] and sim.omega[tmask].tolist() == [1.5, 1.5]
@@ -159,7 +137,7 @@ def test_reset_with_speed_by_mask_touches_only_masked_lanes() -> None:
             s.step(ct, cr)
         for a, b in zip(sim.observe(), twin.observe(), strict=True):
             np.testing.assert_array_equal(a[untouched], b[untouched])
-    for a, b in zip(_state(sim), _state(twin), strict=True):
+    for a, b in zip(state_arrays(sim), state_arrays(twin), strict=True):
         np.testing.assert_array_equal(a[..., untouched], b[..., untouched])
 
 
@@ -186,10 +164,10 @@ def test_bad_speeds_raise_and_change_nothing(
     sim.reset(np.ones(3, bool), 0.0, 0.0, 0.0)
     for _ in range(3):
         sim.step(0.5, 1.0)
-    before = [a.copy() for a in _state(sim)]
+    before = [a.copy() for a in state_arrays(sim)]
     with pytest.raises(SimError, match=match):
         getattr(sim, method)(np.ones(3, bool), 1.0, 1.0, 1.0, **kwargs)
-    for a, b in zip(before, _state(sim), strict=True):
+    for a, b in zip(before, state_arrays(sim), strict=True):
         np.testing.assert_array_equal(a, b)
 
 
@@ -236,7 +214,7 @@ def _run_bytes(**speed: object) -> bytes:
         if k % 11 == 5:
             m = rng.uniform(size=n) < 0.3
             sim.teleport(m, sim.x, sim.y, sim.theta, **speed)  # type: ignore[arg-type]
-    return b"".join(out) + b"".join(a.tobytes() for a in _state(sim))
+    return b"".join(out) + b"".join(a.tobytes() for a in state_arrays(sim))
 
 
 def test_default_speeds_are_bit_identical_to_a_reset_at_rest() -> None:
@@ -271,7 +249,7 @@ def _rest_digest(mod: Any = None) -> str:
         out += [a.tobytes() for a in sim.observe()]
     sim.teleport(np.array([False, True, False, True]), 1.0, 2.0, -7.0)
     out += [a.tobytes() for a in sim.observe()]
-    out += [a.tobytes() for a in _state(sim)]
+    out += [a.tobytes() for a in state_arrays(sim)]
     out.append(repr(sim.rng.bit_generator.state).encode())
     return hashlib.sha256(b"".join(out)).hexdigest()
 

@@ -29,6 +29,7 @@ import numpy as np
 import pytest
 
 from rpllearn.sim import PioneerParams, PioneerSim
+from tests.sim.helpers import state_arrays
 
 
 def _frozen() -> ModuleType:
@@ -41,21 +42,6 @@ def _frozen() -> ModuleType:
         sys.modules[name] = module  # dataclasses look their module up
         spec.loader.exec_module(module)
     return sys.modules[name]
-
-
-def _state(sim: Any) -> list[np.ndarray]:
-    return [
-        sim.x,
-        sim.y,
-        sim.theta,
-        sim.v,
-        sim.omega,
-        sim.t,
-        sim.failed,
-        sim.failure,
-        sim.cmd_trans,
-        sim.cmd_rot,
-    ]
 
 
 def _trig_free_digest(lat: int, mod: Any = None) -> str:
@@ -110,7 +96,7 @@ def _trig_free_digest(lat: int, mod: Any = None) -> str:
             sim.teleport(tm, sim.x + 0.25, sim.y, sim.theta)
         if k == 30:
             sim.select(keep)
-        out += [a.tobytes() for a in _state(sim)]
+        out += [a.tobytes() for a in state_arrays(sim)]
     out.append(repr(sim.rng.bit_generator.state).encode())
     return hashlib.sha256(b"".join(out)).hexdigest()
 
@@ -156,7 +142,7 @@ def _noisy_run(mod: Any, lat: int, seed: int, **params: Any) -> bytes:
             sim.teleport(mask, sim.x, sim.y, sim.theta + 1.0, omega=0.75)
         if k == 50:
             sim.select(np.array([10, 0, 3, 4, 1, 7, 8]))
-        out += [a.tobytes() for a in _state(sim)]
+        out += [a.tobytes() for a in state_arrays(sim)]
     out.append(repr(sim.rng.bit_generator.state).encode())
     return b"".join(out)
 
@@ -190,7 +176,7 @@ def test_a_kick_without_a_ball_changes_nothing() -> None:
             ct, cr, kc = crng.uniform(-1, 1, 5), crng.uniform(-4, 4, 5), crng.uniform(0, 3, 5)
             sim.step(ct, cr, kc if kick else None)
             out += [a.tobytes() for a in sim.observe()]
-        return b"".join(out) + b"".join(a.tobytes() for a in _state(sim))
+        return b"".join(out) + b"".join(a.tobytes() for a in state_arrays(sim))
 
     assert run(kick=True) == run(kick=False)
     sim = PioneerSim(3, PioneerParams(), np.random.default_rng(0))
@@ -208,7 +194,7 @@ def test_percept_without_a_ball_iterates_like_before() -> None:
     assert q.x.shape == (3,) and q.ball_x is None
     np.testing.assert_array_equal(q.omega, p.omega[lanes])
     t = sim.truth()
-    assert [a.tolist() for a in t] == [a.tolist() for a in _state(sim)[:5]]
+    assert [a.tolist() for a in t] == [a.tolist() for a in state_arrays(sim)[:5]]
 
 
 if __name__ == "__main__":

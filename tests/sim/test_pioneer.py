@@ -17,35 +17,14 @@ from rpllearn.sim import (
     PioneerReference,
     PioneerSim,
 )
+from tests.sim.helpers import QUIET, state_arrays
 
-QUIET = PioneerParams(
-    actuation_noise=0.0,
-    perception_noise_xy=0.0,
-    perception_noise_theta=0.0,
-    perception_noise_v=0.0,
-    perception_noise_omega=0.0,
-)
 VMAX = PioneerParams().max_wheel_speed
 WMAX = 2.0 * VMAX / PioneerParams().wheel_base
 
 
 def _sim(n: int, params: PioneerParams = QUIET, seed: int = 0) -> PioneerSim:
     return PioneerSim(n, params, np.random.default_rng(seed))
-
-
-def _state(sim: PioneerSim) -> list[np.ndarray]:
-    return [
-        sim.x,
-        sim.y,
-        sim.theta,
-        sim.v,
-        sim.omega,
-        sim.t,
-        sim.failed,
-        sim.failure,
-        sim.cmd_trans,
-        sim.cmd_rot,
-    ]
 
 
 commands = st.lists(
@@ -210,7 +189,7 @@ def test_nonfinite_command_fails_only_its_lane(bad: float) -> None:
     assert FAILURE_REASONS[dirty.failure[3]] == "non-finite command"
     assert dirty.failure_names()[3] == "non-finite command"
     others = np.arange(n) != 3
-    for a, b in zip(_state(clean), _state(dirty), strict=True):
+    for a, b in zip(state_arrays(clean), state_arrays(dirty), strict=True):
         np.testing.assert_array_equal(a[..., others], b[..., others])
         if a.dtype.kind == "f":
             assert np.isfinite(b).all()
@@ -248,10 +227,10 @@ def test_reset_by_mask_touches_only_masked_lanes() -> None:
     for _ in range(10):
         sim.step(0.7, 0.3)
     sim.step(np.array([0.7, math.nan, 0.7, 0.7, 0.7]), 0.3)
-    before = [a.copy() for a in _state(sim)]
+    before = [a.copy() for a in state_arrays(sim)]
     mask = np.array([False, True, False, True, False])
     sim.reset(mask, np.arange(5.0), -1.0, 0.25)
-    after = _state(sim)
+    after = state_arrays(sim)
     for a, b in zip(before, after, strict=True):
         np.testing.assert_array_equal(a[..., ~mask], b[..., ~mask])
     assert sim.x[mask].tolist() == [1.0, 3.0]
@@ -278,12 +257,12 @@ def test_select_keeps_lanes_that_continue_exactly_where_they_were(latency: int) 
     keep = np.array([4, 2, 0])
     part.select(keep)
     assert part.n_lanes == 3
-    for a, b in zip(_state(whole), _state(part), strict=True):
+    for a, b in zip(state_arrays(whole), state_arrays(part), strict=True):
         np.testing.assert_array_equal(a[..., keep], b)
     for k in range(4):
         whole.step(v * 0.5, w + k)
         part.step((v * 0.5)[keep], (w + k)[keep])
-    for a, b in zip(_state(whole), _state(part), strict=True):
+    for a, b in zip(state_arrays(whole), state_arrays(part), strict=True):
         np.testing.assert_array_equal(a[..., keep], b)
     assert part.failure_names() == ["none", "non-finite command", "none"]
 
@@ -315,7 +294,7 @@ def test_same_seed_same_bytes() -> None:
         for _ in range(50):
             sim.step(rng.uniform(-1, 1, 64), rng.uniform(-4, 4, 64))
             out += b"".join(a.tobytes() for a in sim.observe())
-        return out + b"".join(a.tobytes() for a in _state(sim))
+        return out + b"".join(a.tobytes() for a in state_arrays(sim))
 
     assert run(11) == run(11)
     assert run(11) != run(12)
