@@ -12,7 +12,6 @@ import importlib
 import importlib.abc
 import importlib.machinery
 import importlib.util
-import marshal
 import shutil
 import sys
 from pathlib import Path
@@ -23,6 +22,7 @@ from typer.testing import CliRunner
 
 from rpllearn.cli import app
 from rpllearn.compiler.pipeline import Compiled, check_package, compile_project, ensure_compiled
+from tests.planting import plant_pyc
 
 REPO = Path(__file__).resolve().parents[2]
 SPECS = {"spin_skill": REPO / "tests/data/spin_skill", "agilo": REPO / "specs/agilo"}
@@ -38,25 +38,6 @@ def _spec_copy(work: Path, project: str, version: str = "") -> Path:
     with first.open("a", encoding="utf-8") as fh:
         fh.write(f"\n# unique to {work} {version}\n")
     return dest.relative_to(work)
-
-
-def _plant_pyc(source: Path, planted: str) -> Path:
-    """Bytecode of `planted` where CPython looks for `source`'s, with a header that matches
-    `source` (its mtime and size), so an import of `source` would run `planted` instead."""
-    st = source.stat()
-    pyc = Path(importlib.util.cache_from_source(str(source)))
-    pyc.parent.mkdir(exist_ok=True)
-    header = (
-        importlib.util.MAGIC_NUMBER
-        + (0).to_bytes(4, "little")  # timestamp-based
-        + (int(st.st_mtime) & 0xFFFFFFFF).to_bytes(4, "little")
-        + (st.st_size & 0xFFFFFFFF).to_bytes(4, "little")
-    )
-    pyc.write_bytes(header + marshal.dumps(compile(planted, str(source), "exec")))
-    # The plant is real: CPython's own source loader takes the planted code.
-    code = importlib.machinery.SourceFileLoader("probe", str(source)).get_code("probe")
-    assert code is not None and "PLANTED" in code.co_names
-    return pyc
 
 
 def _planted(text: str, marker: Path) -> str:
@@ -83,7 +64,7 @@ def test_planted_bytecode_in_the_package_does_not_run(work: Path) -> None:
     for name in compiled.files:
         if name.endswith(".py"):
             markers[name] = work / f"ran_{name}"
-            _plant_pyc(out / name, _planted(compiled.files[name], markers[name]))
+            plant_pyc(out / name, _planted(compiled.files[name], markers[name]))
     for name in _module_names(compiled):
         assert not hasattr(compiled.module(name), "PLANTED"), name
     assert [m.name for m in markers.values() if m.exists()] == []
@@ -120,7 +101,7 @@ def test_check_reports_every_file_the_compiler_did_not_write(work: Path) -> None
     spec = _spec_copy(work, "spin_skill")
     compiled = ensure_compiled([spec])
     out = compiled.out
-    pyc = _plant_pyc(out / "state.py", _planted(compiled.files["state.py"], work / "ran"))
+    pyc = plant_pyc(out / "state.py", _planted(compiled.files["state.py"], work / "ran"))
     (out / "notes.txt").write_text("", encoding="utf-8")
     (out / "extra").mkdir()
     (out / "extra" / "x.py").write_text("", encoding="utf-8")
@@ -141,7 +122,7 @@ def test_check_reports_every_file_the_compiler_did_not_write(work: Path) -> None
     assert sorted(p.name for p in out.iterdir()) == sorted(compiled.files)
     assert runner.invoke(app, ["compile", str(spec), "--check"]).exit_code == 0
     # and so does the on-demand compile of later commands
-    _plant_pyc(out / "state.py", _planted(compiled.files["state.py"], work / "ran"))
+    plant_pyc(out / "state.py", _planted(compiled.files["state.py"], work / "ran"))
     ensure_compiled([spec])
     assert sorted(p.name for p in out.iterdir()) == sorted(compiled.files)
 

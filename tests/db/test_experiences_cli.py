@@ -3,10 +3,8 @@
 from __future__ import annotations
 
 import contextlib
-import os
 import shlex
 import subprocess
-import sys
 from collections.abc import Callable
 from decimal import Decimal
 from pathlib import Path
@@ -19,6 +17,7 @@ from rpllearn.compiler.pipeline import ensure_compiled
 from rpllearn.errors import StorageError
 from rpllearn.runtime.collect import CollectOptions
 from rpllearn.runtime.executor import collect
+from tests.commandline import cli
 
 Typed = Callable[[Path, str, str], subprocess.CompletedProcess[str]]  # see conftest.py
 
@@ -52,18 +51,6 @@ def mixed(work: Path) -> tuple[Path, Path]:
     report = collect(ensure_compiled([spec]), db, "nav_experience", "medium_curves_fast")
     assert report.status["aborted"] > 0 and report.status["succeeded"] > 0
     return spec, db
-
-
-def cli(work: Path, *args: str, columns: int = 300) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-m", "rpllearn.cli", *args],
-        cwd=work,
-        capture_output=True,
-        text=True,
-        timeout=120,
-        stdin=subprocess.DEVNULL,
-        env={**os.environ, "COLUMNS": str(columns)},
-    )
 
 
 def suggested(message: str, after: str) -> str:

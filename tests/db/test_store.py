@@ -17,30 +17,11 @@ from rpllearn.db.store import EpisodeStore
 from rpllearn.errors import StorageError
 from rpllearn.runtime.collect import CollectOptions
 from rpllearn.runtime.executor import collect
+from tests.commandline import clear_error, cli
 
 REPO = Path(__file__).resolve().parents[2]
 AGILO = REPO / "specs" / "agilo"
 SPIN = REPO / "tests" / "data" / "spin_skill"
-
-
-def cli(work: Path, *args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-m", "rpllearn.cli", *args],
-        cwd=work,
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
-
-
-def assert_clear_error(proc: subprocess.CompletedProcess[str], *fragments: str) -> str:
-    assert proc.returncode == 2, (proc.returncode, proc.stdout, proc.stderr)
-    assert "Traceback" not in proc.stderr + proc.stdout
-    assert "internal error" not in proc.stderr
-    assert "error: " in proc.stderr
-    for fragment in fragments:
-        assert fragment in proc.stderr, proc.stderr
-    return proc.stderr
 
 
 @pytest.mark.slow
@@ -48,7 +29,7 @@ def test_collect_into_a_locked_database_names_the_holder(work: Path) -> None:
     db = work / "held.duckdb"
     with contextlib.closing(duckdb.connect(str(db))) as _held:
         proc = cli(work, "collect", str(AGILO), "-e", "nav_experience", "--db", str(db))
-    assert_clear_error(proc, "locked", f"process {os.getpid()}", "another --db")
+    clear_error(proc, "locked", f"process {os.getpid()}", "another --db")
 
 
 def test_locked_database_in_process_raises_storage_error_not_duckdb_error(
@@ -86,9 +67,9 @@ def test_corrupt_database_file_is_a_clear_error(work: Path) -> None:
     db.write_bytes(random.Random(0).randbytes(64 * 1024))
     before = db.read_bytes()
     proc = cli(work, "collect", str(AGILO), "-e", "nav_experience", "--db", str(db))
-    assert_clear_error(proc, str(db.name), "not a valid DuckDB database")
+    clear_error(proc, str(db.name), "not a valid DuckDB database")
     proc = cli(work, "experiences", "list", str(AGILO), "--db", str(db))
-    assert_clear_error(proc, "not a valid DuckDB database")
+    clear_error(proc, "not a valid DuckDB database")
     assert db.read_bytes() == before  # left untouched
 
 
@@ -106,9 +87,9 @@ def test_database_of_another_project_is_a_clear_error(work: Path) -> None:
         assert store.query("SELECT count(*) FROM episodes") == [(5,)]
 
     proc = cli(work, "collect", str(AGILO), "-e", "nav_experience", "--db", str(db))
-    assert_clear_error(proc, "made by other specs", "use another --db")
+    clear_error(proc, "made by other specs", "use another --db")
     proc = cli(work, "experiences", "list", str(AGILO), "--db", str(db))
-    assert_clear_error(proc, "made by other specs")
+    clear_error(proc, "made by other specs")
     with contextlib.closing(duckdb.connect(str(db), read_only=True)) as con:
         tables = {r[0] for r in con.execute("SELECT table_name FROM duckdb_tables()").fetchall()}
         assert not any("nav_experience" in t for t in tables)  # nothing of agilo was created
@@ -127,7 +108,7 @@ def test_duckdb_file_that_is_no_episode_database_is_a_clear_error(work: Path) ->
 @pytest.mark.slow
 def test_missing_database_read_only_is_a_clear_error(work: Path) -> None:
     proc = cli(work, "experiences", "list", str(AGILO), "--db", str(work / "none.duckdb"))
-    assert_clear_error(proc, "no episode database", "rpllearn collect")
+    clear_error(proc, "no episode database", "rpllearn collect")
     assert not (work / "none.duckdb").exists()
 
 

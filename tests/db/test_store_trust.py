@@ -7,10 +7,8 @@ Every test works on real DuckDB (and SQLite) files; a refused file must stay byt
 from __future__ import annotations
 
 import contextlib
-import os
 import sqlite3
 import subprocess
-import sys
 from collections.abc import Callable
 from pathlib import Path
 
@@ -22,6 +20,7 @@ from rpllearn.db.store import EpisodeStore
 from rpllearn.errors import StorageError
 from rpllearn.runtime.collect import CollectOptions
 from rpllearn.runtime.executor import collect, collect_passive
+from tests.commandline import clear_error, cli
 
 REPO = Path(__file__).resolve().parents[2]
 AGILO = REPO / "specs" / "agilo"
@@ -32,27 +31,6 @@ SPIN_RUN = "active:spin_experience/paired_spins/seed=0"
 @pytest.fixture(scope="module")
 def spin() -> Compiled:
     return ensure_compiled([SPIN])
-
-
-def cli(work: Path, *args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-m", "rpllearn.cli", *args],
-        cwd=work,
-        capture_output=True,
-        text=True,
-        timeout=120,
-        env={**os.environ, "COLUMNS": "200"},
-    )
-
-
-def clear_error(proc: subprocess.CompletedProcess[str], *fragments: str) -> str:
-    assert proc.returncode == 2, (proc.returncode, proc.stdout, proc.stderr)
-    assert "Traceback" not in proc.stderr + proc.stdout
-    assert "internal error" not in proc.stderr
-    assert "error: " in proc.stderr
-    for fragment in fragments:
-        assert fragment in proc.stderr, proc.stderr
-    return proc.stderr
 
 
 def collect_spin(work: Path, db: Path, *more: str) -> subprocess.CompletedProcess[str]:

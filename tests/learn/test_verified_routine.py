@@ -7,9 +7,6 @@ the file, which nothing checked.
 
 from __future__ import annotations
 
-import importlib.machinery
-import importlib.util
-import marshal
 import sys
 from pathlib import Path
 
@@ -18,30 +15,12 @@ import pytest
 
 from rpllearn.compiler.pipeline import Compiled
 from rpllearn.learn.problem import LearnedRoutine, load_routine, routine_source
+from tests.planting import plant_pyc
 
 pytestmark = pytest.mark.slow
 
 REPO = Path(__file__).resolve().parents[2]
 AGILO = REPO / "specs" / "agilo"
-
-
-def _plant_pyc(source: Path, planted: str) -> Path:
-    """Bytecode of `planted` where CPython looks for `source`'s, with a header that matches
-    `source` (its mtime and size), so an import of `source` would run `planted` instead."""
-    st = source.stat()
-    pyc = Path(importlib.util.cache_from_source(str(source)))
-    pyc.parent.mkdir(exist_ok=True)
-    header = (
-        importlib.util.MAGIC_NUMBER
-        + (0).to_bytes(4, "little")  # timestamp-based
-        + (int(st.st_mtime) & 0xFFFFFFFF).to_bytes(4, "little")
-        + (st.st_size & 0xFFFFFFFF).to_bytes(4, "little")
-    )
-    pyc.write_bytes(header + marshal.dumps(compile(planted, str(source), "exec")))
-    # The plant is real: CPython's own source loader takes the planted code.
-    code = importlib.machinery.SourceFileLoader("probe", str(source)).get_code("probe")
-    assert code is not None and "PLANTED" in code.co_names
-    return pyc
 
 
 def _inputs(n: int = 16) -> np.ndarray:
@@ -57,7 +36,7 @@ def test_planted_bytecode_next_to_the_routine_does_not_run(
     text = routine.module_path.read_text(encoding="utf-8")
     marker = work / "ran"
     planted = f"{text}\nPLANTED = True\nopen({str(marker)!r}, 'w').close()\n"
-    _plant_pyc(routine.module_path, planted)
+    plant_pyc(routine.module_path, planted)
     # loading again still accepts the (unchanged) routine file; running it ignores the .pyc
     for r in (routine, load_routine(compiled, problem, models)):
         mod = r.module()

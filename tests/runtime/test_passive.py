@@ -6,7 +6,6 @@ import contextlib
 import re
 import shutil
 import subprocess
-import sys
 from pathlib import Path
 from typing import Any
 
@@ -15,6 +14,7 @@ import pytest
 
 from rpllearn.compiler.pipeline import ensure_compiled
 from rpllearn.runtime.executor import collect, collect_passive
+from tests import commandline
 
 pytestmark = pytest.mark.slow
 
@@ -25,13 +25,7 @@ TABLES = ("abstract_nav_experience__plain", "abstract_nav_experience__reflected"
 
 
 def cli(work: Path, *args: str) -> subprocess.CompletedProcess[str]:
-    proc = subprocess.run(
-        [sys.executable, "-m", "rpllearn.cli", *args],
-        cwd=work,
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
+    proc = commandline.cli(work, *args)
     assert proc.returncode == 0, proc.stderr
     return proc
 

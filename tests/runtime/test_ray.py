@@ -5,7 +5,6 @@ from __future__ import annotations
 import contextlib
 import os
 import shutil
-import signal
 import subprocess
 import sys
 import textwrap
@@ -17,6 +16,7 @@ import pytest
 from rpllearn.compiler.pipeline import ensure_compiled
 from rpllearn.runtime.executor import collect
 from rpllearn.runtime.ray_executor import CHAOS_ENV
+from tests.runtime.killing import kill_once_stored
 
 ray = pytest.importorskip("ray")
 pytestmark = [pytest.mark.ray, pytest.mark.slow]
@@ -92,18 +92,7 @@ def test_killed_ray_driver_resumes_to_the_local_result(
         text=True,
         env=env,
     )
-    assert proc.stdout is not None
-    stored = 0
-    for line in proc.stdout:
-        if line.startswith("stored"):
-            stored = int(line.split()[1])
-            if stored >= 50:
-                os.kill(proc.pid, signal.SIGKILL)
-                break
-        if line.startswith("finished"):
-            break
-    proc.wait(timeout=60)
-    assert proc.returncode == -signal.SIGKILL, "the driver finished before it could be killed"
+    kill_once_stored(proc, 50)
     compiled = ensure_compiled([AGILO])
     with contextlib.closing(duckdb.connect(str(killed), read_only=True)) as con:
         row = con.execute("SELECT count(*) FROM episodes").fetchone()

@@ -7,7 +7,6 @@ written by the workers, and hold the rows of the local executor, row for row.
 from __future__ import annotations
 
 import os
-import signal
 import subprocess
 import sys
 import textwrap
@@ -21,6 +20,7 @@ from rpllearn.db.shards import WRITER_KEY
 from rpllearn.db.store import EpisodeStore, default_data_dir
 from rpllearn.runtime.executor import collect
 from rpllearn.runtime.ray_executor import CHAOS_ENV
+from tests.runtime.killing import kill_once_stored
 
 ray = pytest.importorskip("ray")
 pq = pytest.importorskip("pyarrow.parquet")
@@ -104,18 +104,7 @@ def test_killed_ray_driver_resumes_to_the_local_result_without_duplicates(
         text=True,
         env=env,
     )
-    assert proc.stdout is not None
-    for line in proc.stdout:
-        if line.startswith("stored") and int(line.split()[1]) >= 50:
-            os.kill(proc.pid, signal.SIGKILL)
-            break
-        if line.startswith("finished"):
-            break
-    proc.wait(timeout=60)
-    proc.stdout.close()
-    if proc.stderr:
-        proc.stderr.close()
-    assert proc.returncode == -signal.SIGKILL, "the driver finished before it could be killed"
+    kill_once_stored(proc, 50)
     with EpisodeStore(killed, compiled.ir, read_only=True) as store:
         ((n,),) = store.query("SELECT count(*) FROM episodes")
     assert 50 <= n < 533 and n % 10 == 0

@@ -20,6 +20,8 @@ from pathlib import Path
 import duckdb
 import pytest
 
+from tests.runtime.killing import kill_once_stored
+
 REPO = Path(__file__).resolve().parents[2]
 AGILO = REPO / "specs" / "agilo"
 SHARD = 10
@@ -79,30 +81,7 @@ def test_killed_collection_keeps_whole_shards_and_resumes_to_the_uninterrupted_r
     tmp_path: Path,
 ) -> None:
     killed, whole = tmp_path / "killed.duckdb", tmp_path / "whole.duckdb"
-    proc = start(tmp_path, killed)
-    assert proc.stdout is not None
-    seen = 0
-    finished = False
-    try:
-        for line in proc.stdout:
-            if line.startswith("finished"):
-                finished = True
-                break
-            seen = int(line.split()[1])
-            if seen >= 100:
-                os.kill(proc.pid, signal.SIGKILL)
-                break
-    finally:
-        proc.wait(timeout=60)
-        err = proc.stderr.read() if proc.stderr else ""
-        proc.stdout.close()
-        if proc.stderr:
-            proc.stderr.close()
-    if finished or proc.returncode != -signal.SIGKILL:
-        pytest.fail(
-            f"the collection was not killed mid-run (finished={finished}, returncode="
-            f"{proc.returncode}, last stored {seen}); it ran too fast for the test: {err}"
-        )
+    seen = kill_once_stored(start(tmp_path, killed))
 
     # The database opens and holds whole shards only, each episode with all its rows.
     with contextlib.closing(duckdb.connect(str(killed))) as con:

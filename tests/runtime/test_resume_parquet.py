@@ -7,20 +7,17 @@ count after every shard, and the test kills it once at least 100 episodes are st
 
 from __future__ import annotations
 
-import os
-import signal
 import subprocess
 import sys
 import textwrap
 from pathlib import Path
-
-import pytest
 
 from rpllearn.compiler.ddl import tables
 from rpllearn.compiler.pipeline import Compiled
 from rpllearn.db.store import EpisodeStore, default_data_dir
 from rpllearn.runtime.collect import CollectOptions
 from rpllearn.runtime.executor import collect
+from tests.runtime.killing import kill_once_stored
 
 REPO = Path(__file__).resolve().parents[2]
 AGILO = REPO / "specs" / "agilo"
@@ -71,26 +68,7 @@ def test_killed_parquet_collection_keeps_whole_shards_and_resumes_without_duplic
     compiled: Compiled, work: Path
 ) -> None:
     killed = work / "killed.duckdb"
-    proc = start(work, killed)
-    assert proc.stdout is not None
-    seen, finished = 0, False
-    try:
-        for line in proc.stdout:
-            if line.startswith("finished"):
-                finished = True
-                break
-            seen = int(line.split()[1])
-            if seen >= 100:
-                os.kill(proc.pid, signal.SIGKILL)
-                break
-    finally:
-        proc.wait(timeout=60)
-        err = proc.stderr.read() if proc.stderr else ""
-        proc.stdout.close()
-        if proc.stderr:
-            proc.stderr.close()
-    if finished or proc.returncode != -signal.SIGKILL:
-        pytest.fail(f"the collection was not killed mid-run (last stored {seen}): {err}")
+    kill_once_stored(start(work, killed))
 
     # Only whole shards are visible, each episode with all its rows.
     with EpisodeStore(killed, compiled.ir, read_only=True) as store:
