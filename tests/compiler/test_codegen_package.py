@@ -11,11 +11,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import rpllearn
 from rpllearn.compiler.codegen import write_package
 from rpllearn.compiler.pipeline import Compiled
 from rpllearn.learn.export import Reflection, render_routine_module
 from rpllearn.learn.train import TrainConfig, train
+from tests.compiler.typecheck import mypy_strict
 
 # A comment that switches a checker or the formatter off for a line or a file.
 SUPPRESSION = re.compile(r"#\s*(noqa|ruff\s*:|fmt\s*:|type\s*:\s*ignore|pyright\s*:|mypy\s*:)")
@@ -126,27 +126,4 @@ def test_generated_modules_implement_their_protocols(
             lines.append(f"import {project}.{module}")
             lines.append(f"_{project}_{module}: pp.ExperienceModule = {project}.{module}")
     (tmp_path / "conformance.py").write_text("\n".join(lines) + "\n", encoding="utf-8")
-    config = tmp_path / "mypy.ini"
-    # Generated packages import rpllearn's runtime library; an editable install is invisible
-    # to mypy, so it is found by its source directory.
-    root = Path(rpllearn.__file__).parents[1]
-    config.write_text(f"[mypy]\nmypy_path = {root}:{written}\n", encoding="utf-8")
-    proc = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "mypy",
-            "--strict",
-            "--config-file",
-            str(config),
-            "--cache-dir",
-            str(tmp_path / ".mypy_cache"),
-            str(tmp_path / "conformance.py"),
-            *packages,
-            *_routines(),
-        ],
-        cwd=written,
-        capture_output=True,
-        text=True,
-    )
-    assert proc.returncode == 0, proc.stdout + proc.stderr
+    mypy_strict(tmp_path, str(tmp_path / "conformance.py"), *packages, *_routines(), path=written)

@@ -9,9 +9,9 @@ from pathlib import Path
 
 import pytest
 
-import rpllearn
 from rpllearn.compiler.codegen import write_package
 from rpllearn.compiler.pipeline import Compiled
+from tests.compiler.typecheck import mypy_strict
 
 RUFF = ["--isolated", "--select", "E,W,F,I,UP,B,SIM,RUF", "--line-length", "100"]
 
@@ -26,29 +26,7 @@ def _copy_all(packages: dict[str, Compiled], root: Path) -> list[str]:
 @pytest.mark.slow
 def test_mypy_strict(packages: dict[str, Compiled], tmp_path: Path) -> None:
     names = _copy_all(packages, tmp_path)
-    config = tmp_path / "mypy.ini"
-    # Generated packages import rpllearn's runtime library; an editable install is invisible
-    # to mypy, so it is found by its source directory.
-    config.write_text(
-        f"[mypy]\nmypy_path = {Path(rpllearn.__file__).parents[1]}\n", encoding="utf-8"
-    )
-    proc = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "mypy",
-            "--strict",
-            "--config-file",
-            str(config),
-            "--cache-dir",
-            str(tmp_path / ".mypy_cache"),
-            *names,
-        ],
-        cwd=tmp_path,
-        capture_output=True,
-        text=True,
-    )
-    assert proc.returncode == 0, proc.stdout + proc.stderr
+    mypy_strict(tmp_path, *names)
 
 
 def test_ruff(packages: dict[str, Compiled], tmp_path: Path) -> None:

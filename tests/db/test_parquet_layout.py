@@ -13,7 +13,6 @@ from pathlib import Path
 
 import pytest
 
-from rpllearn.compiler.ddl import tables
 from rpllearn.compiler.pipeline import Compiled, ensure_compiled
 from rpllearn.db.export import delete_episodes, export, list_runs
 from rpllearn.db.shards import TMP_MARK
@@ -23,19 +22,11 @@ from rpllearn.errors import StorageError
 from rpllearn.learn.problem import select_training_set
 from rpllearn.runtime.collect import CollectOptions
 from rpllearn.runtime.executor import CollectReport, collect, collect_passive
+from tests.episodes import dump_project
 
 AGILO = Path(__file__).resolve().parents[2] / "specs" / "agilo"
 RUN = "active:nav_experience/medium_curves_fast/seed=0"
 SHARD = 100  # six shards of medium_curves_fast (533 parameterizations)
-
-
-def dump(compiled: Compiled, db: Path) -> dict[str, list[tuple[object, ...]]]:
-    """Every table of the project's schema, rows sorted, as rpllearn reads them."""
-    with EpisodeStore(db, compiled.ir, read_only=True) as store:
-        return {
-            t.name: store.query(f'SELECT * FROM "{t.name}" ORDER BY ALL')
-            for t in tables(compiled.ir)
-        }
 
 
 def run(
@@ -70,8 +61,8 @@ def test_parquet_layout_stores_the_rows_of_the_single_file_layout(
     a = run(compiled, single)
     b = run(compiled, parquet, layout="parquet")
     assert a.stored == b.stored == 533 and a.status == b.status
-    reference = dump(compiled, single)
-    assert dump(compiled, parquet) == reference
+    reference = dump_project(compiled, single)
+    assert dump_project(compiled, parquet) == reference
     # One file per shard and table (4 tables x 6 shards), each named by a manifest row.
     stored = files(parquet)
     assert len(stored) == 24 and all(p.suffix == ".parquet" for p in stored)
@@ -86,7 +77,7 @@ def test_parquet_layout_stores_the_rows_of_the_single_file_layout(
     # Resuming the finished run adds nothing; the layout need not be repeated.
     again = run(compiled, parquet)
     assert again.stored == 0 and again.skipped == 533
-    assert dump(compiled, parquet) == reference and len(files(parquet)) == 24
+    assert dump_project(compiled, parquet) == reference and len(files(parquet)) == 24
 
 
 def test_selection_and_export_read_the_parquet_layout_as_the_single_file_one(
@@ -112,7 +103,7 @@ def test_files_without_a_manifest_row_are_ignored_then_removed(
 ) -> None:
     db = work / "parquet.duckdb"
     run(compiled, db, layout="parquet")
-    reference = dump(compiled, db)
+    reference = dump_project(compiled, db)
     episodes = sorted(f for f in files(db) if f.parent.name == "episodes")
     # A writer killed mid-write leaves a temporary file; one killed after its rename but
     # before its commit leaves a published name that no manifest row names.
@@ -120,12 +111,12 @@ def test_files_without_a_manifest_row_are_ignored_then_removed(
     stray_tmp.write_bytes(b"PAR1 half a file")
     unpublished = episodes[0].with_name("shard-00000099.parquet")
     shutil.copyfile(episodes[0], unpublished)
-    assert dump(compiled, db) == reference  # read-only: nothing is read or removed
+    assert dump_project(compiled, db) == reference  # read-only: nothing is read or removed
     assert stray_tmp.exists() and unpublished.exists()
     with EpisodeStore(db, compiled.ir):  # opening for writing cleans up
         pass
     assert not stray_tmp.exists() and not unpublished.exists()
-    assert dump(compiled, db) == reference and len(files(db)) == 24
+    assert dump_project(compiled, db) == reference and len(files(db)) == 24
 
 
 def test_deleting_a_run_removes_its_files_and_manifest_rows(compiled: Compiled, work: Path) -> None:
@@ -135,11 +126,13 @@ def test_deleting_a_run_removes_its_files_and_manifest_rows(compiled: Compiled, 
         deleted = delete_episodes(store, run=RUN)
     assert deleted.episodes == 533 and deleted.runs == [RUN]
     assert files(db) == [] and manifest(compiled, db) == []
-    assert all(rows == [] for name, rows in dump(compiled, db).items() if name != "schema_version")
+    assert all(
+        rows == [] for name, rows in dump_project(compiled, db).items() if name != "schema_version"
+    )
     # Collected anew, the run is the single-file layout's run again.
     assert run(compiled, db).stored == 533
     run(compiled, single)
-    assert dump(compiled, db) == dump(compiled, single)
+    assert dump_project(compiled, db) == dump_project(compiled, single)
 
 
 @pytest.fixture
@@ -165,7 +158,7 @@ def test_deleting_some_episodes_rewrites_their_shards_as_the_single_file_delete(
     for db in (single, parquet):
         with EpisodeStore(db, aborting.ir) as store:
             assert delete_episodes(store, status="aborted").episodes == report.status["aborted"]
-    assert dump(aborting, parquet) == dump(aborting, single)
+    assert dump_project(aborting, parquet) == dump_project(aborting, single)
     # Every file on disk is named by the manifest: the old versions of rewritten ones went.
     (root,) = default_data_dir(parquet).iterdir()  # the database's own directory
     named = {root / str(r[3]) for r in manifest(aborting, parquet)}
@@ -174,7 +167,9 @@ def test_deleting_some_episodes_rewrites_their_shards_as_the_single_file_delete(
         assert delete_episodes(store, status="succeeded").runs == [RUN]
     with EpisodeStore(parquet, aborting.ir) as store:
         assert delete_episodes(store, status="succeeded").runs == [RUN]
-    assert files(parquet) == [] and dump(aborting, parquet) == dump(aborting, single)
+    assert files(parquet) == [] and dump_project(aborting, parquet) == dump_project(
+        aborting, single
+    )
 
 
 def test_a_database_keeps_its_layout(compiled: Compiled, work: Path) -> None:
@@ -226,7 +221,7 @@ def test_passive_collection_into_the_parquet_layout_stores_the_single_file_rows(
     a = collect_passive(compiled, single, "nav_experience", log)
     b = collect_passive(compiled, parquet, "nav_experience", log, layout="parquet")
     assert a.stored == b.stored > 0
-    assert dump(compiled, parquet) == dump(compiled, single)
+    assert dump_project(compiled, parquet) == dump_project(compiled, single)
     assert len(manifest(compiled, parquet)) == 4  # one batch: shard 0, four tables
     again = collect_passive(compiled, parquet, "nav_experience", log)
     assert again.stored == 0 and again.skipped == b.stored

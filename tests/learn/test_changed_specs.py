@@ -26,6 +26,7 @@ from rpllearn.learn.problem import learn_problem, load_routine
 from rpllearn.runtime.executor import collect
 from rpllearn.spec.check import load_project
 from rpllearn.spec.check.digest import SpecDigests, describe_changes, document_digest
+from tests.specs import edit
 
 SPIN = Path(__file__).resolve().parents[2] / "tests" / "data" / "spin_skill"
 PROBLEM = "spin_problem"
@@ -83,12 +84,6 @@ def _refusal(project: Learned) -> str:
     return str(info.value)
 
 
-def _edit(path: Path, old: str, new: str) -> None:
-    text = path.read_text(encoding="utf-8")
-    assert old in text
-    path.write_text(text.replace(old, new, 1), encoding="utf-8")
-
-
 def _changes(message: str) -> list[str]:
     """The items of what changed that a refusal names, in order."""
     _, sep, rest = message.partition(" was learned from other specs: ")
@@ -117,7 +112,7 @@ def test_the_learned_model_loads_from_its_own_specs_from_another_directory(
 
 
 def test_a_changed_document_is_named_with_its_file_and_nothing_else(project: Learned) -> None:
-    _edit(project.specs / "spin.yaml", "cycles: 200", "cycles: 150")
+    edit(project.specs / "spin.yaml", "cycles: 200", "cycles: 150")
     message = _refusal(project)
     assert message.startswith("models/spin_problem.npz was learned from other specs: ")
     assert _changes(message) == [
@@ -131,7 +126,7 @@ def test_a_changed_document_is_named_with_its_file_and_nothing_else(project: Lea
 def test_the_advised_command_runs_as_printed_and_learns_a_model_that_loads(
     project: Learned,
 ) -> None:
-    _edit(project.specs / "spin.yaml", "cycles: 200", "cycles: 150")
+    edit(project.specs / "spin.yaml", "cycles: 200", "cycles: 150")
     command = _command(_refusal(project))
     assert command == [
         "rpllearn", "learn", "spin", "--problem", PROBLEM, "--models", "models", "--db",
@@ -178,7 +173,7 @@ def test_a_removed_file_is_named_with_its_documents_and_the_model_still_loads(
 def test_documents_added_and_removed_in_a_file_are_named(project: Learned) -> None:
     paired = project.specs / "paired.yaml"
     paired.write_text(EXTRA, encoding="utf-8")
-    _edit(project.specs / "spin.yaml", "cycles: 200", "cycles: 150")
+    edit(project.specs / "spin.yaml", "cycles: 200", "cycles: 150")
     assert _changes(_refusal(project)) == [
         "spin/paired.yaml: Distribution 'one_spin' added, Distribution 'paired_spins' removed",
         "spin/spin.yaml: LearningElement 'spin_net' changed",
@@ -189,7 +184,7 @@ def test_documents_added_and_removed_in_a_file_are_named(project: Learned) -> No
 def test_a_comment_changes_the_hash_but_no_document_and_the_model_still_loads(
     project: Learned,
 ) -> None:
-    _edit(project.specs / "spin.yaml", "# the programmed turn", "# the programmed turn,")
+    edit(project.specs / "spin.yaml", "# the programmed turn", "# the programmed turn,")
     described, compiled = _described(project)
     assert described == [
         "spin/spin.yaml changed in comments or layout only (no document changed)",
@@ -204,7 +199,7 @@ def test_the_model_loads_after_what_it_does_not_depend_on_changed(project: Learn
     learned from; its routine module on disk still matches the artifact."""
     module = project.models / f"routine_{PROBLEM}.py"
     before = module.read_text(encoding="utf-8")
-    _edit(project.specs / "spin.yaml", "  tasks: 50", "  tasks: 20")
+    edit(project.specs / "spin.yaml", "  tasks: 50", "  tasks: 20")
     other = (project.specs / "spin.yaml").read_text(encoding="utf-8").split("\n---\n")
     problem = next(d for d in other if f"name: {PROBLEM}" in d)
     (project.specs / "other.yaml").write_text(
@@ -219,7 +214,7 @@ def test_the_model_loads_after_what_it_does_not_depend_on_changed(project: Learn
 def test_the_model_is_refused_after_its_features_changed_saying_to_collect_first(
     project: Learned,
 ) -> None:
-    _edit(
+    edit(
         project.specs / "model.yaml",
         'expr: "t - t_start", unit: ms',
         'expr: "t - t_start", unit: s',
@@ -242,14 +237,14 @@ def test_a_complete_run_resumes_after_what_its_experiences_do_not_follow_from_ch
     experience class: the complete run stays complete, and is learned from."""
     db = work / "copy.duckdb"
     shutil.copy(project.db, db)
-    _edit(project.specs / "spin.yaml", "cycles: 200", "cycles: 150")
-    _edit(project.specs / "spin.yaml", "  tasks: 50", "  tasks: 20")
+    edit(project.specs / "spin.yaml", "cycles: 200", "cycles: 150")
+    edit(project.specs / "spin.yaml", "  tasks: 50", "  tasks: 20")
     spin = (project.specs / "spin.yaml").read_text(encoding="utf-8").split("\n---\n")
     cls = next(d for d in spin if "kind: ExperienceClass" in d)
     (project.specs / "more.yaml").write_text(
         cls.replace("name: spin_experience", "name: other_experience") + "\n", encoding="utf-8"
     )
-    _edit(project.specs / "paired.yaml", "[-2.0, ", "[-2.5, ")
+    edit(project.specs / "paired.yaml", "[-2.0, ", "[-2.5, ")
     compiled = _compile(project)
     report = collect(compiled, db, "spin_experience", "spins")
     assert report.stored == 0 and report.skipped == report.total > 0
@@ -262,7 +257,7 @@ def test_a_run_is_not_resumed_nor_learned_from_after_its_features_changed(
 ) -> None:
     db = work / "copy.duckdb"
     shutil.copy(project.db, db)
-    _edit(
+    edit(
         project.specs / "model.yaml",
         'expr: "t - t_start", unit: ms',
         'expr: "t - t_start", unit: s',
@@ -288,7 +283,7 @@ def test_learning_from_another_projects_run_of_the_same_class_is_refused(
 ) -> None:
     """A database collected from other specs whose experience class has the same name."""
     shutil.copytree(learned.specs, work / "other")
-    _edit(
+    edit(
         work / "other" / "model.yaml", "unit: cm, observable: true}", "unit: mm, observable: true}"
     )
     compiled = ensure_compiled([Path("other")])
@@ -300,7 +295,7 @@ def test_learning_from_another_projects_run_of_the_same_class_is_refused(
 
 
 def test_the_evaluate_command_prints_what_changed_and_exits_2(project: Learned) -> None:
-    _edit(project.specs / "spin.yaml", "cycles: 200", "cycles: 150")
+    edit(project.specs / "spin.yaml", "cycles: 200", "cycles: 150")
     result = CliRunner().invoke(
         app, ["evaluate", "spin", "--models", "models", "--tasks", "2", "--out", "report"]
     )
@@ -317,7 +312,7 @@ def test_a_model_without_file_digests_loads_and_is_refused_as_before(project: Le
     del metadata["spec_digests"]
     save_artifact(artifact, net, metadata)  # as rpllearn wrote it before it recorded them
     assert load_routine(_compile(project), PROBLEM, project.models).problem == PROBLEM
-    _edit(project.specs / "spin.yaml", "cycles: 200", "cycles: 150")
+    edit(project.specs / "spin.yaml", "cycles: 200", "cycles: 150")
     assert _refusal(project) == (
         f"{artifact} was learned from other specs; learn '{PROBLEM}' again"
     )
@@ -328,7 +323,7 @@ def test_malformed_file_digests_give_the_old_refusal(project: Learned) -> None:
     net, metadata = load_artifact(artifact)
     metadata["spec_digests"] = {"files": ["spin.yaml"], "documents": {}}
     save_artifact(artifact, net, metadata)
-    _edit(project.specs / "spin.yaml", "cycles: 200", "cycles: 150")
+    edit(project.specs / "spin.yaml", "cycles: 200", "cycles: 150")
     assert _refusal(project) == (
         f"{artifact} was learned from other specs; learn '{PROBLEM}' again"
     )

@@ -19,6 +19,8 @@ import pytest
 from rpllearn.compiler.pipeline import Compiled, ensure_compiled
 from rpllearn.runtime.collect import CollectOptions
 from rpllearn.runtime.executor import CollectReport, collect
+from tests.episodes import dump, table_names, unmatched_abstract_rows
+from tests.specs import edit, spec_copy
 
 REPO = Path(__file__).resolve().parents[2]
 AGILO = REPO / "specs" / "agilo"
@@ -70,35 +72,10 @@ def run(
     return compiled, report
 
 
-def table_names(con: duckdb.DuckDBPyConnection) -> list[str]:
-    return sorted(r[0] for r in con.execute("SELECT table_name FROM duckdb_tables()").fetchall())
-
-
-def dump(db: Path) -> dict[str, list[tuple[object, ...]]]:
-    """Every table of a database, rows in a total order."""
-    with contextlib.closing(duckdb.connect(str(db), read_only=True)) as con:
-        return {
-            t: con.execute(f'SELECT * FROM "{t}" ORDER BY ALL').fetchall() for t in table_names(con)
-        }
-
-
 @contextlib.contextmanager
 def reading(db: Path) -> Iterator[duckdb.DuckDBPyConnection]:
     with contextlib.closing(duckdb.connect(str(db), read_only=True)) as con:
         yield con
-
-
-def spec_copy(src: Path, dst: Path) -> Path:
-    dst.mkdir()
-    for f in src.glob("*.yaml"):
-        (dst / f.name).write_text(f.read_text(encoding="utf-8"), encoding="utf-8")
-    return dst
-
-
-def edit(path: Path, old: str, new: str) -> None:
-    text = path.read_text(encoding="utf-8")
-    assert old in text, f"{old!r} not in {path}"
-    path.write_text(text.replace(old, new, 1), encoding="utf-8")
 
 
 def test_agilo_medium_curves_stores_every_parameterization_with_raw_and_abstract_rows(
@@ -133,17 +110,7 @@ def test_agilo_medium_curves_stores_every_parameterization_with_raw_and_abstract
         assert bad == []
         # one abstract row per raw step of an informative episode, in both abstractions
         for table in (PLAIN, REFLECTED):
-            missing = con.execute(
-                f"""
-                SELECT count(*) FROM (
-                    SELECT r.* FROM raw_steps r JOIN episodes e USING (episode_id)
-                    WHERE e.informative
-                ) r
-                FULL JOIN "{table}" a USING (episode_id, step)
-                WHERE r.episode_id IS NULL OR a.episode_id IS NULL
-                """
-            ).fetchone()
-            assert missing == (0,), table
+            assert unmatched_abstract_rows(con, table) == 0, table
         # the 41 x 21 grid of rotation [deg/s] and translation [m/s], each point once
         grid = con.execute(
             "SELECT round(param_rotation, 9), round(param_translation, 9) FROM episodes"

@@ -5,11 +5,11 @@ from __future__ import annotations
 import contextlib
 from pathlib import Path
 
-import duckdb
 import pytest
 
 from rpllearn.compiler.pipeline import Compiled, ensure_compiled
 from rpllearn.runtime.executor import collect
+from tests.episodes import dump
 
 REPO = Path(__file__).resolve().parents[2]
 BRAKE = REPO / "tests" / "data" / "brake_skill"
@@ -19,20 +19,6 @@ CLASS, DIST, SIZE = "brake_experience", "brakes", 297
 @pytest.fixture(scope="module")
 def brake(tmp_path_factory: pytest.TempPathFactory) -> Compiled:
     return ensure_compiled([BRAKE], tmp_path_factory.mktemp("plans") / "brake_skill")
-
-
-def _dump(db: Path) -> dict[str, list[tuple[object, ...]]]:
-    with contextlib.closing(duckdb.connect(str(db), read_only=True)) as con:
-        names = sorted(
-            r[0] for r in con.execute("SELECT table_name FROM duckdb_tables()").fetchall()
-        )
-        return {
-            t: con.execute(f'SELECT * EXCLUDE (run_id) FROM "{t}" ORDER BY ALL').fetchall()
-            if t == "episodes"
-            else con.execute(f'SELECT * FROM "{t}" ORDER BY ALL').fetchall()
-            for t in names
-            if t != "runs"
-        }
 
 
 def test_first_shards_then_the_rest_store_what_one_run_stores(
@@ -47,4 +33,6 @@ def test_first_shards_then_the_rest_store_what_one_run_stores(
         again = collect(brake, parts, CLASS, DIST, shard_size=100, max_shards=5)
         assert (again.stored, again.skipped) == (0, SIZE)
         collect(brake, whole, CLASS, DIST, shard_size=100)
-    assert _dump(parts) == _dump(whole)
+    assert dump(parts, exclude={"episodes": "run_id"}) == dump(
+        whole, exclude={"episodes": "run_id"}
+    )

@@ -3,11 +3,7 @@
 from __future__ import annotations
 
 import contextlib
-import os
 import shutil
-import subprocess
-import sys
-import textwrap
 from pathlib import Path
 
 import duckdb
@@ -15,8 +11,8 @@ import pytest
 
 from rpllearn.compiler.pipeline import ensure_compiled
 from rpllearn.runtime.executor import collect
-from rpllearn.runtime.ray_executor import CHAOS_ENV
-from tests.runtime.killing import kill_once_stored
+from tests.episodes import dump
+from tests.runtime.killing import kill_once_stored, start_ray_driver
 
 ray = pytest.importorskip("ray")
 pytestmark = [pytest.mark.ray, pytest.mark.slow]
@@ -24,14 +20,6 @@ pytestmark = [pytest.mark.ray, pytest.mark.slow]
 REPO = Path(__file__).resolve().parents[2]
 AGILO = REPO / "specs" / "agilo"
 SHARD = 128
-
-
-def dump(db: Path) -> dict[str, list[tuple[object, ...]]]:
-    with contextlib.closing(duckdb.connect(str(db), read_only=True)) as con:
-        tables = [r[0] for r in con.execute("SELECT table_name FROM duckdb_tables()").fetchall()]
-        return {
-            t: con.execute(f'SELECT * FROM "{t}" ORDER BY ALL').fetchall() for t in sorted(tables)
-        }
 
 
 def test_ray_equals_local_and_survives_a_dead_worker(
@@ -56,42 +44,12 @@ def test_ray_equals_local_and_survives_a_dead_worker(
     assert dump(tmp_path / "local.duckdb") == dump(tmp_path / "ray.duckdb")
 
 
-DRIVER = textwrap.dedent(
-    """
-    import sys
-    from pathlib import Path
-    import ray
-    from rpllearn.compiler.pipeline import ensure_compiled
-    from rpllearn.runtime.executor import collect
-
-    spec, db = Path(sys.argv[1]), Path(sys.argv[2])
-    ray.init(num_cpus=1, include_dashboard=False, log_to_driver=False)
-    compiled = ensure_compiled([spec])
-
-    def progress(report):
-        print(f"stored {report.stored + report.skipped}", flush=True)
-
-    collect(compiled, db, "nav_experience", "medium_curves_fast", shard_size=10,
-            executor="ray", progress=progress)
-    print("finished", flush=True)
-    """
-)
-
-
 def test_killed_ray_driver_resumes_to_the_local_result(
     local_ray: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     monkeypatch.chdir(tmp_path)
     killed = tmp_path / "killed.duckdb"
-    env = {k: v for k, v in os.environ.items() if k != CHAOS_ENV}
-    proc = subprocess.Popen(
-        [sys.executable, "-c", DRIVER, str(AGILO), str(killed)],
-        cwd=tmp_path,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        env=env,
-    )
+    proc = start_ray_driver(AGILO, killed, tmp_path, 1)
     kill_once_stored(proc, 50)
     compiled = ensure_compiled([AGILO])
     with contextlib.closing(duckdb.connect(str(killed), read_only=True)) as con:

@@ -7,20 +7,16 @@ written by the workers, and hold the rows of the local executor, row for row.
 from __future__ import annotations
 
 import os
-import subprocess
-import sys
-import textwrap
 from pathlib import Path
 
 import pytest
 
-from rpllearn.compiler.ddl import tables
 from rpllearn.compiler.pipeline import Compiled
 from rpllearn.db.shards import WRITER_KEY
 from rpllearn.db.store import EpisodeStore, default_data_dir
 from rpllearn.runtime.executor import collect
-from rpllearn.runtime.ray_executor import CHAOS_ENV
-from tests.runtime.killing import kill_once_stored
+from tests.episodes import dump_project
+from tests.runtime.killing import kill_once_stored, start_ray_driver
 
 ray = pytest.importorskip("ray")
 pq = pytest.importorskip("pyarrow.parquet")
@@ -28,14 +24,6 @@ pytestmark = [pytest.mark.ray, pytest.mark.slow]
 
 SHARD = 128
 AGILO = Path(__file__).resolve().parents[2] / "specs" / "agilo"
-
-
-def dump(compiled: Compiled, db: Path) -> dict[str, list[tuple[object, ...]]]:
-    with EpisodeStore(db, compiled.ir, read_only=True) as store:
-        return {
-            t.name: store.query(f'SELECT * FROM "{t.name}" ORDER BY ALL')
-            for t in tables(compiled.ir)
-        }
 
 
 def test_ray_workers_write_their_shards_with_the_rows_of_the_local_executor(
@@ -55,7 +43,7 @@ def test_ray_workers_write_their_shards_with_the_rows_of_the_local_executor(
     assert a.stored == b.stored == 861 and a.status == b.status
     assert a.robot_steps == b.robot_steps and a.restarted == b.restarted
     assert local_ray.exists()  # the worker of shard 1 died once, and Ray ran it again
-    assert dump(compiled, remote) == dump(compiled, local)
+    assert dump_project(compiled, remote) == dump_project(compiled, local)
     # Seven shards, four files each, every one written by a worker process, not the driver.
     written = sorted(p for p in default_data_dir(remote).rglob("*") if p.is_file())
     assert len(written) == 28
@@ -66,44 +54,14 @@ def test_ray_workers_write_their_shards_with_the_rows_of_the_local_executor(
         compiled, remote, "nav_experience", "medium_curves", shard_size=SHARD, executor="ray"
     )
     assert again.stored == 0 and again.skipped == 861
-    assert dump(compiled, remote) == dump(compiled, local)
-
-
-DRIVER = textwrap.dedent(
-    """
-    import sys
-    from pathlib import Path
-    import ray
-    from rpllearn.compiler.pipeline import ensure_compiled
-    from rpllearn.runtime.executor import collect
-
-    spec, db = Path(sys.argv[1]), Path(sys.argv[2])
-    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
-    compiled = ensure_compiled([spec])
-
-    def progress(report):
-        print(f"stored {report.stored + report.skipped}", flush=True)
-
-    collect(compiled, db, "nav_experience", "medium_curves_fast", shard_size=10,
-            executor="ray", progress=progress, layout="parquet")
-    print("finished", flush=True)
-    """
-)
+    assert dump_project(compiled, remote) == dump_project(compiled, local)
 
 
 def test_killed_ray_driver_resumes_to_the_local_result_without_duplicates(
     local_ray: Path, compiled: Compiled, work: Path
 ) -> None:
     killed = work / "killed.duckdb"
-    env = {k: v for k, v in os.environ.items() if k != CHAOS_ENV}
-    proc = subprocess.Popen(
-        [sys.executable, "-c", DRIVER, str(AGILO), str(killed)],
-        cwd=work,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        env=env,
-    )
+    proc = start_ray_driver(AGILO, killed, work, 2, "parquet")
     kill_once_stored(proc, 50)
     with EpisodeStore(killed, compiled.ir, read_only=True) as store:
         ((n,),) = store.query("SELECT count(*) FROM episodes")
@@ -119,7 +77,7 @@ def test_killed_ray_driver_resumes_to_the_local_result_without_duplicates(
     assert resumed.skipped == n and resumed.stored == 533 - n
     whole = work / "whole.duckdb"
     collect(compiled, whole, "nav_experience", "medium_curves_fast", shard_size=10)
-    assert dump(compiled, killed) == dump(compiled, whole)
+    assert dump_project(compiled, killed) == dump_project(compiled, whole)
     (root,) = default_data_dir(killed).iterdir()
     with EpisodeStore(killed, compiled.ir, read_only=True) as store:
         named = {root / str(r[0]) for r in store.query("SELECT path FROM shard_files")}

@@ -20,6 +20,7 @@ from pathlib import Path
 import duckdb
 import pytest
 
+from tests.episodes import dump, unmatched_abstract_rows
 from tests.runtime.killing import kill_once_stored
 
 REPO = Path(__file__).resolve().parents[2]
@@ -68,14 +69,6 @@ def run_to_end(work: Path, db: Path) -> str:
     return out
 
 
-def dump(db: Path) -> dict[str, list[tuple[object, ...]]]:
-    with contextlib.closing(duckdb.connect(str(db), read_only=True)) as con:
-        names = sorted(
-            r[0] for r in con.execute("SELECT table_name FROM duckdb_tables()").fetchall()
-        )
-        return {t: con.execute(f'SELECT * FROM "{t}" ORDER BY ALL').fetchall() for t in names}
-
-
 @pytest.mark.slow
 def test_killed_collection_keeps_whole_shards_and_resumes_to_the_uninterrupted_result(
     tmp_path: Path,
@@ -106,17 +99,7 @@ def test_killed_collection_keeps_whole_shards_and_resumes_to_the_uninterrupted_r
         # one abstract row per raw step of an informative episode (a failed one has none;
         # whether a stored shard holds one depends on the noise and where the kill came)
         for table in ("abstract_nav_experience__plain", "abstract_nav_experience__reflected"):
-            mismatch = con.execute(
-                f"""
-                SELECT count(*) FROM (
-                    SELECT r.* FROM raw_steps r JOIN episodes e USING (episode_id)
-                    WHERE e.informative
-                ) r
-                FULL JOIN "{table}" a USING (episode_id, step)
-                WHERE r.episode_id IS NULL OR a.episode_id IS NULL
-                """
-            ).fetchone()
-            assert mismatch == (0,), table
+            assert unmatched_abstract_rows(con, table) == 0, table
 
     # Resume: the same command stores exactly the missing shards (the uninterrupted
     # reference run goes alongside, into another file).

@@ -12,11 +12,11 @@ import sys
 import textwrap
 from pathlib import Path
 
-from rpllearn.compiler.ddl import tables
 from rpllearn.compiler.pipeline import Compiled
 from rpllearn.db.store import EpisodeStore, default_data_dir
 from rpllearn.runtime.collect import CollectOptions
 from rpllearn.runtime.executor import collect
+from tests.episodes import dump_project
 from tests.runtime.killing import kill_once_stored
 
 REPO = Path(__file__).resolve().parents[2]
@@ -54,14 +54,6 @@ def start(work: Path, db: Path) -> subprocess.Popen[str]:
         stderr=subprocess.PIPE,
         text=True,
     )
-
-
-def dump(compiled: Compiled, db: Path) -> dict[str, list[tuple[object, ...]]]:
-    with EpisodeStore(db, compiled.ir, read_only=True) as store:
-        return {
-            t.name: store.query(f'SELECT * FROM "{t.name}" ORDER BY ALL')
-            for t in tables(compiled.ir)
-        }
 
 
 def test_killed_parquet_collection_keeps_whole_shards_and_resumes_without_duplicates(
@@ -111,5 +103,5 @@ def test_killed_parquet_collection_keeps_whole_shards_and_resumes_without_duplic
         shard_size=SHARD,
         options=CollectOptions(lanes=SHARD),
     )
-    resumed, reference = dump(compiled, killed), dump(compiled, whole)
+    resumed, reference = dump_project(compiled, killed), dump_project(compiled, whole)
     assert resumed == reference and len(resumed["episodes"]) == TOTAL

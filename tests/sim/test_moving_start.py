@@ -13,7 +13,7 @@ import pytest
 
 from rpllearn.errors import SimError
 from rpllearn.sim import PioneerParams, PioneerReference, PioneerSim
-from tests.sim.helpers import QUIET, state_arrays
+from tests.sim.helpers import QUIET, state_arrays, step_alike
 
 
 def _arc(x: float, y: float, theta: float, v: float, w: float, dt: float) -> tuple[float, ...]:
@@ -41,13 +41,7 @@ def test_moving_start_one_lane_equals_scalar_reference(latency: int, seed: int) 
             sim.teleport(lane, -1.0, 0.75, -2.0, v=np.array([-0.4]), omega=np.array([2.5]))
             ref.teleport(-1.0, 0.75, -2.0, v=-0.4, omega=2.5)
         c_trans, c_rot = cmd_rng.uniform(-1.0, 1.0), cmd_rng.uniform(-4.0, 4.0)
-        sim.step(np.array([c_trans]), np.array([c_rot]))
-        ref.step(c_trans, c_rot)
-        got = (sim.x[0], sim.y[0], sim.theta[0], sim.v[0], sim.omega[0], sim.t[0])
-        want = (ref.x, ref.y, ref.theta, ref.v, ref.omega, ref.t)
-        assert got == pytest.approx(want, abs=1e-12, rel=0)
-        p, q = sim.observe(), ref.observe()
-        assert [a[0] for a in p] == pytest.approx(list(q), abs=1e-12, rel=0)
+        step_alike(sim, ref, c_trans, c_rot)
     assert ref.t == pytest.approx(5.0)
 
 

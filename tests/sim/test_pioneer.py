@@ -17,7 +17,7 @@ from rpllearn.sim import (
     PioneerReference,
     PioneerSim,
 )
-from tests.sim.helpers import QUIET, state_arrays
+from tests.sim.helpers import QUIET, state_arrays, step_alike
 
 VMAX = PioneerParams().max_wheel_speed
 WMAX = 2.0 * VMAX / PioneerParams().wheel_base
@@ -53,13 +53,7 @@ def test_one_lane_equals_scalar_reference(
     sim.reset(np.ones(1, bool), *pose)
     ref.reset(*pose)
     for c_trans, c_rot in cmds:
-        sim.step(np.array([c_trans]), np.array([c_rot]))
-        ref.step(c_trans, c_rot)
-        got = (sim.x[0], sim.y[0], sim.theta[0], sim.v[0], sim.omega[0], sim.t[0])
-        want = (ref.x, ref.y, ref.theta, ref.v, ref.omega, ref.t)
-        assert got == pytest.approx(want, abs=1e-12, rel=0)
-        p, q = sim.observe(), ref.observe()
-        assert [a[0] for a in p] == pytest.approx(list(q), abs=1e-12, rel=0)
+        step_alike(sim, ref, c_trans, c_rot)
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2, 3])

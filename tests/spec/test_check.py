@@ -14,6 +14,7 @@ from rpllearn.diagnostics import Diagnostic
 from rpllearn.errors import SpecError
 from rpllearn.spec import models as m
 from rpllearn.spec.check import load_project
+from tests.specs import edit
 
 REPO = Path(__file__).resolve().parents[2]
 AGILO = REPO / "specs" / "agilo"
@@ -30,10 +31,7 @@ def _errors(paths: list[Path]) -> list[Diagnostic]:
 def _agilo_with(tmp_path: Path, file: str, old: str, new: str) -> Path:
     project = tmp_path / "agilo"
     shutil.copytree(AGILO, project)
-    path = project / file
-    text = path.read_text(encoding="utf-8")
-    assert old in text
-    path.write_text(text.replace(old, new, 1), encoding="utf-8")
+    edit(project / file, old, new)
     return project
 
 

@@ -11,6 +11,7 @@ import pytest
 from rpllearn.compiler.pipeline import ensure_compiled
 from rpllearn.errors import SpecError
 from rpllearn.spec.check import load_project
+from tests.specs import edit
 
 REPO = Path(__file__).resolve().parents[2]
 KICK = REPO / "tests" / "data" / "kick_skill"
@@ -20,12 +21,6 @@ def _copy(tmp_path: Path) -> Path:
     spec = tmp_path / "kick_skill"
     shutil.copytree(KICK, spec)
     return spec
-
-
-def _edit(path: Path, old: str, new: str) -> None:
-    text = path.read_text(encoding="utf-8")
-    assert old in text, (old, path)
-    path.write_text(text.replace(old, new, 1), encoding="utf-8")
 
 
 def _logged_kicks(log: Path) -> list[float]:
@@ -57,7 +52,7 @@ def test_a_distribution_takes_one_parameterization_from_each_logged_episode(
 def test_the_log_is_part_of_the_specs_hash(tmp_path: Path) -> None:
     spec = _copy(tmp_path)
     before = load_project([spec])
-    _edit(spec / "logs" / "game.jsonl", '"kick": 0.45', '"kick": 0.5')
+    edit(spec / "logs" / "game.jsonl", '"kick": 0.45', '"kick": 0.5')
     after = load_project([spec])
     assert after.sha256 != before.sha256
     assert after.log_values["game_kicks"]["strength"][0] == 0.5
@@ -72,11 +67,11 @@ def _errors(spec: Path) -> list[str]:
 def test_a_missing_or_malformed_log_is_a_located_error(tmp_path: Path) -> None:
     spec = _copy(tmp_path)
     kick = spec / "kick.yaml"
-    _edit(kick, "file: logs/game.jsonl", "file: logs/nowhere.jsonl")
+    edit(kick, "file: logs/game.jsonl", "file: logs/nowhere.jsonl")
     (msg,) = _errors(spec)
     assert "kick.yaml:" in msg and "error[E074]: cannot read the log" in msg
     assert "nowhere.jsonl" in msg
-    _edit(kick, "file: logs/nowhere.jsonl", "file: logs/game.jsonl")
+    edit(kick, "file: logs/nowhere.jsonl", "file: logs/game.jsonl")
     log = spec / "logs" / "game.jsonl"
     lines = log.read_text(encoding="utf-8").splitlines()
     lines[2] = lines[2].replace('"bx"', '"bxx"')
@@ -98,14 +93,14 @@ def test_values_from_a_log_are_checked(
     tmp_path: Path, old: str, new: str, code: str, says: str
 ) -> None:
     spec = _copy(tmp_path)
-    _edit(spec / "kick.yaml", old, new)
+    edit(spec / "kick.yaml", old, new)
     msgs = _errors(spec)
     assert any(f"error[{code}]" in m and says in m for m in msgs), msgs
 
 
 def test_values_and_from_log_exclude_each_other(tmp_path: Path) -> None:
     spec = _copy(tmp_path)
-    _edit(
+    edit(
         spec / "kick.yaml",
         "from_log:\n  file: logs/game.jsonl",
         "values:\n  strength: {list: [1.0]}\nfrom_log:\n  file: logs/game.jsonl",

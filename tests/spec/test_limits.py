@@ -22,16 +22,11 @@ from rpllearn.runtime.collect import CollectOptions
 from rpllearn.spec import loader
 from rpllearn.spec.check import MAX_EPISODE_STEPS, load_project
 from rpllearn.spec.loader import MAX_DOCUMENTS, MAX_FILE_BYTES, load_files
+from tests.specs import edit
 
 REPO = Path(__file__).resolve().parents[2]
 AGILO = REPO / "specs" / "agilo"
 KICK = REPO / "tests" / "data" / "kick_skill"  # a distribution taken from a log
-
-
-def _edit(path: Path, old: str, new: str) -> None:
-    text = path.read_text(encoding="utf-8")
-    assert old in text, (old, path)
-    path.write_text(text.replace(old, new, 1), encoding="utf-8")
 
 
 def _errors(paths: list[Path]) -> list[str]:
@@ -68,10 +63,10 @@ def test_a_changed_byte_or_name_changes_the_hash(tmp_path: Path) -> None:
     spec = tmp_path / "agilo"
     shutil.copytree(AGILO, spec)
     before = load_project([spec]).sha256
-    _edit(spec / "distributions.yaml", "step: 4.0", "step: 5.0")
+    edit(spec / "distributions.yaml", "step: 4.0", "step: 5.0")
     changed = load_project([spec]).sha256
     assert changed != before
-    _edit(spec / "distributions.yaml", "step: 5.0", "step: 4.0")
+    edit(spec / "distributions.yaml", "step: 5.0", "step: 4.0")
     assert load_project([spec]).sha256 == before
     (spec / "robot.yaml").rename(spec / "robot_2.yaml")  # the same bytes under another name
     assert load_project([spec]).sha256 != before
@@ -97,7 +92,7 @@ def _dense_agilo(tmp_path: Path, rotation_step: str, translation_step: str) -> P
     spec = tmp_path / "agilo"
     shutil.copytree(AGILO, spec)
     dist = spec / "distributions.yaml"
-    _edit(
+    edit(
         dist,
         "rotation: {systematic: {range: [20.0, 180.0], step: 4.0}}\n  translation: "
         "{systematic: {range: [0.2, 1.2], step: 0.05}}",
@@ -125,7 +120,7 @@ def test_too_many_parameterizations_are_refused(tmp_path: Path) -> None:
 def test_a_random_seed_out_of_range_is_an_error(tmp_path: Path, seed: str) -> None:
     spec = tmp_path / "agilo"
     shutil.copytree(AGILO, spec)
-    _edit(
+    edit(
         spec / "distributions.yaml",
         "rotation: {systematic: {range: [20.0, 180.0], step: 4.0}}",
         f"rotation: {{random: {{n: 5, seed: {seed}}}}}",
