@@ -9,7 +9,6 @@ command; the runtime calls `predict` between the generated `routine_inputs_*` an
 
 from __future__ import annotations
 
-import contextlib
 import os
 import shlex
 import sys
@@ -30,6 +29,7 @@ from rpllearn.compiler.pipeline import Compiled
 from rpllearn.db.store import EpisodeStore, command
 from rpllearn.defaults import DEFAULT_DB
 from rpllearn.errors import TrainError
+from rpllearn.fileio import write_atomic
 from rpllearn.learn import TrainedNet
 from rpllearn.learn.artifact import load_artifact, save_artifact
 from rpllearn.learn.export import Reflection, render_routine_module
@@ -445,17 +445,6 @@ def load_routine(compiled: Compiled, problem: str, out_dir: Path | None = None) 
 
 def _write_routine(path: Path, text: str) -> None:
     try:
-        _write_atomic(path, text)
+        write_atomic(path, text)
     except OSError as exc:
         raise TrainError(f"cannot write the routine {path}: {_reason(exc)}") from None
-
-
-def _write_atomic(path: Path, text: str) -> None:
-    tmp = path.with_suffix(f".py.tmp{os.getpid()}")
-    try:
-        tmp.write_text(text, encoding="utf-8")
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(OSError):  # nothing partial is left
-            tmp.unlink(missing_ok=True)
-        raise

@@ -12,6 +12,8 @@ import contextlib
 import os
 import shlex
 import shutil
+import subprocess
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -357,15 +359,32 @@ def test_a_routine_path_that_is_a_directory_is_refused_naming_it(project: Learne
     assert f"cannot read the routine {module}" in result.output
 
 
+@contextlib.contextmanager
+def _unwritable(directory: Path) -> Iterator[None]:
+    """A directory no file can be created in, for root too (immutable), while it lasts."""
+    if os.geteuid() != 0:
+        directory.chmod(0o555)
+        try:
+            yield
+        finally:
+            directory.chmod(0o755)
+        return
+    if subprocess.run(["chattr", "+i", str(directory)], capture_output=True).returncode != 0:
+        pytest.skip("root writes anywhere, and this file system has no immutable directories")
+    try:
+        yield
+    finally:
+        subprocess.run(["chattr", "-i", str(directory)], check=True)
+
+
 def test_a_routine_that_cannot_be_written_is_refused_naming_it(project: Learned) -> None:
     module = project.models / f"routine_{PROBLEM}.py"
     module.unlink()
-    blocker = module.with_suffix(f".py.tmp{os.getpid()}")
-    blocker.mkdir()  # where the routine is written before it is put in place
-    message = _refusal(project)
-    assert message == f"cannot write the routine {module}: Is a directory"
+    with _unwritable(project.models):  # the routine is written beside where it goes
+        message = _refusal(project)
+    assert message.startswith(f"cannot write the routine {module}: "), message
     assert not module.exists()
-    blocker.rmdir()
+    assert [p.name for p in project.models.iterdir() if p.name.startswith(".")] == []
     assert load_routine(_compile(project), PROBLEM, project.models).module_path == module
     assert module.is_file()
 
