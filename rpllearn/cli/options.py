@@ -186,13 +186,13 @@ def options_of(**groups: Callable[..., object]) -> Callable[[F], F]:
     command receives what the group makes of them: options that several commands take are
     declared once, with their defaults, in the group's signature.
     """
-    taken = {
-        name: [
-            p.replace(kind=Parameter.KEYWORD_ONLY, annotation=_hints(group)[p.name])
+    taken: dict[str, list[Parameter]] = {}
+    for name, group in groups.items():
+        hints = _hints(group)
+        taken[name] = [
+            p.replace(kind=Parameter.KEYWORD_ONLY, annotation=hints[p.name])
             for p in signature(group).parameters.values()
         ]
-        for name, group in groups.items()
-    }
 
     def decorate(command: F) -> F:
         own = _hints(command, skip=groups)
