@@ -121,6 +121,18 @@ def evaluate_(
     from rpllearn.compiler.pipeline import ensure_compiled
     from rpllearn.progress import report_lines
 
+    for old, new, given in [
+        ("--problems", "--problem", problems),
+        ("--task", "--control-task", task),
+    ]:
+        if given:
+            typer.echo(f"warning: {old} is the former name of {new}", err=True)
+    if seed is not None:
+        typer.echo(
+            "warning: --seed is the former name of --task-seed here (the seed of the test "
+            "tasks; collect's and run's --seed is the collection's)",
+            err=True,
+        )
     compiled = _run(lambda: ensure_compiled(paths))
     ir = compiled.ir
     names = _problem_names([*(problem or []), *(problems or [])])

@@ -190,6 +190,9 @@ def test_evaluate_from_the_command_line(
     result = runner.invoke(app, [*args, "--models", str(agilo_models), "--out", "rep"])
     assert result.exit_code == 0, result.output
     assert "navigate_with_orientation (5 test tasks, seed 1):" in result.output
+    # the former names still work, and say what they are now
+    assert "warning: --problems is the former name of --problem" in result.output
+    assert "warning: --seed is the former name of --task-seed" in result.output
     assert "| variant_2 |" in result.output and "| pure_pursuit |" in result.output
     assert "| pure_pursuit - variant_2 |" in result.output
     unknown = runner.invoke(app, ["evaluate", str(AGILO), "--problems", "variant_9"])
