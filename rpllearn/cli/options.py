@@ -29,8 +29,9 @@ SeedOpt = Annotated[
         min=0,
         max=MAX_SEED,
         help="Seed of the collection run: the simulator's noise and the perturbed starts of "
-        "restarts (a distribution's random values have their own seed in the spec). Same "
-        "seed, same episodes.",
+        "restarts (a distribution's random values have their own seed in the spec). The "
+        "same seed, --shard-size and --lanes give the same episodes (a shard draws its "
+        "lanes' noise from one stream).",
     ),
 ]
 LanesOpt = Annotated[int, typer.Option("--lanes", min=1, help="Robots simulated at once.")]

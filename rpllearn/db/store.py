@@ -248,21 +248,24 @@ class EpisodeStore:
         source: str | None = None,
         options: str | None = None,
         digests: str | None = None,
+        complete: bool = False,
     ) -> int:
         """The ordinal of run `key`, creating the run (with its provenance and the `digests`
         of its specs, see `RUN_SPECS`) if new.
 
         A run's episodes depend on its collection options (shard size, lanes); resuming
-        with other options would mix episodes of two different runs, so it is refused.
+        with other options would mix episodes of two different runs, so it is refused,
+        unless the run is `complete` (nothing is collected).
         """
         rows = self._sql("SELECT run_id, options, ordinal FROM runs")
         keys = [r[0] for r in rows]
         if key in keys:
             before = rows[keys.index(key)][1]
-            if before != options:
+            if before != options and not complete:
+                was, now = _shown_options(before, options)
                 raise StorageError(
-                    f"run {key} was collected with {before}; resume it with the same options "
-                    f"(not {options}), or delete it: "
+                    f"run {key} was collected with {was}; resume it with the same options "
+                    f"(not {now}), or delete it: "
                     + command(self.ir, self.path, ["experiences", "delete"], ["--run", key])
                 )
             return int(rows[keys.index(key)][2])
@@ -464,3 +467,15 @@ class EpisodeStore:
                 raise self._error(exc, "query failed on") from None
 
         return reader.schema, batches()
+
+
+def _shown_options(before: str | None, now: str | None) -> tuple[str | None, str | None]:
+    """Two runs' recorded options as a user compares them: without the settings that are no
+    command-line options (``name=value``) when those are the same in both."""
+    if before is None or now is None:
+        return before, now
+    internal = [[t for t in text.split() if "=" in t] for text in (before, now)]
+    if internal[0] != internal[1]:
+        return before, now
+    was, is_ = (" ".join(t for t in text.split() if "=" not in t) for text in (before, now))
+    return was, is_

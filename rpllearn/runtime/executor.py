@@ -266,6 +266,7 @@ def collect(
             store, key, compiled, db, collected_from(compiled.ir, experience_class, distribution)
         )
         todo, done = pending_shards(store, key, size, shard_size, seed)
+        complete = not todo
         if max_shards is not None:
             todo = todo[: max(0, max_shards)]
         if todo and too_big is not None:
@@ -277,6 +278,7 @@ def collect(
             seed,
             options=_described(shard_size, options),
             digests=_digests_json(compiled),
+            complete=complete,
         )
         report = CollectReport(key, size, skipped=done)
         start = time.perf_counter()

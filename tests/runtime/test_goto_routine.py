@@ -65,11 +65,20 @@ def test_go_to_by_routine_drives_to_the_start_pose(agilo_by_routine: Path, tmp_p
 def test_resume_with_other_options_is_refused(agilo_by_routine: Path, tmp_path: Path) -> None:
     compiled = ensure_compiled([Path("agilo")])
     db = tmp_path / "e.duckdb"
-    collect(compiled, db, "nav_experience", "small", shard_size=3)
-    with pytest.raises(StorageError, match="resume it with the same options"):
+    collect(compiled, db, "nav_experience", "small", shard_size=3, max_shards=1)
+    with pytest.raises(StorageError, match="resume it with the same options") as info:
         collect(
             compiled, db, "nav_experience", "small", shard_size=3, options=CollectOptions(lanes=2)
         )
-    # The same options resume (nothing left to do).
+    # the message names the options a user gives, not the limits of the run
+    assert "was collected with --shard-size 3 --lanes 4096;" in str(info.value)
+    assert "(not --shard-size 3 --lanes 2)" in str(info.value)
+    assert "max_episode_steps" not in str(info.value)
+    # The same options resume it.
     again = collect(compiled, db, "nav_experience", "small", shard_size=3)
-    assert again.stored == 0 and again.skipped == 6
+    assert again.stored == 3 and again.skipped == 3
+    # A complete run has nothing left to collect, whatever the options: nothing is refused.
+    other = collect(
+        compiled, db, "nav_experience", "small", shard_size=2, options=CollectOptions(lanes=2)
+    )
+    assert other.stored == 0 and other.skipped == 6
