@@ -254,18 +254,23 @@ class EpisodeStore:
         of its specs, see `RUN_SPECS`) if new.
 
         A run's episodes depend on its collection options (shard size, lanes); resuming
-        with other options would mix episodes of two different runs, so it is refused,
-        unless the run is `complete` (nothing is collected).
+        with other options would mix episodes of two different runs, so it is refused (a
+        `complete` run's refusal says that it is complete).
         """
         rows = self._sql("SELECT run_id, options, ordinal FROM runs")
         keys = [r[0] for r in rows]
         if key in keys:
             before = rows[keys.index(key)][1]
-            if before != options and not complete:
+            if before != options:
                 was, now = _shown_options(before, options)
+                again = (
+                    f"it is complete (the same options collect nothing more), and {now} would "
+                    "collect other episodes, as another run: delete it first"
+                    if complete
+                    else f"resume it with the same options (not {now}), or delete it"
+                )
                 raise StorageError(
-                    f"run {key} was collected with {was}; resume it with the same options "
-                    f"(not {now}), or delete it: "
+                    f"run {key} was collected with {was}; {again}: "
                     + command(self.ir, self.path, ["experiences", "delete"], ["--run", key])
                 )
             return int(rows[keys.index(key)][2])

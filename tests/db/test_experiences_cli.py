@@ -329,7 +329,7 @@ def test_the_delete_a_refused_resume_suggests_runs_as_printed(
     compiled = ensure_compiled([spec])
     with pytest.raises(StorageError) as refused:
         collect(compiled, db, "nav_experience", "medium_curves_fast", options=CollectOptions(7))
-    line = suggested(str(refused.value), "or delete it: ")
+    line = suggested(str(refused.value), "delete it first: ")
     assert line == f"rpllearn experiences delete {spec.name} --db {db} --run {RUN}"
     done = typed(work, line, "y\n")
     assert done.returncode == 0, done.stderr

@@ -228,7 +228,8 @@ def test_deleting_a_run_lets_the_advised_retry_collect_it_with_other_options(
     db = spin_db(spin, work / "e.duckdb", lanes=8)
     refused = clear_error(collect_spin(work, db, "--lanes", "4"), "--lanes 8")
     advice = f"rpllearn experiences delete {SPIN} --db {db} --run {SPIN_RUN}"
-    assert refused.rstrip().endswith(f"or delete it: {advice}")
+    assert "it is complete (the same options collect nothing more)" in refused
+    assert refused.rstrip().endswith(f"delete it first: {advice}")
 
     proc = typed(work, advice, "y\n")  # as printed, in a terminal, confirmed
     assert proc.returncode == 0, proc.stderr

@@ -77,8 +77,6 @@ def test_resume_with_other_options_is_refused(agilo_by_routine: Path, tmp_path: 
     # The same options resume it.
     again = collect(compiled, db, "nav_experience", "small", shard_size=3)
     assert again.stored == 3 and again.skipped == 3
-    # A complete run has nothing left to collect, whatever the options: nothing is refused.
-    other = collect(
-        compiled, db, "nav_experience", "small", shard_size=2, options=CollectOptions(lanes=2)
-    )
-    assert other.stored == 0 and other.skipped == 6
+    # A complete run with other options would be another run: refused, saying it is complete.
+    with pytest.raises(StorageError, match="it is complete"):
+        collect(compiled, db, "nav_experience", "small", shard_size=2)
