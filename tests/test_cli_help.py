@@ -162,3 +162,10 @@ def test_debug_is_accepted_anywhere(args: list[str], work: Path) -> None:
 
 def test_root_help_says_where_debug_goes() -> None:
     assert "accepted anywhere" in _flat(_help())
+
+
+@pytest.mark.parametrize("words", [[], ["experiences"], *(w.split() for w in COMMANDS)])
+def test_a_flag_is_shown_without_a_value_type(words: list[str]) -> None:
+    text = _help(*words)
+    assert "--help" in text
+    assert "<bool>" not in text  # a flag takes no value: `--yes`, not `--yes <bool>`

@@ -49,7 +49,23 @@ COMMAND_ORDER = (
 )
 
 
-class _Group(TyperGroup):
+class _FlagsTakeNoValue:
+    """Help that shows a flag without a value type (`--yes`, not `--yes <bool>`: a flag takes
+    no value)."""
+
+    def get_params(self, ctx: Any) -> list[Any]:
+        params: list[Any] = super().get_params(ctx)  # type: ignore[misc]
+        for p in params:
+            if getattr(p, "is_flag", False) and p.metavar is None:
+                p.metavar = ""
+        return params
+
+
+class SubGroup(_FlagsTakeNoValue, TyperGroup):
+    """A group of subcommands (`rpllearn experiences ...`)."""
+
+
+class _Group(_FlagsTakeNoValue, TyperGroup):
     """The command group: `--debug` is accepted anywhere before `--`, as after the command
     (`rpllearn run specs/agilo --debug`); it is handed to the root option. Its commands are
     listed in :data:`COMMAND_ORDER`, whichever module registered them first."""
@@ -66,9 +82,9 @@ class _Group(TyperGroup):
         return super().parse_args(ctx, args)
 
 
-class _Command(TyperCommand):
+class _Command(_FlagsTakeNoValue, TyperCommand):
     """A command whose usage line names its arguments in capitals, `SPECS...` (required) and
-    `[NAME]` (optional), not `{specs}...`."""
+    `[NAME]` (optional), not `{specs}...`, and whose help shows no value type for a flag."""
 
     def collect_usage_pieces(self, ctx: Any) -> list[str]:
         return [

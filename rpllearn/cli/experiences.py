@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING, Annotated, TypedDict
 
 import typer
 
-from rpllearn.cli.common import ExitCode, SpecsArg, _output_dir, _run, app
+from rpllearn.cli.common import ExitCode, SpecsArg, SubGroup, _output_dir, _run, app
 from rpllearn.cli.options import DbOpt, options_of
 from rpllearn.defaults import DEFAULT_DB, ExportFormat
 
@@ -16,7 +16,7 @@ if TYPE_CHECKING:
     from rpllearn.compiler.pipeline import Compiled
     from rpllearn.db.store import EpisodeStore
 
-experiences_app = typer.Typer(help="Inspect, delete and export stored experiences.")
+experiences_app = typer.Typer(help="Inspect, delete and export stored experiences.", cls=SubGroup)
 app.add_typer(experiences_app, name="experiences")
 
 
