@@ -125,7 +125,8 @@ def test_closed_sets_are_choices() -> None:
     runner = CliRunner()
     bad = runner.invoke(app, ["collect", str(AGILO), "-e", "x", "--executor", "slurm"], env=WIDE)
     assert bad.exit_code == 2
-    assert "slurm" in bad.output and "local" in bad.output and "ray" in bad.output
+    assert "'slurm' is not one of 'local', 'ray'" in bad.output
+    assert "Value error" not in bad.output  # the validator's wording is not the user's
     assert "<local|ray>" in _help("collect")
     assert "<issued|in-force>" in _help("fit-robot")
     wrong = runner.invoke(

@@ -51,7 +51,7 @@ COMMAND_ORDER = (
 
 class _FlagsTakeNoValue:
     """Help that shows a flag without a value type (`--yes`, not `--yes <bool>`: a flag takes
-    no value)."""
+    no value), and a bad value's message without the validator's `Value error, ` prefix."""
 
     def get_params(self, ctx: Any) -> list[Any]:
         params: list[Any] = super().get_params(ctx)  # type: ignore[misc]
@@ -59,6 +59,14 @@ class _FlagsTakeNoValue:
             if getattr(p, "is_flag", False) and p.metavar is None:
                 p.metavar = ""
         return params
+
+    def parse_args(self, ctx: Any, args: list[str]) -> list[str]:
+        try:
+            parsed: list[str] = super().parse_args(ctx, args)  # type: ignore[misc]
+        except typer.BadParameter as exc:
+            exc.message = exc.message.removeprefix("Value error, ")
+            raise
+        return parsed
 
 
 class SubGroup(_FlagsTakeNoValue, TyperGroup):
