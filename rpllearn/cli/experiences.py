@@ -102,8 +102,8 @@ def experiences_delete(
     ] = False,
     yes: Annotated[bool, typer.Option("--yes", "-y", help="Delete without asking.")] = False,
 ) -> None:
-    """Delete episodes (with their raw and abstract rows) by run, status or class, and the
-    runs left without episodes. Asks first unless --yes."""
+    """Delete episodes (with their raw and abstract rows) that match every filter given (by
+    run, status and class), and the runs left without episodes. Asks first unless --yes."""
     from rpllearn.db.export import Deleted, delete_episodes, format_deleted
 
     _, store = _store(paths, db, read_only=False)
@@ -141,17 +141,26 @@ def experiences_export(
         Path, typer.Option("--out", "-o", callback=_output_dir, help="Output directory.")
     ],
     fmt: Annotated[
-        ExportFormat, typer.Option("--format", "-f", help="parquet, jsonl or paper.")
+        ExportFormat,
+        typer.Option(
+            "--format",
+            "-f",
+            help="parquet (a <table>.parquet per table), jsonl (experiences.jsonl) or paper "
+            "(experiences.log, the paper's log format).",
+        ),
     ] = ExportFormat.parquet,
     db: DbOpt = DEFAULT_DB,
     *,
     where: EpisodeFilter,  # --run, --status, --experience-class
 ) -> None:
     """Export episodes to Parquet (with units as field metadata), JSON Lines or the paper's
-    log format."""
-    from rpllearn.db.export import export
+    log format: those matching every filter given (all without one). Files of the same name
+    in --out are replaced; a filter that matches nothing is an error and writes nothing."""
+    from rpllearn.db.export import count_matching, export
 
     compiled, store = _store(paths, db)
     files = _run(lambda: export(compiled, store, out, fmt, **where))
+    n = count_matching(store, **where)
+    typer.echo(f"exported {n} episode{'s' * (n != 1)} ({fmt.value}):")
     for f in files:
         typer.echo(f"wrote {f}")

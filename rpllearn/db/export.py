@@ -31,6 +31,7 @@ __all__ = [
     "Episode",
     "RunSummary",
     "column_meta",
+    "count_matching",
     "delete_episodes",
     "export",
     "format_deleted",
@@ -333,6 +334,34 @@ def _where(
     return (" WHERE " + " AND ".join(clauses)) if clauses else "", params
 
 
+def count_matching(
+    store: EpisodeStore,
+    *,
+    run: str | None = None,
+    status: str | None = None,
+    experience_class: str | None = None,
+) -> int:
+    """How many episodes match every filter given (an unknown name is an error, as in
+    `export` and `delete_episodes`)."""
+    run = _check_filter(store, run, status, experience_class, "nothing matches")
+    where, params = _where(run, status, experience_class)
+    ((n,),) = store.query(f"SELECT count(*) FROM episodes{where}", params)
+    return int(n)
+
+
+def _filter_text(run: str | None, status: str | None, experience_class: str | None) -> str:
+    given = [
+        f"{flag} {value}"
+        for flag, value in (
+            ("--run", run),
+            ("--status", status),
+            ("--experience-class", experience_class),
+        )
+        if value is not None
+    ]
+    return f" {' '.join(given)}" if given else " (the database holds none)"
+
+
 @dataclass
 class Deleted:
     """What `delete_episodes` deleted (or, in a dry run, would delete): episodes, how many
@@ -463,8 +492,13 @@ def export(
     file its table's `description`; `run` is a run's key or number.
     """
     fmt = choose(ExportFormat, fmt, "export format")
+    given = _filter_text(run, status, experience_class)
     run = _check_filter(store, run, status, experience_class, "nothing exported")
     where, params = _where(run, status, experience_class)
+    if store.query(f"SELECT count(*) FROM episodes{where}", params) == [(0,)]:
+        raise StorageError(
+            f"no episode matches{given}; nothing exported (what {out} holds is left as it is)"
+        )
     out.mkdir(parents=True, exist_ok=True)
     if fmt is ExportFormat.parquet:
         written = []

@@ -365,6 +365,26 @@ def test_delete_without_a_filter_is_refused(work: Path, mixed: tuple[Path, Path]
     assert counts(db) == before
 
 
+def test_export_says_how_many_episodes_and_refuses_a_filter_matching_none(
+    work: Path, mixed: tuple[Path, Path]
+) -> None:
+    spec, db = mixed
+    aborted = int(str(scalar(db, "SELECT count(*) FROM episodes WHERE status = 'aborted'")))
+    args = ("--out", "logs", "--format", "jsonl")
+    out = experiences(work, "export", spec, db, *args, "--status", "aborted")
+    assert out.splitlines()[0] == f"exported {aborted} episodes (jsonl):"
+    log = work / "logs" / "experiences.jsonl"
+    before = log.read_bytes()
+    assert before.count(b'"record": "start"') == aborted
+    experiences(work, "delete", spec, db, "--status", "aborted", "--yes")
+    proc = cli(
+        work, "experiences", "export", str(spec), "--db", str(db), *args, "--status", "aborted"
+    )
+    assert proc.returncode == 2, proc.stdout + proc.stderr
+    assert "no episode matches --status aborted; nothing exported" in proc.stderr
+    assert log.read_bytes() == before  # the earlier export is left as it was
+
+
 def test_export_parquet_writes_one_readable_file_per_table(
     work: Path, mixed: tuple[Path, Path]
 ) -> None:
