@@ -201,7 +201,9 @@ class DistributionParameters(_Model):
 
 
 class Systematic(_Model):
-    """A grid over a range (the parameter's own range when omitted)."""
+    """A grid over a range (the parameter's own range when omitted): low, low + step, ...,
+    every value up to high; where the step does not divide the range, the grid ends below
+    high (`[-60, 60]` by 7 ends at 59)."""
 
     range: tuple[StrictFloat, StrictFloat] | None = None
     """[low, high] in the parameter's unit [default: the parameter's range]"""
