@@ -149,6 +149,7 @@ def test_readme_commands_run_as_written(tmp_path: Path) -> None:
     env["PATH"] = os.pathsep.join([str(Path(sys.executable).parent), env.get("PATH", "")])
     env.pop("PYTHONPATH", None)
     ran = 0
+    printed: dict[str, str] = {}
     for block in command_blocks():
         if block.skip is not None:
             continue
@@ -167,5 +168,20 @@ def test_readme_commands_run_as_written(tmp_path: Path) -> None:
                 f"README.md:{block.line}: `{command}` exited {done.returncode}\n"
                 f"stdout:\n{done.stdout[-3000:]}\nstderr:\n{done.stderr[-3000:]}"
             )
+            printed[" ".join(command.split("#")[0].split())] = done.stdout
             ran += 1
     assert ran > 0
+    # The table of the paper's experiment stands in the README as `run` prints it.
+    table = _result_table(README.read_text(encoding="utf-8"))
+    assert len(table) == 6, table  # header, rule and the four routines
+    run = printed["rpllearn run specs/agilo"]
+    for row in table:
+        assert row in run.splitlines(), (row, run)
+
+
+def _result_table(text: str) -> list[str]:
+    """The README's table of `rpllearn run specs/agilo`: its first table of routines."""
+    lines = text.splitlines()
+    start = next(i for i, line in enumerate(lines) if line.startswith("| routine | success"))
+    end = next(i for i in range(start, len(lines)) if not lines[i].startswith("|"))
+    return lines[start:end]
