@@ -90,7 +90,7 @@ def test_the_defaults_that_depend_on_the_project_are_shown() -> None:
     assert "[default: build/<project>]" in _flat(_help("compile"))
     assert "[default: runs/<project>/models]" in _flat(_help("learn"))
     evaluate = _flat(_help("evaluate"))
-    assert "[default: runs/<project>/evaluations/<task>/<problems>-seed<k>-tasks<n>]" in evaluate
+    assert "[default: <problems>-seed<k>-tasks<n> in runs/<project>/evaluations/<task>]" in evaluate
     assert "[default: as each evaluation declares]" in evaluate
     assert "[default: runs/<project>]" in _flat(_help("run"))
 

@@ -11,12 +11,12 @@ import typer
 
 from rpllearn.cli.common import ExitCode, SpecsArg, _described, _output_dir, _run, app
 from rpllearn.cli.options import (
-    MAX_SEED,
     DbOpt,
     ModelsOpt,
     ProblemOpt,
     _collection,
     _problem_names,
+    _seed,
     _test_tasks,
     options_of,
 )
@@ -77,7 +77,7 @@ ControlTaskOpt = Annotated[
         default="every task that declares an evaluation and uses a --problem",
     ),
 ]
-EVALUATIONS = "runs/<project>/evaluations/<task>/<problems>-seed<k>-tasks<n>"
+EVALUATIONS = "<problems>-seed<k>-tasks<n> in runs/<project>/evaluations/<task>"
 ReportOutOpt = Annotated[
     Path | None,
     _described(
@@ -107,7 +107,7 @@ def evaluate_(
     # The former names of --problem, --control-task and --task-seed, still understood:
     problems: Annotated[list[str] | None, typer.Option("--problems", hidden=True)] = None,
     task: Annotated[list[str] | None, typer.Option("--task", hidden=True)] = None,
-    seed: Annotated[int | None, typer.Option("--seed", min=0, max=MAX_SEED, hidden=True)] = None,
+    seed: Annotated[int | None, typer.Option("--seed", min=0, callback=_seed, hidden=True)] = None,
 ) -> None:
     """Compare the routines of control tasks on the test tasks their specs declare.
 

@@ -22,12 +22,21 @@ F = TypeVar("F", bound=Callable[..., Any])
 
 DbOpt = Annotated[Path, typer.Option("--db", help="Episode database (DuckDB file).")]
 MAX_SEED = 2**63 - 1  # seeds are stored as BIGINT
+
+
+def _seed(value: int | None) -> int | None:
+    """A seed a BIGINT holds (checked here, so the help shows `x>=0`, not the 19 digits)."""
+    if value is not None and value > MAX_SEED:
+        raise typer.BadParameter(f"{value} is more than the largest seed, 2**63 - 1")
+    return value
+
+
 SeedOpt = Annotated[
     int,
     typer.Option(
         "--seed",
         min=0,
-        max=MAX_SEED,
+        callback=_seed,
         help="Seed of the collection run: the simulator's noise and the perturbed starts of "
         "restarts (a distribution's random values have their own seed in the spec). The "
         "same seed, --shard-size and --lanes give the same episodes (a shard draws its "
@@ -116,7 +125,7 @@ TaskSeedOpt = Annotated[
     _described(
         "--task-seed",
         min=0,
-        max=MAX_SEED,
+        callback=_seed,
         help="Seed of the test tasks.",
         default="as each evaluation declares",
     ),
