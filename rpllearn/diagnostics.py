@@ -159,8 +159,9 @@ def summary(n_documents: int, diagnostics: Sequence[Diagnostic]) -> str:
 
 
 def render(diagnostics: Iterable[Diagnostic], fmt: str, n_documents: int) -> str:
-    """Render diagnostics as text, JSON or GitHub Actions annotations."""
-    diags = sorted(diagnostics, key=Diagnostic.sort_key)
+    """Render diagnostics as text, JSON or GitHub Actions annotations, in the order given
+    (a project's come in definition order: see `rpllearn.spec.check`)."""
+    diags = list(diagnostics)
     if fmt == "json":
         return json.dumps(
             {"documents": n_documents, "errors": [d.to_json() for d in diags]}, indent=2

@@ -124,7 +124,7 @@ def test_restricted_name_is_located_by_its_node_not_by_text_search(tmp_path: Pat
 # --- all errors, in order -------------------------------------------------------------
 
 
-def test_errors_across_files_are_all_reported_sorted(tmp_path: Path) -> None:
+def test_errors_across_files_are_all_reported_in_definition_order(tmp_path: Path) -> None:
     project = tmp_path / "agilo"
     shutil.copytree(AGILO, project)
     edits = {
@@ -137,10 +137,26 @@ def test_errors_across_files_are_all_reported_sorted(tmp_path: Path) -> None:
         path.write_text(path.read_text(encoding="utf-8").replace(old, new), encoding="utf-8")
     diags = _errors([project])
     files = [Path(d.pos.file).name for d in diags if d.pos]
-    assert set(files) == {"tasks.yaml", "state.yaml", "learning.yaml"}
-    keys = [d.sort_key() for d in diags]
-    assert keys == sorted(keys)
+    # file by file in definition order: the state variables, then the control tasks, then the
+    # learning elements and problems; within a file by position
+    assert list(dict.fromkeys(files)) == ["state.yaml", "tasks.yaml", "learning.yaml"]
+    for name in set(files):
+        keys = [d.sort_key() for d in diags if d.pos and Path(d.pos.file).name == name]
+        assert keys == sorted(keys), name
     assert len(diags) >= 3 + 4  # one per edited tasks.yaml goal, every 'observable: true'
+
+
+def test_a_wrong_unit_of_a_state_variable_is_listed_before_the_errors_it_causes(
+    tmp_path: Path,
+) -> None:
+    project = _agilo_with(
+        tmp_path, "state.yaml", "    dim: x\n    unit: m\n", "    dim: x\n    unit: deg\n"
+    )
+    diags = _errors([project])
+    assert len(diags) > 1  # the features and tasks that use x now mix angles and lengths
+    first = diags[0]
+    assert first.pos is not None and Path(first.pos.file).name == "state.yaml"
+    assert first.code == "E031", first.render_short()
 
 
 def test_semantic_errors_in_several_documents(tmp_path: Path) -> None:
@@ -152,10 +168,10 @@ def test_semantic_errors_in_several_documents(tmp_path: Path) -> None:
     )
     diags = _errors([project])
     assert [(Path(d.pos.file).name, d.code) for d in diags if d.pos] == [
+        ("tasks.yaml", "E063"),  # the control task comes before the learning element
         ("learning.yaml", "E061"),
-        ("tasks.yaml", "E063"),
     ]
-    assert "did you mean 'bezier'?" in diags[1].message
+    assert "did you mean 'bezier'?" in diags[0].message
 
 
 def test_union_errors_are_merged(tmp_path: Path) -> None:

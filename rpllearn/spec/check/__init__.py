@@ -22,7 +22,7 @@ from rpllearn.spec.check.digest import file_record, project_root, relative_to, s
 from rpllearn.spec.check.documents import validate_document
 from rpllearn.spec.check.registry import CHECKERS, DocumentChecker, check_documents
 from rpllearn.spec.context import CheckContext
-from rpllearn.spec.loader import discover, display_path, load_files, printable_path
+from rpllearn.spec.loader import RawDocument, discover, display_path, load_files, printable_path
 from rpllearn.spec.project import Checked, Quantity, SpecProject, parse_quantity
 
 __all__ = [
@@ -83,7 +83,7 @@ def load_project(paths: Sequence[Path]) -> SpecProject:
         diags.extend(check_documents(CheckContext(project)))
     if diags:
         # The documents read, also those with errors: the summary counts what was loaded.
-        raise InvalidProject(sorted(diags, key=Diagnostic.sort_key), len(raws))
+        raise InvalidProject(_in_definition_order(diags, raws), len(raws))
     if project.log_files:  # the logs distributions are taken from are part of the specs
         for name, data in project.log_files:
             digest.update(file_record(relative_to(Path(name), base), data))
@@ -97,3 +97,33 @@ def load_project(paths: Sequence[Path]) -> SpecProject:
         [(names.get(d.raw.file, d.raw.file), d.raw.kind, d.name, d.raw.data) for d in documents],
     )
     return project
+
+
+#: The document kinds in the order they build on each other. A project's errors are listed
+#: file by file in this order (a file by the first kind it holds; a file that did not load
+#: first), so the error of a definition comes before those it causes where it is used.
+DEFINITION_ORDER = (
+    "StateVariables",
+    "Robot",
+    "World",
+    "FeatureLanguage",
+    "DistributionParameters",
+    "ExperienceClass",
+    "Distribution",
+    "ControlTask",
+    "LearningElement",
+    "LearningProblem",
+)
+
+
+def _in_definition_order(diags: list[Diagnostic], raws: list[RawDocument]) -> list[Diagnostic]:
+    rank = {kind: k for k, kind in enumerate(DEFINITION_ORDER)}
+    file_rank: dict[str, int] = {}
+    for raw in raws:
+        r = rank.get(raw.kind, len(rank))
+        file_rank[raw.file] = min(file_rank.get(raw.file, r), r)
+
+    def key(d: Diagnostic) -> tuple[int, tuple[str, int, int, str]]:
+        return (file_rank.get(d.pos.file, -1) if d.pos is not None else -1, d.sort_key())
+
+    return sorted(diags, key=key)
