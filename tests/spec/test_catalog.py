@@ -22,20 +22,12 @@ from rpllearn.errors import SpecError
 from rpllearn.runtime import binding as binding_mod
 from rpllearn.runtime.binding import Binding, pioneer_params
 from rpllearn.sim import Percept, PioneerSim
+from rpllearn.sim.spaces import SI_UNITS
 from rpllearn.spec.check import load_project
 
 REPO = Path(__file__).resolve().parents[2]
 KICK = REPO / "tests" / "data" / "kick_skill"
 
-#: An SI unit of every dimension the catalog names.
-SI_UNIT = {
-    "length": "m",
-    "angle": "rad",
-    "length/time": "m/s",
-    "angle/time": "rad/s",
-    "length/time**2": "m/s**2",
-    "angle/time**2": "rad/s**2",
-}
 BALL_WORLD = """\
 ---
 kind: World
@@ -121,7 +113,7 @@ def test_every_declared_quantity_is_accepted_and_bound(
         var,
         f"{q.quantity}({q.entity})",
         dim,
-        SI_UNIT[dimension],
+        SI_UNITS[dimension],
         command=q.command,
         ball=q.entity == "ball",
         robot=robot,
