@@ -275,24 +275,14 @@ class EpisodeStore:
                 )
             return int(rows[keys.index(key)][2])
         ordinal = max((int(r[2]) for r in rows), default=0) + 1
-        self._sql(
-            "INSERT INTO runs VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
-            [
-                key,
-                ordinal,
-                self.ir.sha256,
-                __version__,
-                experience_class,
-                distribution,
-                seed,
-                mode,
-                source,
-                options,
-            ],
-        )
-        if digests is not None:
-            self._sql(create_table(RUN_SPECS))
-            self._sql("INSERT INTO run_specs VALUES (?, ?)", [key, digests])
+        row = [key, ordinal, self.ir.sha256, __version__, experience_class, distribution]
+        row += [seed, mode, source, options]
+        # One transaction: a run killed in between would be resumed without its digests.
+        with self.transaction():
+            self._sql("INSERT INTO runs VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)", row)
+            if digests is not None:
+                self._sql(create_table(RUN_SPECS))
+                self._sql("INSERT INTO run_specs VALUES (?, ?)", [key, digests])
         return ordinal
 
     def forget_run(self, key: str) -> None:
