@@ -65,7 +65,7 @@ GENERATED_EXAMPLES: Final[dict[str, tuple[str, tuple[str, ...]]]] = {
         (
             f"error[E001]: file is {MAX_FILE_BYTES + 1} bytes, more than the limit of "
             f"{MAX_FILE_BYTES} bytes",
-            "error[E001]: cannot read file: No such file or directory",
+            "error[E001]: no such file or directory: give spec project directories or YAML files",
         ),
     ),
 }

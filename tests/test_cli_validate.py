@@ -135,9 +135,8 @@ def test_unknown_format_is_a_usage_error() -> None:
 def test_missing_path_is_a_clear_error() -> None:
     code, out = _run("validate", "specs/no_such_project")
     assert code == 2
-    assert (
-        "specs/no_such_project:1:1: error[E001]: cannot read file: No such file or directory" in out
-    )
+    where = "specs/no_such_project:1:1: error[E001]: "
+    assert where + "no such file or directory: give spec project directories or YAML files" in out
     assert "Traceback" not in out
 
 

@@ -76,7 +76,9 @@ def test_e001_example_is_what_an_oversize_file_gives(tmp_path: Path) -> None:
     assert shown in explain("E001")
     missing = _invoke("validate", str(tmp_path / "nothing_here.yaml"))
     assert missing.exit_code == 2
-    unreadable = "error[E001]: cannot read file: No such file or directory"
+    unreadable = (
+        "error[E001]: no such file or directory: give spec project directories or YAML files"
+    )
     assert unreadable in missing.output
     assert unreadable in explain("E001")
     assert f"```text\n{shown}" in pages()["diagnostics.md"]

@@ -271,6 +271,10 @@ def _read(path: Path, name: str) -> bytes | Diagnostic:
                 n += len(chunk)
         finally:
             os.close(fd)
+    except FileNotFoundError:
+        return Diagnostic(
+            "E001", "no such file or directory: give spec project directories or YAML files", where
+        )
     except OSError as exc:
         return Diagnostic("E001", f"cannot read file: {exc.strerror or exc}", where)
     if n > MAX_FILE_BYTES:

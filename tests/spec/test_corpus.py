@@ -84,4 +84,6 @@ def test_unreadable_file_is_e001(tmp_path: Path) -> None:
     missing = tmp_path / "nothing_here.yaml"
     code, out = _validate(str(missing))
     assert code == 2
-    assert "error[E001]: cannot read file: No such file or directory" in out
+    assert (
+        "error[E001]: no such file or directory: give spec project directories or YAML files" in out
+    )
