@@ -344,7 +344,10 @@ def count_matching(
     """How many episodes match every filter given (an unknown name is an error, as in
     `export` and `delete_episodes`)."""
     run = _check_filter(store, run, status, experience_class, "nothing matches")
-    where, params = _where(run, status, experience_class)
+    return _count(store, *_where(run, status, experience_class))
+
+
+def _count(store: EpisodeStore, where: str, params: list[Any]) -> int:
     ((n,),) = store.query(f"SELECT count(*) FROM episodes{where}", params)
     return int(n)
 
@@ -495,7 +498,7 @@ def export(
     given = _filter_text(run, status, experience_class)
     run = _check_filter(store, run, status, experience_class, "nothing exported")
     where, params = _where(run, status, experience_class)
-    if store.query(f"SELECT count(*) FROM episodes{where}", params) == [(0,)]:
+    if _count(store, where, params) == 0:
         raise StorageError(
             f"no episode matches{given}; nothing exported (what {out} holds is left as it is)"
         )
