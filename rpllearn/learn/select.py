@@ -14,12 +14,10 @@ from collections.abc import Mapping
 
 from rpllearn.compiler.ir import AbstractionIR, LearningProblemIR, ProjectIR
 from rpllearn.errors import CompileError
-from rpllearn.spec.expr import parse_expr, tree
-from rpllearn.spec.units import parse_unit, si_factor
+from rpllearn.spec.expr import names_used, parse_expr, tree
+from rpllearn.spec.expr.sql import emit_sql, sql_number
 
 __all__ = ["expr_to_sql", "selection_sql"]
-
-_PI = "pi()"
 
 
 def _q(name: str) -> str:
@@ -27,64 +25,19 @@ def _q(name: str) -> str:
 
 
 def _num(value: float) -> str:
-    """A DOUBLE literal: DuckDB reads `0.1` as a DECIMAL (exact decimal arithmetic, which
-    differs from the float64 the features were computed in and overflows in products);
-    `0.1e0` is a DOUBLE, parsed to the same float64 `repr` round-trips."""
+    """A DOUBLE literal (`rpllearn.spec.expr.sql.sql_number`)."""
     if not math.isfinite(value):
         raise CompileError(f"non-finite constant {value} in a selection")
-    text = repr(float(value))
-    return text if "e" in text else text + "e0"
+    return sql_number(value)
 
 
 def expr_to_sql(expr: tree.Expr, columns: Mapping[str, str]) -> str:
-    """SQL for an expression; `columns` maps each name to SQL of its SI value."""
-
-    def go(e: tree.Expr) -> str:
-        if isinstance(e, tree.Num):
-            factor = 1.0 if e.unit is None else si_factor(parse_unit(e.unit))
-            return _num(e.value * factor)
-        if isinstance(e, tree.Name):
-            if e.id not in columns:
-                raise CompileError(f"'{e.id}' is not a column of the selection")
-            return columns[e.id]
-        if isinstance(e, tree.Unary):
-            # The space keeps "-" from joining an operand's leading "-" into a "--" comment.
-            return f"({e.op} {go(e.operand)})"
-        if isinstance(e, tree.Binary):
-            if e.op == "**":
-                return f"power({go(e.left)}, {go(e.right)})"
-            return f"({go(e.left)} {e.op} {go(e.right)})"
-        if isinstance(e, tree.Compare):
-            ops = [go(o) for o in e.operands]
-            sql_op = {"==": "=", "!=": "<>"}
-            parts = [f"({ops[i]} {sql_op.get(op, op)} {ops[i + 1]})" for i, op in enumerate(e.ops)]
-            return "(" + " AND ".join(parts) + ")"
-        if isinstance(e, tree.BoolOp):
-            return "(" + f" {e.op.upper()} ".join(go(v) for v in e.values) + ")"
-        if isinstance(e, tree.Not):
-            return f"(NOT {go(e.operand)})"
-        if isinstance(e, tree.IfExp):
-            return f"(CASE WHEN {go(e.test)} THEN {go(e.body)} ELSE {go(e.orelse)} END)"
-        if isinstance(e, tree.Call):
-            a = [go(x) for x in e.args]
-            simple = {
-                "abs": "abs", "sqrt": "sqrt", "sin": "sin", "cos": "cos", "tan": "tan",
-                "asin": "asin", "acos": "acos", "atan": "atan", "exp": "exp", "log": "ln",
-                "sign": "sign", "atan2": "atan2", "min": "least", "max": "greatest",
-            }  # fmt: skip
-            if e.func in simple:
-                return f"{simple[e.func]}({', '.join(a)})"
-            if e.func == "hypot":
-                return f"sqrt({a[0]} * {a[0]} + {a[1]} * {a[1]})"
-            if e.func == "clip":
-                return f"least(greatest({a[0]}, {a[1]}), {a[2]})"
-            if e.func in ("angle_diff", "wrap_angle"):
-                d = f"({a[0]} - {a[1]})" if e.func == "angle_diff" else a[0]
-                return f"({d} - 2 * {_PI} * floor(({d} + {_PI}) / (2 * {_PI})))"
-            raise CompileError(f"{e.func}() cannot be used in a selection")
-        raise CompileError(f"unsupported expression node {type(e).__name__}")
-
-    return go(expr)
+    """SQL for an expression, as numpy computes it (`rpllearn.spec.expr.sql`); `columns`
+    maps each name to SQL of its SI value."""
+    for name in names_used(expr):
+        if name not in columns:
+            raise CompileError(f"'{name}' is not a column of the selection")
+    return emit_sql(expr, columns)
 
 
 def _si_column(ab: AbstractionIR, name: str, alias: str = "") -> str:

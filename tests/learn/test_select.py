@@ -19,6 +19,7 @@ from hypothesis import strategies as st
 from numpy.typing import NDArray
 
 from rpllearn.compiler.pipeline import Compiled, ensure_compiled
+from rpllearn.compiler.views import macro_ddl
 from rpllearn.db.store import EpisodeStore
 from rpllearn.errors import CompileError, TrainError
 from rpllearn.learn.problem import select_training_set
@@ -92,7 +93,10 @@ def compiled(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Compiled:
 
 
 def make_db(compiled: Compiled, db: Path, seed: int = 0) -> dict[str, NDArray[Any]]:
-    """Fill the compiled schema by hand; returns every abstract row with its episode's facts."""
+    """Fill the compiled schema by hand; returns every abstract row with its episode's facts.
+
+    The selection reads an abstraction by its name; here a table of chosen rows stands in
+    for the abstraction's view (which computes its rows from raw steps)."""
     with EpisodeStore(db, compiled.ir) as store:  # creates the schema
         for run_id, (cls, dist) in RUNS.items():
             store.run_ordinal(run_id, cls, dist, 0)
@@ -118,6 +122,9 @@ def make_db(compiled: Compiled, db: Path, seed: int = 0) -> dict[str, NDArray[An
     rows["informative"] = np.array([EPISODES[i][2] for i in ep])
     rows["distribution"] = np.array([RUNS[run_names[r]][1] for r in rows["run"]])
     with contextlib.closing(duckdb.connect(str(db))) as con:
+        con.execute(f"DROP VIEW {TABLE}")
+        typed = ", ".join(f"{c} DOUBLE" for c in ELEMENTS)
+        con.execute(f"CREATE TABLE {TABLE} (episode_id BIGINT, step INTEGER, {typed})")
         for i, (run, status, informative) in enumerate(EPISODES):
             con.execute(
                 "INSERT INTO episodes (episode_id, run_id, experience_class, param_index, "
@@ -270,6 +277,8 @@ CASES = {
 
 _finite = st.floats(-50.0, 50.0, allow_nan=False, allow_infinity=False)
 _con = duckdb.connect()
+for _macro in macro_ddl():  # what an episode database holds for its views and selections
+    _con.execute(_macro)
 
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
