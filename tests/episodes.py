@@ -17,13 +17,18 @@ Rows = list[tuple[object, ...]]
 
 
 def table_names(con: duckdb.DuckDBPyConnection) -> list[str]:
-    """The tables of a DuckDB connection, sorted."""
-    return sorted(r[0] for r in con.execute("SELECT table_name FROM duckdb_tables()").fetchall())
+    """The tables and views of a DuckDB connection, sorted (the abstract experiences are
+    views)."""
+    rows = con.execute(
+        "SELECT table_name FROM duckdb_tables() UNION ALL "
+        "SELECT view_name FROM duckdb_views() WHERE NOT internal"
+    ).fetchall()
+    return sorted(r[0] for r in rows)
 
 
 def dump(db: Path, exclude: Mapping[str, str] | None = None) -> dict[str, Rows]:
-    """Every table of a DuckDB file, rows in a total order; `exclude` leaves a column out of
-    a table (table -> column)."""
+    """Every table and view of a DuckDB file, rows in a total order; `exclude` leaves a
+    column out of a table (table -> column)."""
     exclude = exclude or {}
     with contextlib.closing(duckdb.connect(str(db), read_only=True)) as con:
         return {

@@ -1,4 +1,4 @@
-"""`rpllearn experiences`: list, show, delete and export stored experiences."""
+"""`rpllearn experiences`: list, show, delete, export stored experiences, upgrade a database."""
 
 from __future__ import annotations
 
@@ -164,3 +164,25 @@ def experiences_export(
     typer.echo(f"exported {n} episode{'s' * (n != 1)} ({fmt.value}):")
     for f in files:
         typer.echo(f"wrote {f}")
+
+
+@experiences_app.command("upgrade")
+def experiences_upgrade(paths: SpecsArg, db: DbOpt = DEFAULT_DB) -> None:
+    """Upgrade an episode database of an earlier schema version in place: version 1 stored
+    the abstract experiences as rows, which are dropped; views compute them from the raw
+    steps. Episodes, raw steps and runs stay as they are."""
+    from rpllearn.compiler.ddl import SCHEMA_VERSION
+    from rpllearn.compiler.pipeline import ensure_compiled
+    from rpllearn.db.upgrade import upgrade
+
+    compiled = _run(lambda: ensure_compiled(paths))
+    done = _run(lambda: upgrade(db, compiled.ir))
+    if done.version == SCHEMA_VERSION:
+        typer.echo(f"{db} has schema version {SCHEMA_VERSION} already: nothing to upgrade")
+        return
+    files = f" and {done.files} Parquet files" if done.files else ""
+    typer.echo(
+        f"upgraded {db} from schema version {done.version} to {SCHEMA_VERSION}: dropped "
+        f"{done.rows} stored abstract rows{files} of {', '.join(done.tables) or 'no table'}; "
+        "they are views now"
+    )

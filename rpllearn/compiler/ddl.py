@@ -5,10 +5,20 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from rpllearn.compiler.ir import ProjectIR
+from rpllearn.compiler.views import abstract_view_sql, macro_ddl
 
-__all__ = ["SCHEMA_VERSION", "Column", "Table", "render_ddl", "tables"]
+__all__ = [
+    "SCHEMA_VERSION",
+    "Column",
+    "Table",
+    "create_table_sql",
+    "create_view_sql",
+    "render_ddl",
+    "tables",
+]
 
-SCHEMA_VERSION = 1
+#: 2: abstract experiences are views over the raw steps (1: tables of stored rows).
+SCHEMA_VERSION = 2
 
 
 @dataclass(frozen=True)
@@ -25,6 +35,13 @@ class Table:
     columns: tuple[Column, ...]
     primary_key: tuple[str, ...] = ()
     comment: str | None = None
+    #: A view's SELECT: its rows are computed from the stored tables when read.
+    view: str | None = None
+
+    @property
+    def stored(self) -> bool:
+        """Whether the table's rows are stored (not computed by a view)."""
+        return self.view is None
 
     @property
     def column_names(self) -> tuple[str, ...]:
@@ -114,29 +131,55 @@ def tables(ir: ProjectIR) -> tuple[Table, ...]:
                             for e in ab.elements
                         ),
                     ),
-                    (),  # unique by construction, as raw_steps
-                    f"abstract experiences of {cls.name}, abstraction {ab.name}",
+                    (),
+                    f"abstract experiences of {cls.name}, abstraction {ab.name}, computed "
+                    "from the raw steps of its informative episodes",
+                    abstract_view_sql(ir, cls, ab),
                 )
             )
     return tuple(out)
 
 
 def render_ddl(ir: ProjectIR, header: str) -> str:
-    """The `schema.sql` text: CREATE TABLE IF NOT EXISTS statements with unit comments."""
+    """The `schema.sql` text: CREATE TABLE IF NOT EXISTS statements with unit comments, then
+    the macros and views that compute the abstract experiences."""
     parts = [header.replace("#", "--", 1), ""]
+    views = [t for t in tables(ir) if not t.stored]
     for table in tables(ir):
-        cols = [
-            f"    {_q(c.name)} {c.type}{'' if c.nullable else ' NOT NULL'}" for c in table.columns
-        ]
-        if table.primary_key:
-            cols.append(f"    PRIMARY KEY ({', '.join(_q(k) for k in table.primary_key)})")
-        parts.append(f"CREATE TABLE IF NOT EXISTS {_q(table.name)} (\n" + ",\n".join(cols) + "\n);")
-        if table.comment:
-            parts.append(f"COMMENT ON TABLE {_q(table.name)} IS {_lit(table.comment)};")
-        for c in table.columns:
-            if c.comment:
-                parts.append(
-                    f"COMMENT ON COLUMN {_q(table.name)}.{_q(c.name)} IS {_lit(c.comment)};"
-                )
+        if table.stored:
+            parts.append(create_table_sql(table))
+            parts += _comments(table, "TABLE")
+            parts.append("")
+    if views:
+        parts += [f"{m};" for m in macro_ddl()]
+        parts.append("")
+    for table in views:
+        parts.append(create_view_sql(table) + ";")
+        parts += _comments(table, "VIEW")
         parts.append("")
     return "\n".join(parts)
+
+
+def create_table_sql(table: Table) -> str:
+    """CREATE TABLE IF NOT EXISTS for a stored table."""
+    cols = [f"    {_q(c.name)} {c.type}{'' if c.nullable else ' NOT NULL'}" for c in table.columns]
+    if table.primary_key:
+        cols.append(f"    PRIMARY KEY ({', '.join(_q(k) for k in table.primary_key)})")
+    return f"CREATE TABLE IF NOT EXISTS {_q(table.name)} (\n" + ",\n".join(cols) + "\n);"
+
+
+def create_view_sql(table: Table) -> str:
+    """CREATE OR REPLACE VIEW for a computed table, its columns cast to their types."""
+    assert table.view is not None
+    cols = ", ".join(f"CAST({_q(c.name)} AS {c.type}) AS {_q(c.name)}" for c in table.columns)
+    return f"CREATE OR REPLACE VIEW {_q(table.name)} AS SELECT {cols} FROM ({table.view})"
+
+
+def _comments(table: Table, kind: str) -> list[str]:
+    out = [f"COMMENT ON {kind} {_q(table.name)} IS {_lit(table.comment)};"] if table.comment else []
+    out += [
+        f"COMMENT ON COLUMN {_q(table.name)}.{_q(c.name)} IS {_lit(c.comment)};"
+        for c in table.columns
+        if c.comment
+    ]
+    return out

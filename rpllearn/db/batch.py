@@ -22,8 +22,9 @@ class EpisodeBatch:
     """Episodes of one shard (or one passive log), column-wise, in declared units.
 
     `episodes` has one row per raw experience; `raw` one row per recorded cycle with the
-    episode's row number in `episode`; `abstract[name]` likewise per abstraction (only for
-    informative episodes that succeeded).
+    episode's row number in `episode`. `abstract[name]` holds the rows of an abstraction
+    once `rpllearn.runtime.abstraction.abstract_episodes` has computed them (for informative
+    episodes only); the database does not store them: its views compute the same rows.
     """
 
     experience_class: str

@@ -453,9 +453,8 @@ def delete_episodes(
         if store.layout is StorageLayout.parquet:
             obsolete = store.drop_rows(where, params)
         else:
-            for t in tables(store.ir):
-                if t.name.startswith("abstract_") or t.name == "raw_steps":
-                    store.query(f'DELETE FROM "{t.name}" WHERE episode_id IN ({ids})', params)
+            # The abstract experiences are views over the raw steps: they go with them.
+            store.query(f"DELETE FROM raw_steps WHERE episode_id IN ({ids})", params)
             store.query(f"DELETE FROM episodes{where}", params)
         for key in plan.runs:
             store.forget_run(key)

@@ -14,12 +14,14 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from rpllearn.compiler.ddl import Column, Table, tables
+from rpllearn.compiler.ddl import Column, Table, create_view_sql, tables
 from rpllearn.compiler.ir import ProjectIR
+from rpllearn.compiler.views import macro_ddl
 from rpllearn.db.connection import damaged, duckdb, run_sql, storage_error
 from rpllearn.db.shards import TMP_MARK, publish
 from rpllearn.defaults import StorageLayout, choose
 from rpllearn.errors import StorageError
+from rpllearn.spec.expr.sql import MACROS
 
 __all__ = [
     "LAYOUT_TABLES",
@@ -27,12 +29,14 @@ __all__ = [
     "check_files",
     "clean",
     "create_table",
+    "create_views",
     "default_data_dir",
     "drop_rows",
     "episode_tables",
     "has_table",
     "read_layout",
     "refresh_views",
+    "views_current",
     "wanted_layout",
 ]
 
@@ -80,8 +84,51 @@ def default_data_dir(db: Path) -> Path:
 
 
 def episode_tables(ir: ProjectIR) -> list[Table]:
-    """The tables that hold episode rows (views over files in the Parquet layout)."""
-    return [t for t in tables(ir) if t.name not in ("schema_version", "runs")]
+    """The tables that hold stored episode rows (views over files in the Parquet layout);
+    the abstract experiences are views over these in every layout."""
+    return [t for t in tables(ir) if t.stored and t.name not in ("schema_version", "runs")]
+
+
+def create_views(con: duckdb.DuckDBPyConnection, ir: ProjectIR) -> None:
+    """(Re)create the macros and the views of the abstract experiences, as these specs
+    compute them."""
+    computed = [t for t in tables(ir) if not t.stored]
+    if computed:
+        for statement in macro_ddl():
+            con.execute(statement)
+    for t in computed:
+        con.execute(create_view_sql(t))
+
+
+_VIEWS = """
+SELECT 'view', view_name, sql FROM duckdb_views()
+    WHERE database_name = current_database() AND NOT internal AND NOT temporary
+UNION ALL SELECT 'macro', function_name, macro_definition FROM duckdb_functions()
+    WHERE database_name = current_database() AND NOT internal AND function_type = 'macro'
+"""
+_expected: dict[str, set[tuple[str, str, str]]] = {}
+
+
+def _definitions(con: duckdb.DuckDBPyConnection, names: set[str]) -> set[tuple[str, str, str]]:
+    return {(str(k), str(n), str(d)) for k, n, d in con.execute(_VIEWS).fetchall() if n in names}
+
+
+def views_current(con: duckdb.DuckDBPyConnection, ir: ProjectIR) -> bool:
+    """Whether the database's abstract views (and their macros) are those these specs make,
+    as DuckDB renders them (made once per specs in a scratch database to compare with)."""
+    names = {t.name for t in tables(ir) if not t.stored} | {m for m, _, _ in MACROS}
+    want = _expected.get(ir.sha256)
+    if want is None:
+        scratch = duckdb.connect()
+        try:
+            for t in tables(ir):
+                if t.stored:
+                    scratch.execute(create_table(t))
+            create_views(scratch, ir)
+            want = _expected[ir.sha256] = _definitions(scratch, names)
+        finally:
+            scratch.close()
+    return _definitions(con, names) == want
 
 
 def wanted_layout(

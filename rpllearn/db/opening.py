@@ -16,7 +16,9 @@ from rpllearn.compiler.ddl import SCHEMA_VERSION, tables
 from rpllearn.compiler.ir import ProjectIR
 from rpllearn.db.connection import connect, damaged, duckdb, storage_error
 from rpllearn.db.layout import LAYOUT_TABLES, RUN_SPECS, episode_tables
+from rpllearn.db.naming import command
 from rpllearn.errors import StorageError
+from rpllearn.spec.expr.sql import MACROS
 
 __all__ = [
     "check_contents",
@@ -146,18 +148,27 @@ def check_contents(
                     f"{_describe(objects)}; rpllearn leaves it untouched: give another --db"
                 )
             return set()
-        check_version(con, path)  # an old schema is reported, not migrated by DDL
+        check_version(con, path, ir)  # an old schema is reported, not migrated by DDL
         if check_size:
             _check_not_truncated(con, path, present)
     except duckdb.Error as exc:
         raise storage_error(path, exc, "cannot read the episode database") from None
-    views = {t.name for t in episode_tables(ir)} if "storage" in present else set()
+    # Views: the abstract experiences in every layout, every episode table in the Parquet
+    # layout's; macros: those the views call.
+    views = {t.name for t in tables(ir) if not t.stored}
+    if "storage" in present:
+        views |= {t.name for t in episode_tables(ir)}
+    macros = {name for name, _, _ in MACROS}
     extra = [
         o
         for o in objects
         if not (
             o[1] == "main"
-            and ((o[0] == "table" and o[2] in present) or (o[0] == "view" and o[2] in views))
+            and (
+                (o[0] == "table" and o[2] in present)
+                or (o[0] == "view" and o[2] in views)
+                or (o[0] == "macro" and o[2] in macros)
+            )
         )
     ]
     theirs = [
@@ -208,14 +219,22 @@ def _check_not_truncated(con: duckdb.DuckDBPyConnection, path: Path, present: se
         raise damaged(path, f"truncated: {size} bytes, its tables need {need}")
 
 
-def check_version(con: duckdb.DuckDBPyConnection, path: Path) -> None:
-    """The database has this rpllearn's schema version."""
+def check_version(con: duckdb.DuckDBPyConnection, path: Path, ir: ProjectIR) -> None:
+    """The database has this rpllearn's schema version; an earlier one is refused with the
+    command that upgrades it."""
     try:
         row = con.execute("SELECT version FROM schema_version LIMIT 1").fetchone()
     except duckdb.CatalogException:
         raise StorageError(f"{path} is not an rpllearn episode database") from None
     except duckdb.Error as exc:
         raise storage_error(path, exc, "cannot read the episode database") from None
+    if row is not None and row[0] == 1:
+        upgrade = command(ir, path, ["experiences", "upgrade"])
+        raise StorageError(
+            f"{path} has schema version 1, which stored the abstract experiences as rows; "
+            f"this rpllearn computes them from the raw steps (schema version {SCHEMA_VERSION}). "
+            f"Upgrade it in place (its episodes, raw steps and runs stay as they are): {upgrade}"
+        )
     if row is None or row[0] != SCHEMA_VERSION:
         raise StorageError(
             f"{path} has schema version {row[0] if row else 'none'}, this rpllearn "

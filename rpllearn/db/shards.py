@@ -33,7 +33,6 @@ __all__ = [
     "TMP_MARK",
     "WRITER_KEY",
     "ShardFiles",
-    "abstract_columns",
     "arrow_table",
     "episode_columns",
     "raw_columns",
@@ -88,24 +87,6 @@ def raw_columns(ir: ProjectIR, ordinal: int, batch: EpisodeBatch) -> dict[str, A
         "t": batch.raw["t"],
         **{c: batch.raw[c] for c in ir.raw_columns},
     }
-
-
-def abstract_columns(ir: ProjectIR, ordinal: int, batch: EpisodeBatch) -> dict[str, dict[str, Any]]:
-    """The rows of each abstract table of the batch's class, by table and column (tables
-    without rows are left out)."""
-    ids = episode_ids(ordinal, batch)
-    cls = ir.experience_class(batch.experience_class)
-    out: dict[str, dict[str, Any]] = {}
-    for ab in cls.abstractions:
-        cols = batch.abstract.get(ab.name)
-        if cols is None or len(cols["episode"]) == 0:
-            continue
-        out[cls.abstract_table(ab.name)] = {
-            "episode_id": ids[cols["episode"]],
-            "step": cols["step"],
-            **{e.name: cols[e.name] for e in ab.elements},
-        }
-    return out
 
 
 _ARROW_TYPES = {
@@ -193,13 +174,13 @@ def publish(root: Path, rel: str, table: Any) -> None:
 def write_shard(
     ir: ProjectIR, root: Path, key: str, ordinal: int, shard: int, batch: EpisodeBatch
 ) -> ShardFiles:
-    """Publish a batch (with its abstract experiences) as one Parquet file per table."""
+    """Publish a batch as one Parquet file per stored table (its episodes and raw steps;
+    the abstract experiences are views over them)."""
     by_name = {t.name: t for t in tables(ir)}
     parts: dict[str, dict[str, Any]] = {}
     if batch.n_episodes:
         parts["episodes"] = episode_columns(ir, key, ordinal, batch)
         parts["raw_steps"] = raw_columns(ir, ordinal, batch)
-        parts.update(abstract_columns(ir, ordinal, batch))
     out = ShardFiles(shard, episodes=batch.n_episodes, robot_steps=batch.robot_steps)
     writer = f"{socket.gethostname()}:{os.getpid()}".encode()
     published: list[tuple[str, str, Any]] = []

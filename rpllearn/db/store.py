@@ -1,4 +1,8 @@
-"""The episode database: raw and abstract experiences in a DuckDB file.
+"""The episode database: raw experiences in a DuckDB file, abstract ones computed by views.
+
+The database stores the episodes and their raw steps; each abstraction of an experience
+class is a view that computes its rows from the raw steps when read (its SQL made by
+`rpllearn.compiler.views`), so that a recorded cycle is stored once.
 
 Two layouts. In the single-file layout (the default) the episode rows live in the DuckDB
 file: one writer inserts the episodes of a shard in one explicit transaction with Arrow
@@ -12,7 +16,8 @@ parameterizations already stored.
 
 What a file is before it is opened is checked in `rpllearn.db.opening`, the Parquet
 layout's manifest, views and files are kept in `rpllearn.db.layout`, and the names of runs
-and episodes (and the commands messages suggest) are made in `rpllearn.db.naming`.
+and episodes (and the commands messages suggest) are made in `rpllearn.db.naming`; a
+database of an earlier schema version is upgraded by `rpllearn.db.upgrade`.
 """
 
 from __future__ import annotations
@@ -37,12 +42,14 @@ from rpllearn.db.layout import (
     check_files,
     clean,
     create_table,
+    create_views,
     default_data_dir,
     drop_rows,
     episode_tables,
     has_table,
     read_layout,
     refresh_views,
+    views_current,
     wanted_layout,
 )
 from rpllearn.db.naming import command, episode_id, episode_label, run_key, spec_args
@@ -56,7 +63,6 @@ from rpllearn.db.opening import (
 )
 from rpllearn.db.shards import (
     ShardFiles,
-    abstract_columns,
     arrow_table,
     episode_columns,
     raw_columns,
@@ -129,8 +135,10 @@ class EpisodeStore:
                 self.con.execute("SET preserve_insertion_order = false")
                 if not {t.name for t in tables(self.ir)} <= present:
                     self._ensure_schema(wanted if not present else None, data_dir)
-            check_version(self.con, path)
+            check_version(self.con, path, ir)
             self._read_layout(wanted, data_dir)
+            if not read_only and not views_current(self.con, self.ir):
+                self._update_views()  # the abstract experiences as these specs compute them
             if not read_only and self.layout is StorageLayout.parquet:
                 self._clean()
         except BaseException:
@@ -201,6 +209,14 @@ class EpisodeStore:
                     self._refresh_views()
         except duckdb.Error as exc:
             raise self._error(exc, "cannot create the schema in") from None
+
+    def _update_views(self) -> None:
+        """The views of the abstract experiences as these specs compute them."""
+        try:
+            with self.transaction():
+                create_views(self.con, self.ir)
+        except duckdb.Error as exc:
+            raise self._error(exc, "cannot create the abstract experiences' views in") from None
 
     def _read_layout(self, wanted: StorageLayout | None, data_dir: Path | None) -> None:
         """This database's layout (and data directory), checked against what was asked."""
@@ -313,9 +329,9 @@ class EpisodeStore:
     def begin_batch(self, key: str, ordinal: int, batch: EpisodeBatch) -> None:
         """Open the batch's transaction and insert its episodes and raw steps.
 
-        The abstract experiences may still be computed meanwhile: `commit_batch` inserts
-        them and commits, `rollback` drops everything since `begin_batch`. (In the Parquet
-        layout `commit_batch` writes all of the batch's files, then commits their manifest.)
+        `commit_batch` commits them, `rollback` drops everything since `begin_batch`. (In
+        the Parquet layout `commit_batch` writes the batch's files, then commits their
+        manifest.) The abstract experiences are views over these rows.
         """
         if self._open:
             raise StorageError("a batch is already being stored on this connection")
@@ -325,7 +341,7 @@ class EpisodeStore:
         self._guard(key, lambda: self._begin(key, ordinal, batch))
 
     def commit_batch(self, key: str, ordinal: int, batch: EpisodeBatch, shard: int = 0) -> int:
-        """Insert the batch's abstract experiences and commit; returns the episodes stored.
+        """Commit the batch begun by `begin_batch`; returns the episodes stored.
 
         `shard` is the batch's shard index: it names the batch's files in the Parquet layout.
         """
@@ -406,9 +422,6 @@ class EpisodeStore:
         self._insert("raw_steps", raw_columns(self.ir, ordinal, batch))
 
     def _commit(self, ordinal: int, batch: EpisodeBatch) -> None:
-        if batch.n_episodes:
-            for table, data in abstract_columns(self.ir, ordinal, batch).items():
-                self._insert(table, data)
         self.con.execute("COMMIT")
         self._open = False
 

@@ -30,10 +30,11 @@ __all__ = [
 ]
 
 #: Bytes a recorded step takes in memory while its shard is collected, per byte of its
-#: stored rows: the recorder's columns, the batch's arrays, the Arrow tables being written
-#: and the next shard's steps. Measured by `bench/bench_memory.py`: (274 - 99) MiB over
-#: 0.40e6 recorded robot-steps of 196 stored bytes, 2.3; rounded up.
-MEMORY_FACTOR = 2.5
+#: stored row: the recorder's columns, the batch's arrays, the Arrow tables being written
+#: and the next shard's steps. Measured by `bench/bench_memory.py`: (236 - 99) MiB over
+#: 0.40e6 recorded robot-steps of 76 stored bytes (the Parquet layout: 244 MiB), 4.7;
+#: rounded up.
+MEMORY_FACTOR = 5.0
 _KEY_BYTES = 8 + 4  # a stored row's episode id and step
 _TIME_BYTES = 8  # a raw row's time
 
@@ -54,7 +55,7 @@ class ShardBudget:
     parameterizations: int
     steps: int  # the most an episode records
     why: str  # where `steps` comes from
-    step_bytes: int  # stored bytes of a recorded step (raw and abstract rows)
+    step_bytes: int  # stored bytes of a recorded step (its raw row)
 
     @property
     def in_memory(self) -> int:
@@ -72,9 +73,9 @@ def shard_budget(
     """The upper bound of what a shard of `parameterizations` of the class records."""
     cls = ir.experience_class(experience_class)
     steps, why = _recorded_steps(cls, ir.robot.control_cycle, max_episode_steps)
+    # A recorded step is its raw row: the abstract experiences are views, never held.
     raw = _KEY_BYTES + _TIME_BYTES + 8 * len(ir.raw_columns)
-    abstract = sum(_KEY_BYTES + 8 * len(ab.elements) for ab in cls.abstractions)
-    return ShardBudget(parameterizations, steps, why, raw + abstract)
+    return ShardBudget(parameterizations, steps, why, raw)
 
 
 def shard_memory_error(

@@ -54,15 +54,10 @@ class ShardJob:
     distribution: str
     options: CollectOptions = CollectOptions()
 
-    def collect(self, shard: Shard, *, abstract: bool = True) -> EpisodeBatch:
+    def collect(self, shard: Shard) -> EpisodeBatch:
         """The shard's episodes (`collect_shard`)."""
         return collect_shard(
-            self.compiled,
-            self.experience_class,
-            self.distribution,
-            shard,
-            self.options,
-            abstract=abstract,
+            self.compiled, self.experience_class, self.distribution, shard, self.options
         )
 
 
@@ -73,13 +68,11 @@ def collect_shard(
     shard: Shard,
     options: CollectOptions = CollectOptions(),
     progress: Callable[[int, int], None] | None = None,
-    *,
-    abstract: bool = True,
 ) -> EpisodeBatch:
     """Collect the episodes of one shard; deterministic for the shard's seed.
 
-    With `abstract=False` the abstract experiences are left to the caller
-    (`abstract_episodes`), who may compute them while the raw ones are being stored.
+    The batch holds the raw experiences; the database computes the abstract ones from
+    them (`rpllearn.compiler.views`; `abstract_episodes` computes the same rows in numpy).
     """
     ir = compiled.ir
     exp = compiled.experience(experience_class)
@@ -113,7 +106,4 @@ def collect_shard(
         percept = sched.refill(percept)
         if progress is not None:
             progress(out.count, out.robot_steps)
-    batch = out.batch()
-    if abstract:
-        abstract_episodes(compiled, batch)
-    return batch
+    return out.batch()

@@ -7,14 +7,12 @@ process's writer thread), and this process commits the shard's manifest rows.
 
 from __future__ import annotations
 
-import contextlib
 import json
 import time
 from collections import Counter
 from collections.abc import Callable, Iterable
 from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field
-from functools import partial
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -25,7 +23,7 @@ from rpllearn.db.store import EpisodeStore, command, run_key
 from rpllearn.defaults import SHARD_SIZE, Executor, StorageLayout, choose
 from rpllearn.errors import SimError, StorageError
 from rpllearn.runtime.budget import physical_memory, shard_memory_error
-from rpllearn.runtime.collect import CollectOptions, EpisodeBatch, ShardJob, abstract_episodes
+from rpllearn.runtime.collect import CollectOptions, EpisodeBatch, ShardJob
 from rpllearn.runtime.generator import Shard, shards
 from rpllearn.spec.check.digest import differing_documents, stored_digests
 
@@ -140,10 +138,9 @@ def _digests_json(compiled: Compiled) -> str | None:
 def _batches(
     job: ShardJob, todo: list[Shard], executor: Executor, ray_address: str | None
 ) -> Iterable[EpisodeBatch]:
-    """The batches of the shards `todo`, in shard order, collected by `executor`. A local
-    batch comes without its abstract experiences (the writer loop computes them)."""
+    """The batches of the shards `todo`, in shard order, collected by `executor`."""
     if executor is Executor.local:
-        return (job.collect(sh, abstract=False) for sh in todo)
+        return (job.collect(sh) for sh in todo)
     from rpllearn.runtime.ray_executor import ray_batches
 
     return ray_batches(job, todo, ray_address)
@@ -153,9 +150,8 @@ def _batches(
 class _Writer:
     """Stores batches in shard order on one writer thread and accounts for them.
 
-    Shard k is stored while shard k+1 is simulated, and a local shard's raw experiences are
-    inserted while its abstract ones are computed (numpy and DuckDB release the GIL for
-    their bulk work).
+    Shard k is stored while shard k+1 is simulated (numpy, pyarrow and DuckDB release the
+    GIL for their bulk work).
     """
 
     store: EpisodeStore
@@ -186,26 +182,11 @@ class _Writer:
         if self.progress is not None:
             self.progress(self.report)
 
-    def submit(
-        self,
-        pool: ThreadPoolExecutor,
-        batch: EpisodeBatch,
-        shard: int,
-        abstract: Callable[[], None] | None,
-    ) -> None:
-        """Start storing `batch`, shard `shard`; `abstract` computes its abstract experiences
-        meanwhile."""
+    def submit(self, pool: ThreadPoolExecutor, batch: EpisodeBatch, shard: int) -> None:
+        """Start storing `batch`, shard `shard`."""
         self.settle()
         store = self.store
         begun = pool.submit(store.begin_batch, self.key, self.ordinal, batch)
-        if abstract is not None:
-            try:
-                abstract()
-            except BaseException:
-                with contextlib.suppress(Exception):
-                    begun.result()
-                pool.submit(store.rollback).result()
-                raise
         committed = pool.submit(store.commit_batch, self.key, self.ordinal, batch, shard)
         self.pending = (begun, committed, batch)
 
@@ -315,9 +296,7 @@ def _store_shards(
     batches = _batches(job, todo, executor, ray_address)
     with ThreadPoolExecutor(max_workers=1, thread_name_prefix="rpllearn-writer") as pool:
         for sh, batch in zip(todo, batches, strict=True):
-            local = executor is Executor.local
-            abstract = partial(abstract_episodes, job.compiled, batch) if local else None
-            writer.submit(pool, batch, sh.index, abstract)
+            writer.submit(pool, batch, sh.index)
         writer.settle()
 
 

@@ -35,7 +35,6 @@ from rpllearn.compiler.pipeline import Compiled
 from rpllearn.db.batch import EpisodeBatch
 from rpllearn.errors import SimError, StorageError
 from rpllearn.logio import RawExperience, RawStep, lisp_key
-from rpllearn.runtime.abstraction import abstract_episodes
 from rpllearn.runtime.recorder import STATUS_ABORTED, STATUS_FAILED, STATUS_SUCCEEDED
 
 __all__ = [
@@ -431,6 +430,4 @@ def _batch(
         "t": stacked[:, 0],
         **{c: stacked[:, 1 + j] / factors[c] for j, c in enumerate(ir.raw_columns)},
     }
-    batch = EpisodeBatch(experience_class, episodes, raw, {}, int(lengths.sum()))
-    abstract_episodes(compiled, batch)
-    return batch
+    return EpisodeBatch(experience_class, episodes, raw, {}, int(lengths.sum()))

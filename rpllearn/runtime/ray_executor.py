@@ -2,9 +2,9 @@
 
 The driver puts its compiled plan package (the IR and the verified generated text) into
 Ray's object store once; each task runs it from memory (nothing is recompiled, no spec or
-build directory is read on the worker's machine) with the vectorized simulator, monitor and
-abstraction on its shard with the shard's spawned seed, so the episodes equal those of the
-local executor row for row. Ray retries a task whose worker died; a shard reaches the
+build directory is read on the worker's machine) with the vectorized simulator and monitor
+on its shard with the shard's spawned seed, so the episodes equal those of the local
+executor row for row. Ray retries a task whose worker died; a shard reaches the
 database whole or not at all.
 
 In the single-file layout each task returns its shard's columns and the driver inserts

@@ -23,14 +23,20 @@ def _db(compiled: Compiled) -> duckdb.DuckDBPyConnection:
     return con
 
 
-def test_schema_executes_and_has_every_table(project: Compiled) -> None:
+def test_schema_executes_and_has_every_table_and_every_abstraction_as_a_view(
+    project: Compiled,
+) -> None:
     con = _db(project)
     names = {r[0] for r in con.execute("SELECT table_name FROM duckdb_tables()").fetchall()}
-    expected = {"runs", "episodes", "raw_steps", "schema_version"}
-    for cls in project.ir.classes:
-        expected |= {cls.abstract_table(a.name) for a in cls.abstractions}
-    assert names == expected
-    assert names == {t.name for t in tables(project.ir)}
+    views = {
+        r[0]
+        for r in con.execute("SELECT view_name FROM duckdb_views() WHERE NOT internal").fetchall()
+    }
+    assert names == {"runs", "episodes", "raw_steps", "schema_version"}
+    expected = {cls.abstract_table(a.name) for cls in project.ir.classes for a in cls.abstractions}
+    assert views == expected
+    assert names | views == {t.name for t in tables(project.ir)}
+    assert {t.name for t in tables(project.ir) if not t.stored} == views
 
 
 def test_columns_follow_the_ir_with_units(project: Compiled) -> None:

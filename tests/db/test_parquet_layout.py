@@ -63,11 +63,12 @@ def test_parquet_layout_stores_the_rows_of_the_single_file_layout(
     assert a.stored == b.stored == 533 and a.status == b.status
     reference = dump_project(compiled, single)
     assert dump_project(compiled, parquet) == reference
-    # One file per shard and table (4 tables x 6 shards), each named by a manifest row.
+    # One file per shard and stored table (episodes and raw steps x 6 shards), each named
+    # by a manifest row; the abstract experiences are views over them.
     stored = files(parquet)
-    assert len(stored) == 24 and all(p.suffix == ".parquet" for p in stored)
+    assert len(stored) == 12 and all(p.suffix == ".parquet" for p in stored)
     rows = manifest(compiled, parquet)
-    assert len(rows) == 24 and {r[1] for r in rows} == set(range(6))
+    assert len(rows) == 12 and {r[1] for r in rows} == set(range(6))
     with EpisodeStore(parquet, compiled.ir, read_only=True) as store:
         assert store.layout is StorageLayout.parquet
         kinds = dict(store.query("SELECT view_name, 'view' FROM duckdb_views() WHERE NOT internal"))
@@ -77,7 +78,7 @@ def test_parquet_layout_stores_the_rows_of_the_single_file_layout(
     # Resuming the finished run adds nothing; the layout need not be repeated.
     again = run(compiled, parquet)
     assert again.stored == 0 and again.skipped == 533
-    assert dump_project(compiled, parquet) == reference and len(files(parquet)) == 24
+    assert dump_project(compiled, parquet) == reference and len(files(parquet)) == 12
 
 
 def test_selection_and_export_read_the_parquet_layout_as_the_single_file_one(
@@ -116,7 +117,7 @@ def test_files_without_a_manifest_row_are_ignored_then_removed(
     with EpisodeStore(db, compiled.ir):  # opening for writing cleans up
         pass
     assert not stray_tmp.exists() and not unpublished.exists()
-    assert dump_project(compiled, db) == reference and len(files(db)) == 24
+    assert dump_project(compiled, db) == reference and len(files(db)) == 12
 
 
 def test_deleting_a_run_removes_its_files_and_manifest_rows(compiled: Compiled, work: Path) -> None:
@@ -199,7 +200,7 @@ def test_collect_and_delete_on_the_command_line(work: Path) -> None:
     )
     assert collected.exit_code == 0, collected.output
     assert "stored 533 episodes" in collected.output
-    assert len(list(data.rglob("*.parquet"))) == 24
+    assert len(list(data.rglob("*.parquet"))) == 12
     listed = CliRunner().invoke(app, ["experiences", "list", str(AGILO), "--db", str(db)])
     assert listed.exit_code == 0 and "533" in listed.output
     deleted = CliRunner().invoke(
@@ -222,7 +223,7 @@ def test_passive_collection_into_the_parquet_layout_stores_the_single_file_rows(
     b = collect_passive(compiled, parquet, "nav_experience", log, layout="parquet")
     assert a.stored == b.stored > 0
     assert dump_project(compiled, parquet) == dump_project(compiled, single)
-    assert len(manifest(compiled, parquet)) == 4  # one batch: shard 0, four tables
+    assert len(manifest(compiled, parquet)) == 2  # one batch: shard 0, two stored tables
     again = collect_passive(compiled, parquet, "nav_experience", log)
     assert again.stored == 0 and again.skipped == b.stored
 
@@ -238,5 +239,5 @@ def test_a_database_with_missing_parquet_files_is_refused(compiled: Compiled, wo
         with pytest.raises(StorageError, match=r"1 of its Parquet files .* are missing"):
             EpisodeStore(db, compiled.ir, read_only=read_only)
     shutil.rmtree(default_data_dir(db))
-    with pytest.raises(StorageError, match=r"24 of its Parquet files .* are missing"):
+    with pytest.raises(StorageError, match=r"12 of its Parquet files .* are missing"):
         EpisodeStore(db, compiled.ir, read_only=True)

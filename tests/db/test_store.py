@@ -120,7 +120,7 @@ def test_a_batch_is_stored_whole_or_not_at_all(work: Path) -> None:
     compiled = ensure_compiled([SPIN])
     size = compiled.ir.distribution("spins").size
     shard = shards(size, size, 0)[0]
-    batch = collect_shard(compiled, "spin_experience", "spins", shard, abstract=False)
+    batch = collect_shard(compiled, "spin_experience", "spins", shard)
     key = run_key("spin_experience", "spins", 0)
 
     def counts(store: EpisodeStore) -> list[int]:
@@ -130,20 +130,17 @@ def test_a_batch_is_stored_whole_or_not_at_all(work: Path) -> None:
 
     with EpisodeStore(work / "e.duckdb", compiled.ir) as store:
         ordinal = store.run_ordinal(key, "spin_experience", "spins", 0)
-        # Episodes and raw steps are in, the abstraction is still being computed: a
-        # rollback (an error in between) leaves nothing of the batch.
+        # Episodes and raw steps are in, the transaction is still open: a rollback (an
+        # error in between) leaves nothing of the batch, nor of its abstract views.
         store.begin_batch(key, ordinal, batch)
         store.rollback()
         assert counts(store) == [0, 0, 0, 0]
         with pytest.raises(StorageError, match="without begin_batch"):
             store.commit_batch(key, ordinal, batch)
 
-        from rpllearn.runtime.collect import abstract_episodes
-
         store.begin_batch(key, ordinal, batch)
         with pytest.raises(StorageError, match="already being stored"):
             store.begin_batch(key, ordinal, batch)
-        abstract_episodes(compiled, batch)
         assert store.commit_batch(key, ordinal, batch) == batch.n_episodes
         stored = counts(store)
         assert stored[0] == batch.n_episodes and min(stored) > 0

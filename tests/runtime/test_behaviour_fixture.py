@@ -35,9 +35,13 @@ def _sig(x: float) -> float:
 def _tables(db: Path) -> dict[str, Any]:
     out: dict[str, Any] = {}
     with contextlib.closing(duckdb.connect(str(db), read_only=True)) as con:
+        # the abstract experiences are views over the raw steps: their rows count too
         names = [
             r[0]
-            for r in con.execute("SELECT table_name FROM duckdb_tables() ORDER BY 1").fetchall()
+            for r in con.execute(
+                "SELECT table_name FROM duckdb_tables() UNION ALL "
+                "SELECT view_name FROM duckdb_views() WHERE NOT internal ORDER BY 1"
+            ).fetchall()
         ]
         for name in names:
             if name in ("runs", "run_specs"):  # provenance, not behaviour

@@ -34,11 +34,11 @@ def test_the_budget_of_a_shard_follows_the_time_out_and_the_row_widths(
     compiled: Compiled,
 ) -> None:
     budget = shard_budget(compiled.ir, "nav_experience", 1000, 2000)
-    # 't - t_start > 12 s' at a 0.1 s cycle: 121 steps; rows of 196 bytes a step (a raw
-    # row of 5 percepts + 2 commands with id, step and time; two abstract rows of 6 columns)
-    assert (budget.steps, budget.step_bytes) == (121, 196)
+    # 't - t_start > 12 s' at a 0.1 s cycle: 121 steps; a row of 76 bytes a step (a raw
+    # row of 5 percepts + 2 commands with id, step and time; the abstractions are views)
+    assert (budget.steps, budget.step_bytes) == (121, 76)
     assert "'t - t_start > 12 s' at a 0.1 s control cycle" in budget.why
-    assert budget.in_memory == int(1000 * 121 * 196 * MEMORY_FACTOR)
+    assert budget.in_memory == int(1000 * 121 * 76 * MEMORY_FACTOR)
     # the episode bound is the limit when it is shorter than the time-out
     bounded = shard_budget(compiled.ir, "nav_experience", 1000, 50)
     assert bounded.steps == 50
@@ -57,7 +57,7 @@ def test_a_shard_that_does_not_fit_is_refused_with_the_size_that_fits(
     msg = shard_memory_error(ir, "nav_experience", "medium_curves", 861, 2000, memory)
     assert msg is not None
     assert "a shard of 861 parameterizations of 'medium_curves'" in msg
-    assert "121 steps an episode" in msg and f"x 196 bytes a step x {MEMORY_FACTOR:g} in" in msg
+    assert "121 steps an episode" in msg and f"x 76 bytes a step x {MEMORY_FACTOR:g} in" in msg
     assert "Collect with --shard-size 100 or fewer" in msg
     assert shard_memory_error(ir, "nav_experience", "medium_curves", 100, 2000, memory) is None
     assert shard_memory_error(ir, "nav_experience", "medium_curves", 101, 2000, memory)

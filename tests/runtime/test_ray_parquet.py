@@ -44,9 +44,10 @@ def test_ray_workers_write_their_shards_with_the_rows_of_the_local_executor(
     assert a.robot_steps == b.robot_steps and a.restarted == b.restarted
     assert local_ray.exists()  # the worker of shard 1 died once, and Ray ran it again
     assert dump_project(compiled, remote) == dump_project(compiled, local)
-    # Seven shards, four files each, every one written by a worker process, not the driver.
+    # Seven shards, a file each of episodes and raw steps (the abstract experiences are
+    # views over them), every one written by a worker process, not the driver.
     written = sorted(p for p in default_data_dir(remote).rglob("*") if p.is_file())
-    assert len(written) == 28
+    assert len(written) == 14
     writers = {pq.read_schema(p).metadata[WRITER_KEY].decode() for p in written}
     assert writers and all(not w.endswith(f":{os.getpid()}") for w in writers)
     # A resumed run commits nothing more.

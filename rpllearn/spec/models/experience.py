@@ -161,7 +161,7 @@ class ExperienceClass(_Model):
     parameters: Ident = Field(description="the DistributionParameters of this class")
     distribution: Ident = Field(description="the default distribution")
     abstractions: list[Abstraction] = Field(min_length=1)
-    """the abstractions stored of every informative episode"""
+    """the abstractions of every informative episode (computed from its raw steps)"""
     detect: DetectMethod
     """how an episode is recognised"""
     collect: CollectMethod

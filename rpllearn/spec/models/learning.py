@@ -97,7 +97,7 @@ class MostEfficient(_Model):
 
 
 class Selection(_Model):
-    """Which stored abstract experiences a learning problem learns from."""
+    """Which abstract experiences a learning problem learns from."""
 
     where: Expr | None = None
     """a condition over the elements of the abstraction"""

@@ -79,17 +79,25 @@ COMMENT ON COLUMN "raw_steps"."v_rot" IS 'v_rot [deg/s]';
 COMMENT ON COLUMN "raw_steps"."c_trans" IS 'c_trans [m/s]';
 COMMENT ON COLUMN "raw_steps"."c_rot" IS 'c_rot [deg/s]';
 
-CREATE TABLE IF NOT EXISTS "abstract_nav_experience__plain" (
-    "episode_id" BIGINT NOT NULL,
-    "step" INTEGER NOT NULL,
-    "d" DOUBLE NOT NULL,
-    "phi" DOUBLE NOT NULL,
-    "c_trans" DOUBLE NOT NULL,
-    "c_rot" DOUBLE NOT NULL,
-    "elapsed" DOUBLE NOT NULL,
-    "dtheta" DOUBLE NOT NULL
-);
-COMMENT ON TABLE "abstract_nav_experience__plain" IS 'abstract experiences of nav_experience, abstraction plain';
+CREATE OR REPLACE MACRO rpllearn_lt(a, b) AS (a < b AND NOT isnan(a) AND NOT isnan(b));
+CREATE OR REPLACE MACRO rpllearn_le(a, b) AS (a <= b AND NOT isnan(a) AND NOT isnan(b));
+CREATE OR REPLACE MACRO rpllearn_gt(a, b) AS (a > b AND NOT isnan(a) AND NOT isnan(b));
+CREATE OR REPLACE MACRO rpllearn_ge(a, b) AS (a >= b AND NOT isnan(a) AND NOT isnan(b));
+CREATE OR REPLACE MACRO rpllearn_eq(a, b) AS (a = b AND NOT isnan(a) AND NOT isnan(b));
+CREATE OR REPLACE MACRO rpllearn_ne(a, b) AS (a <> b OR isnan(a) OR isnan(b));
+CREATE OR REPLACE MACRO rpllearn_min(a, b) AS (CASE WHEN isnan(a) OR isnan(b) THEN CAST('NaN' AS DOUBLE) ELSE least(a, b) END);
+CREATE OR REPLACE MACRO rpllearn_max(a, b) AS (CASE WHEN isnan(a) OR isnan(b) THEN CAST('NaN' AS DOUBLE) ELSE greatest(a, b) END);
+CREATE OR REPLACE MACRO rpllearn_sign(a) AS (CASE WHEN isnan(a) THEN a ELSE CAST(sign(a) AS DOUBLE) END);
+CREATE OR REPLACE MACRO rpllearn_hypot(a, b) AS (CASE WHEN isinf(a) OR isinf(b) THEN CAST('Infinity' AS DOUBLE) WHEN isnan(a) OR isnan(b) THEN CAST('NaN' AS DOUBLE) WHEN greatest(abs(a), abs(b)) = 0 THEN 0.0e0 WHEN greatest(abs(a), abs(b)) < 1e150 AND greatest(abs(a), abs(b)) > 1e-150 THEN sqrt(a * a + b * b) ELSE greatest(abs(a), abs(b)) * sqrt(1.0e0 + (least(abs(a), abs(b)) / greatest(abs(a), abs(b))) * (least(abs(a), abs(b)) / greatest(abs(a), abs(b)))) END);
+CREATE OR REPLACE MACRO rpllearn_wrap_raw(a) AS (a - floor((a + 3.141592653589793e0) * 0.15915494309189535e0) * 6.283185307179586e0);
+CREATE OR REPLACE MACRO rpllearn_wrap_low(w) AS (CASE WHEN rpllearn_lt(w, -3.141592653589793e0) THEN w + 6.283185307179586e0 ELSE w END);
+CREATE OR REPLACE MACRO rpllearn_wrap_high(w) AS (CASE WHEN rpllearn_ge(w, 3.141592653589793e0) THEN w - 6.283185307179586e0 ELSE w END);
+CREATE OR REPLACE MACRO rpllearn_wrap_angle(a) AS rpllearn_wrap_high(rpllearn_wrap_low(rpllearn_wrap_raw(a)));
+CREATE OR REPLACE MACRO rpllearn_travel_xu(x, u, top, acc) AS (CASE WHEN rpllearn_gt(top, 0.0e0) AND rpllearn_gt(acc, 0.0e0) THEN CASE WHEN rpllearn_ge(x, (top - u) * (top + u) / (2.0e0 * acc)) THEN (top - u) / acc + (x - (top - u) * (top + u) / (2.0e0 * acc)) / top ELSE 2.0e0 * x / (CASE WHEN sqrt(rpllearn_max(u * u + 2.0e0 * acc * x, 0.0e0)) + u = 0 THEN 1.0e0 ELSE sqrt(rpllearn_max(u * u + 2.0e0 * acc * x, 0.0e0)) + u END) END ELSE CAST('NaN' AS DOUBLE) END);
+CREATE OR REPLACE MACRO rpllearn_min_travel_time(d, v0, top, acc) AS rpllearn_travel_xu(rpllearn_max(d, 0.0e0), rpllearn_min(rpllearn_max(v0, 0.0e0), top), top, acc);
+
+CREATE OR REPLACE VIEW "abstract_nav_experience__plain" AS SELECT CAST("episode_id" AS BIGINT) AS "episode_id", CAST("step" AS INTEGER) AS "step", CAST("d" AS DOUBLE) AS "d", CAST("phi" AS DOUBLE) AS "phi", CAST("c_trans" AS DOUBLE) AS "c_trans", CAST("c_rot" AS DOUBLE) AS "c_rot", CAST("elapsed" AS DOUBLE) AS "elapsed", CAST("dtheta" AS DOUBLE) AS "dtheta" FROM (WITH raw AS (SELECT r.* FROM raw_steps AS r JOIN episodes AS e ON r.episode_id = e.episode_id WHERE e.informative AND e.experience_class = 'nav_experience'), s AS (SELECT episode_id, step, t, 0.0e0 AS t_start, "x" AS "s_x", "y" AS "s_y", ("theta" * 0.017453292519943295e0) AS "s_theta", "v_trans" AS "s_v_trans", ("v_rot" * 0.017453292519943295e0) AS "s_v_rot", "c_trans" AS "s_c_trans", ("c_rot" * 0.017453292519943295e0) AS "s_c_rot" FROM raw), s0 AS (SELECT episode_id, "s_theta" AS "s0_theta", "s_x" AS "s0_x", "s_y" AS "s0_y" FROM s WHERE step = 0), f0 AS (SELECT * FROM s JOIN s0 USING (episode_id)), f1 AS (SELECT *, rpllearn_hypot(("s_x" - "s0_x"), ("s_y" - "s0_y")) AS "f_d" FROM f0), f2 AS (SELECT *, rpllearn_wrap_angle((atan2(("s_y" - "s0_y"), ("s_x" - "s0_x")) - "s0_theta")) AS "f_phi" FROM f1), f3 AS (SELECT *, rpllearn_wrap_angle(("s_theta" - "s0_theta")) AS "f_dtheta" FROM f2), f4 AS (SELECT *, (t - t_start) AS "f_elapsed" FROM f3) SELECT episode_id, step, "f_d" AS "d", ("f_phi" / 0.017453292519943295e0) AS "phi", "s_c_trans" AS "c_trans", ("s_c_rot" / 0.017453292519943295e0) AS "c_rot", "f_elapsed" AS "elapsed", ("f_dtheta" / 0.017453292519943295e0) AS "dtheta" FROM f4);
+COMMENT ON VIEW "abstract_nav_experience__plain" IS 'abstract experiences of nav_experience, abstraction plain, computed from the raw steps of its informative episodes';
 COMMENT ON COLUMN "abstract_nav_experience__plain"."d" IS 'd [m]';
 COMMENT ON COLUMN "abstract_nav_experience__plain"."phi" IS 'phi [deg]';
 COMMENT ON COLUMN "abstract_nav_experience__plain"."c_trans" IS 'c_trans [m/s]';
@@ -97,17 +105,8 @@ COMMENT ON COLUMN "abstract_nav_experience__plain"."c_rot" IS 'c_rot [deg/s]';
 COMMENT ON COLUMN "abstract_nav_experience__plain"."elapsed" IS 'elapsed [s]';
 COMMENT ON COLUMN "abstract_nav_experience__plain"."dtheta" IS 'dtheta [deg]';
 
-CREATE TABLE IF NOT EXISTS "abstract_nav_experience__reflected" (
-    "episode_id" BIGINT NOT NULL,
-    "step" INTEGER NOT NULL,
-    "d" DOUBLE NOT NULL,
-    "phi" DOUBLE NOT NULL,
-    "c_trans" DOUBLE NOT NULL,
-    "c_rot" DOUBLE NOT NULL,
-    "elapsed" DOUBLE NOT NULL,
-    "dtheta" DOUBLE NOT NULL
-);
-COMMENT ON TABLE "abstract_nav_experience__reflected" IS 'abstract experiences of nav_experience, abstraction reflected';
+CREATE OR REPLACE VIEW "abstract_nav_experience__reflected" AS SELECT CAST("episode_id" AS BIGINT) AS "episode_id", CAST("step" AS INTEGER) AS "step", CAST("d" AS DOUBLE) AS "d", CAST("phi" AS DOUBLE) AS "phi", CAST("c_trans" AS DOUBLE) AS "c_trans", CAST("c_rot" AS DOUBLE) AS "c_rot", CAST("elapsed" AS DOUBLE) AS "elapsed", CAST("dtheta" AS DOUBLE) AS "dtheta" FROM (WITH raw AS (SELECT r.* FROM raw_steps AS r JOIN episodes AS e ON r.episode_id = e.episode_id WHERE e.informative AND e.experience_class = 'nav_experience'), s AS (SELECT episode_id, step, t, 0.0e0 AS t_start, "x" AS "s_x", "y" AS "s_y", ("theta" * 0.017453292519943295e0) AS "s_theta", "v_trans" AS "s_v_trans", ("v_rot" * 0.017453292519943295e0) AS "s_v_rot", "c_trans" AS "s_c_trans", ("c_rot" * 0.017453292519943295e0) AS "s_c_rot" FROM raw), s0 AS (SELECT episode_id, "s_theta" AS "s0_theta", "s_x" AS "s0_x", "s_y" AS "s0_y" FROM s WHERE step = 0), f0 AS (SELECT * FROM s JOIN s0 USING (episode_id)), f1 AS (SELECT *, rpllearn_hypot(("s_x" - "s0_x"), ("s_y" - "s0_y")) AS "f_d" FROM f0), f2 AS (SELECT *, rpllearn_wrap_angle((atan2(("s_y" - "s0_y"), ("s_x" - "s0_x")) - "s0_theta")) AS "f_phi" FROM f1), f3 AS (SELECT *, rpllearn_wrap_angle(("s_theta" - "s0_theta")) AS "f_dtheta" FROM f2), f4 AS (SELECT *, (t - t_start) AS "f_elapsed" FROM f3) SELECT episode_id, step, "f_d" AS "d", (((CASE WHEN rpllearn_lt("f_phi", 0.0e0) THEN -1.0e0 ELSE 1.0e0 END) * "f_phi") / 0.017453292519943295e0) AS "phi", "s_c_trans" AS "c_trans", (((CASE WHEN rpllearn_lt("f_phi", 0.0e0) THEN -1.0e0 ELSE 1.0e0 END) * "s_c_rot") / 0.017453292519943295e0) AS "c_rot", "f_elapsed" AS "elapsed", (((CASE WHEN rpllearn_lt("f_phi", 0.0e0) THEN -1.0e0 ELSE 1.0e0 END) * "f_dtheta") / 0.017453292519943295e0) AS "dtheta" FROM f4);
+COMMENT ON VIEW "abstract_nav_experience__reflected" IS 'abstract experiences of nav_experience, abstraction reflected, computed from the raw steps of its informative episodes';
 COMMENT ON COLUMN "abstract_nav_experience__reflected"."d" IS 'd [m]';
 COMMENT ON COLUMN "abstract_nav_experience__reflected"."phi" IS 'phi [deg]';
 COMMENT ON COLUMN "abstract_nav_experience__reflected"."c_trans" IS 'c_trans [m/s]';

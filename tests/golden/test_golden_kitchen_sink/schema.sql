@@ -81,17 +81,25 @@ COMMENT ON COLUMN "raw_steps"."ball_x" IS 'ball_x [m]';
 COMMENT ON COLUMN "raw_steps"."cv" IS 'cv [m/s]';
 COMMENT ON COLUMN "raw_steps"."cw" IS 'cw [deg/s]';
 
-CREATE TABLE IF NOT EXISTS "abstract_sink_experience__tuple_only" (
-    "episode_id" BIGINT NOT NULL,
-    "step" INTEGER NOT NULL,
-    "dist" DOUBLE NOT NULL,
-    "bearing" DOUBLE NOT NULL,
-    "v" DOUBLE NOT NULL,
-    "speed_ratio" DOUBLE NOT NULL,
-    "shaped" DOUBLE NOT NULL,
-    "near" DOUBLE NOT NULL
-);
-COMMENT ON TABLE "abstract_sink_experience__tuple_only" IS 'abstract experiences of sink_experience, abstraction tuple_only';
+CREATE OR REPLACE MACRO rpllearn_lt(a, b) AS (a < b AND NOT isnan(a) AND NOT isnan(b));
+CREATE OR REPLACE MACRO rpllearn_le(a, b) AS (a <= b AND NOT isnan(a) AND NOT isnan(b));
+CREATE OR REPLACE MACRO rpllearn_gt(a, b) AS (a > b AND NOT isnan(a) AND NOT isnan(b));
+CREATE OR REPLACE MACRO rpllearn_ge(a, b) AS (a >= b AND NOT isnan(a) AND NOT isnan(b));
+CREATE OR REPLACE MACRO rpllearn_eq(a, b) AS (a = b AND NOT isnan(a) AND NOT isnan(b));
+CREATE OR REPLACE MACRO rpllearn_ne(a, b) AS (a <> b OR isnan(a) OR isnan(b));
+CREATE OR REPLACE MACRO rpllearn_min(a, b) AS (CASE WHEN isnan(a) OR isnan(b) THEN CAST('NaN' AS DOUBLE) ELSE least(a, b) END);
+CREATE OR REPLACE MACRO rpllearn_max(a, b) AS (CASE WHEN isnan(a) OR isnan(b) THEN CAST('NaN' AS DOUBLE) ELSE greatest(a, b) END);
+CREATE OR REPLACE MACRO rpllearn_sign(a) AS (CASE WHEN isnan(a) THEN a ELSE CAST(sign(a) AS DOUBLE) END);
+CREATE OR REPLACE MACRO rpllearn_hypot(a, b) AS (CASE WHEN isinf(a) OR isinf(b) THEN CAST('Infinity' AS DOUBLE) WHEN isnan(a) OR isnan(b) THEN CAST('NaN' AS DOUBLE) WHEN greatest(abs(a), abs(b)) = 0 THEN 0.0e0 WHEN greatest(abs(a), abs(b)) < 1e150 AND greatest(abs(a), abs(b)) > 1e-150 THEN sqrt(a * a + b * b) ELSE greatest(abs(a), abs(b)) * sqrt(1.0e0 + (least(abs(a), abs(b)) / greatest(abs(a), abs(b))) * (least(abs(a), abs(b)) / greatest(abs(a), abs(b)))) END);
+CREATE OR REPLACE MACRO rpllearn_wrap_raw(a) AS (a - floor((a + 3.141592653589793e0) * 0.15915494309189535e0) * 6.283185307179586e0);
+CREATE OR REPLACE MACRO rpllearn_wrap_low(w) AS (CASE WHEN rpllearn_lt(w, -3.141592653589793e0) THEN w + 6.283185307179586e0 ELSE w END);
+CREATE OR REPLACE MACRO rpllearn_wrap_high(w) AS (CASE WHEN rpllearn_ge(w, 3.141592653589793e0) THEN w - 6.283185307179586e0 ELSE w END);
+CREATE OR REPLACE MACRO rpllearn_wrap_angle(a) AS rpllearn_wrap_high(rpllearn_wrap_low(rpllearn_wrap_raw(a)));
+CREATE OR REPLACE MACRO rpllearn_travel_xu(x, u, top, acc) AS (CASE WHEN rpllearn_gt(top, 0.0e0) AND rpllearn_gt(acc, 0.0e0) THEN CASE WHEN rpllearn_ge(x, (top - u) * (top + u) / (2.0e0 * acc)) THEN (top - u) / acc + (x - (top - u) * (top + u) / (2.0e0 * acc)) / top ELSE 2.0e0 * x / (CASE WHEN sqrt(rpllearn_max(u * u + 2.0e0 * acc * x, 0.0e0)) + u = 0 THEN 1.0e0 ELSE sqrt(rpllearn_max(u * u + 2.0e0 * acc * x, 0.0e0)) + u END) END ELSE CAST('NaN' AS DOUBLE) END);
+CREATE OR REPLACE MACRO rpllearn_min_travel_time(d, v0, top, acc) AS rpllearn_travel_xu(rpllearn_max(d, 0.0e0), rpllearn_min(rpllearn_max(v0, 0.0e0), top), top, acc);
+
+CREATE OR REPLACE VIEW "abstract_sink_experience__tuple_only" AS SELECT CAST("episode_id" AS BIGINT) AS "episode_id", CAST("step" AS INTEGER) AS "step", CAST("dist" AS DOUBLE) AS "dist", CAST("bearing" AS DOUBLE) AS "bearing", CAST("v" AS DOUBLE) AS "v", CAST("speed_ratio" AS DOUBLE) AS "speed_ratio", CAST("shaped" AS DOUBLE) AS "shaped", CAST("near" AS DOUBLE) AS "near" FROM (WITH raw AS (SELECT r.* FROM raw_steps AS r JOIN episodes AS e ON r.episode_id = e.episode_id WHERE e.informative AND e.experience_class = 'sink_experience'), s AS (SELECT episode_id, step, t, 0.0e0 AS t_start, ("x" * 0.001e0) AS "s_x", "y" AS "s_y", ("yaw" * 0.017453292519943295e0) AS "s_yaw", ("v" * 0.2777777777777778e0) AS "s_v", "w" AS "s_w", "ball_x" AS "s_ball_x", "cv" AS "s_cv", ("cw" * 0.017453292519943295e0) AS "s_cw" FROM raw), s0 AS (SELECT episode_id, "s_x" AS "s0_x", "s_y" AS "s0_y", "s_yaw" AS "s0_yaw" FROM s WHERE step = 0), f0 AS (SELECT * FROM s JOIN s0 USING (episode_id)), f1 AS (SELECT *, ("s_x" - "s0_x") AS "f_dx" FROM f0), f2 AS (SELECT *, sqrt((("f_dx" * "f_dx") + (("s_y" - "s0_y") * ("s_y" - "s0_y")))) AS "f_dist" FROM f1), f3 AS (SELECT *, rpllearn_wrap_angle((atan2(("s_y" - "s0_y"), ("s_x" - "s0_x")) - "s0_yaw")) AS "f_bearing" FROM f2), f4 AS (SELECT *, rpllearn_min(rpllearn_max(("s_v" / 1.0e0), 0.0e0), 2.0e0) AS "f_speed_ratio" FROM f3), f5 AS (SELECT *, ((rpllearn_max(rpllearn_max(abs(sin("s_yaw")), cos("s_yaw")), 0.1e0) * exp(((- "f_dist") / 1.0e0))) + ln((1.0e0 + abs(rpllearn_sign("s_w"))))) AS "f_shaped" FROM f4), f6 AS (SELECT *, rpllearn_wrap_angle(("s_yaw" - "s0_yaw")) AS "f_heading_change" FROM f5), f7 AS (SELECT *, (CASE WHEN rpllearn_gt("f_dist", 0.5e0) THEN rpllearn_min("f_dist", 3.0e0) ELSE 0.0e0 END) AS "f_near" FROM f6), f8 AS (SELECT *, (t - t_start) AS "f_elapsed" FROM f7) SELECT episode_id, step, "f_dist" AS "dist", ("f_bearing" / 0.017453292519943295e0) AS "bearing", ("s_v" / 0.2777777777777778e0) AS "v", "f_speed_ratio" AS "speed_ratio", "f_shaped" AS "shaped", ("f_near" / 0.001e0) AS "near" FROM f8);
+COMMENT ON VIEW "abstract_sink_experience__tuple_only" IS 'abstract experiences of sink_experience, abstraction tuple_only, computed from the raw steps of its informative episodes';
 COMMENT ON COLUMN "abstract_sink_experience__tuple_only"."dist" IS 'dist [m]';
 COMMENT ON COLUMN "abstract_sink_experience__tuple_only"."bearing" IS 'bearing [deg]';
 COMMENT ON COLUMN "abstract_sink_experience__tuple_only"."v" IS 'v [km/h]';
@@ -99,19 +107,8 @@ COMMENT ON COLUMN "abstract_sink_experience__tuple_only"."speed_ratio" IS 'speed
 COMMENT ON COLUMN "abstract_sink_experience__tuple_only"."shaped" IS 'shaped [1]';
 COMMENT ON COLUMN "abstract_sink_experience__tuple_only"."near" IS 'near [mm]';
 
-CREATE TABLE IF NOT EXISTS "abstract_sink_experience__mirrored" (
-    "episode_id" BIGINT NOT NULL,
-    "step" INTEGER NOT NULL,
-    "dist" DOUBLE NOT NULL,
-    "bearing" DOUBLE NOT NULL,
-    "w" DOUBLE NOT NULL,
-    "cv" DOUBLE NOT NULL,
-    "cw" DOUBLE NOT NULL,
-    "elapsed" DOUBLE NOT NULL,
-    "heading_change" DOUBLE NOT NULL,
-    "dx" DOUBLE NOT NULL
-);
-COMMENT ON TABLE "abstract_sink_experience__mirrored" IS 'abstract experiences of sink_experience, abstraction mirrored';
+CREATE OR REPLACE VIEW "abstract_sink_experience__mirrored" AS SELECT CAST("episode_id" AS BIGINT) AS "episode_id", CAST("step" AS INTEGER) AS "step", CAST("dist" AS DOUBLE) AS "dist", CAST("bearing" AS DOUBLE) AS "bearing", CAST("w" AS DOUBLE) AS "w", CAST("cv" AS DOUBLE) AS "cv", CAST("cw" AS DOUBLE) AS "cw", CAST("elapsed" AS DOUBLE) AS "elapsed", CAST("heading_change" AS DOUBLE) AS "heading_change", CAST("dx" AS DOUBLE) AS "dx" FROM (WITH raw AS (SELECT r.* FROM raw_steps AS r JOIN episodes AS e ON r.episode_id = e.episode_id WHERE e.informative AND e.experience_class = 'sink_experience'), s AS (SELECT episode_id, step, t, 0.0e0 AS t_start, ("x" * 0.001e0) AS "s_x", "y" AS "s_y", ("yaw" * 0.017453292519943295e0) AS "s_yaw", ("v" * 0.2777777777777778e0) AS "s_v", "w" AS "s_w", "ball_x" AS "s_ball_x", "cv" AS "s_cv", ("cw" * 0.017453292519943295e0) AS "s_cw" FROM raw), s0 AS (SELECT episode_id, "s_x" AS "s0_x", "s_y" AS "s0_y", "s_yaw" AS "s0_yaw" FROM s WHERE step = 0), f0 AS (SELECT * FROM s JOIN s0 USING (episode_id)), f1 AS (SELECT *, ("s_x" - "s0_x") AS "f_dx" FROM f0), f2 AS (SELECT *, sqrt((("f_dx" * "f_dx") + (("s_y" - "s0_y") * ("s_y" - "s0_y")))) AS "f_dist" FROM f1), f3 AS (SELECT *, rpllearn_wrap_angle((atan2(("s_y" - "s0_y"), ("s_x" - "s0_x")) - "s0_yaw")) AS "f_bearing" FROM f2), f4 AS (SELECT *, rpllearn_min(rpllearn_max(("s_v" / 1.0e0), 0.0e0), 2.0e0) AS "f_speed_ratio" FROM f3), f5 AS (SELECT *, ((rpllearn_max(rpllearn_max(abs(sin("s_yaw")), cos("s_yaw")), 0.1e0) * exp(((- "f_dist") / 1.0e0))) + ln((1.0e0 + abs(rpllearn_sign("s_w"))))) AS "f_shaped" FROM f4), f6 AS (SELECT *, rpllearn_wrap_angle(("s_yaw" - "s0_yaw")) AS "f_heading_change" FROM f5), f7 AS (SELECT *, (CASE WHEN rpllearn_gt("f_dist", 0.5e0) THEN rpllearn_min("f_dist", 3.0e0) ELSE 0.0e0 END) AS "f_near" FROM f6), f8 AS (SELECT *, (t - t_start) AS "f_elapsed" FROM f7) SELECT episode_id, step, "f_dist" AS "dist", (((CASE WHEN (rpllearn_lt("f_bearing", 0.0e0) AND (rpllearn_gt((t - t_start), 0.0e0) OR (NOT rpllearn_gt("s0_x", 10.0e0)))) THEN -1.0e0 ELSE 1.0e0 END) * "f_bearing") / 0.017453292519943295e0) AS "bearing", ((CASE WHEN (rpllearn_lt("f_bearing", 0.0e0) AND (rpllearn_gt((t - t_start), 0.0e0) OR (NOT rpllearn_gt("s0_x", 10.0e0)))) THEN -1.0e0 ELSE 1.0e0 END) * "s_w") AS "w", "s_cv" AS "cv", (((CASE WHEN (rpllearn_lt("f_bearing", 0.0e0) AND (rpllearn_gt((t - t_start), 0.0e0) OR (NOT rpllearn_gt("s0_x", 10.0e0)))) THEN -1.0e0 ELSE 1.0e0 END) * "s_cw") / 0.017453292519943295e0) AS "cw", ("f_elapsed" / 0.001e0) AS "elapsed", ((CASE WHEN (rpllearn_lt("f_bearing", 0.0e0) AND (rpllearn_gt((t - t_start), 0.0e0) OR (NOT rpllearn_gt("s0_x", 10.0e0)))) THEN -1.0e0 ELSE 1.0e0 END) * "f_heading_change") AS "heading_change", ("f_dx" / 0.01e0) AS "dx" FROM f8);
+COMMENT ON VIEW "abstract_sink_experience__mirrored" IS 'abstract experiences of sink_experience, abstraction mirrored, computed from the raw steps of its informative episodes';
 COMMENT ON COLUMN "abstract_sink_experience__mirrored"."dist" IS 'dist [m]';
 COMMENT ON COLUMN "abstract_sink_experience__mirrored"."bearing" IS 'bearing [deg]';
 COMMENT ON COLUMN "abstract_sink_experience__mirrored"."w" IS 'w [rad/s]';

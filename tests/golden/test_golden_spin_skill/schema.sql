@@ -77,28 +77,32 @@ COMMENT ON COLUMN "raw_steps"."turn_rate" IS 'turn_rate [rad/s]';
 COMMENT ON COLUMN "raw_steps"."cmd_speed" IS 'cmd_speed [cm/s]';
 COMMENT ON COLUMN "raw_steps"."cmd_turn" IS 'cmd_turn [rad/s]';
 
-CREATE TABLE IF NOT EXISTS "abstract_spin_experience__by_turn" (
-    "episode_id" BIGINT NOT NULL,
-    "step" INTEGER NOT NULL,
-    "turned" DOUBLE NOT NULL,
-    "cmd_turn" DOUBLE NOT NULL,
-    "duration" DOUBLE NOT NULL,
-    "drift" DOUBLE NOT NULL
-);
-COMMENT ON TABLE "abstract_spin_experience__by_turn" IS 'abstract experiences of spin_experience, abstraction by_turn';
+CREATE OR REPLACE MACRO rpllearn_lt(a, b) AS (a < b AND NOT isnan(a) AND NOT isnan(b));
+CREATE OR REPLACE MACRO rpllearn_le(a, b) AS (a <= b AND NOT isnan(a) AND NOT isnan(b));
+CREATE OR REPLACE MACRO rpllearn_gt(a, b) AS (a > b AND NOT isnan(a) AND NOT isnan(b));
+CREATE OR REPLACE MACRO rpllearn_ge(a, b) AS (a >= b AND NOT isnan(a) AND NOT isnan(b));
+CREATE OR REPLACE MACRO rpllearn_eq(a, b) AS (a = b AND NOT isnan(a) AND NOT isnan(b));
+CREATE OR REPLACE MACRO rpllearn_ne(a, b) AS (a <> b OR isnan(a) OR isnan(b));
+CREATE OR REPLACE MACRO rpllearn_min(a, b) AS (CASE WHEN isnan(a) OR isnan(b) THEN CAST('NaN' AS DOUBLE) ELSE least(a, b) END);
+CREATE OR REPLACE MACRO rpllearn_max(a, b) AS (CASE WHEN isnan(a) OR isnan(b) THEN CAST('NaN' AS DOUBLE) ELSE greatest(a, b) END);
+CREATE OR REPLACE MACRO rpllearn_sign(a) AS (CASE WHEN isnan(a) THEN a ELSE CAST(sign(a) AS DOUBLE) END);
+CREATE OR REPLACE MACRO rpllearn_hypot(a, b) AS (CASE WHEN isinf(a) OR isinf(b) THEN CAST('Infinity' AS DOUBLE) WHEN isnan(a) OR isnan(b) THEN CAST('NaN' AS DOUBLE) WHEN greatest(abs(a), abs(b)) = 0 THEN 0.0e0 WHEN greatest(abs(a), abs(b)) < 1e150 AND greatest(abs(a), abs(b)) > 1e-150 THEN sqrt(a * a + b * b) ELSE greatest(abs(a), abs(b)) * sqrt(1.0e0 + (least(abs(a), abs(b)) / greatest(abs(a), abs(b))) * (least(abs(a), abs(b)) / greatest(abs(a), abs(b)))) END);
+CREATE OR REPLACE MACRO rpllearn_wrap_raw(a) AS (a - floor((a + 3.141592653589793e0) * 0.15915494309189535e0) * 6.283185307179586e0);
+CREATE OR REPLACE MACRO rpllearn_wrap_low(w) AS (CASE WHEN rpllearn_lt(w, -3.141592653589793e0) THEN w + 6.283185307179586e0 ELSE w END);
+CREATE OR REPLACE MACRO rpllearn_wrap_high(w) AS (CASE WHEN rpllearn_ge(w, 3.141592653589793e0) THEN w - 6.283185307179586e0 ELSE w END);
+CREATE OR REPLACE MACRO rpllearn_wrap_angle(a) AS rpllearn_wrap_high(rpllearn_wrap_low(rpllearn_wrap_raw(a)));
+CREATE OR REPLACE MACRO rpllearn_travel_xu(x, u, top, acc) AS (CASE WHEN rpllearn_gt(top, 0.0e0) AND rpllearn_gt(acc, 0.0e0) THEN CASE WHEN rpllearn_ge(x, (top - u) * (top + u) / (2.0e0 * acc)) THEN (top - u) / acc + (x - (top - u) * (top + u) / (2.0e0 * acc)) / top ELSE 2.0e0 * x / (CASE WHEN sqrt(rpllearn_max(u * u + 2.0e0 * acc * x, 0.0e0)) + u = 0 THEN 1.0e0 ELSE sqrt(rpllearn_max(u * u + 2.0e0 * acc * x, 0.0e0)) + u END) END ELSE CAST('NaN' AS DOUBLE) END);
+CREATE OR REPLACE MACRO rpllearn_min_travel_time(d, v0, top, acc) AS rpllearn_travel_xu(rpllearn_max(d, 0.0e0), rpllearn_min(rpllearn_max(v0, 0.0e0), top), top, acc);
+
+CREATE OR REPLACE VIEW "abstract_spin_experience__by_turn" AS SELECT CAST("episode_id" AS BIGINT) AS "episode_id", CAST("step" AS INTEGER) AS "step", CAST("turned" AS DOUBLE) AS "turned", CAST("cmd_turn" AS DOUBLE) AS "cmd_turn", CAST("duration" AS DOUBLE) AS "duration", CAST("drift" AS DOUBLE) AS "drift" FROM (WITH raw AS (SELECT r.* FROM raw_steps AS r JOIN episodes AS e ON r.episode_id = e.episode_id WHERE e.informative AND e.experience_class = 'spin_experience'), s AS (SELECT episode_id, step, t, 0.0e0 AS t_start, ("px" * 0.01e0) AS "s_px", ("py" * 0.01e0) AS "s_py", "heading" AS "s_heading", ("speed" * 0.01e0) AS "s_speed", "turn_rate" AS "s_turn_rate", ("cmd_speed" * 0.01e0) AS "s_cmd_speed", "cmd_turn" AS "s_cmd_turn" FROM raw), s0 AS (SELECT episode_id, "s_heading" AS "s0_heading", "s_px" AS "s0_px", "s_py" AS "s0_py" FROM s WHERE step = 0), f0 AS (SELECT * FROM s JOIN s0 USING (episode_id)), f1 AS (SELECT *, rpllearn_wrap_angle(("s_heading" - "s0_heading")) AS "f_turned" FROM f0), f2 AS (SELECT *, rpllearn_hypot(("s_px" - "s0_px"), ("s_py" - "s0_py")) AS "f_drift" FROM f1), f3 AS (SELECT *, (t - t_start) AS "f_duration" FROM f2) SELECT episode_id, step, "f_turned" AS "turned", "s_cmd_turn" AS "cmd_turn", ("f_duration" / 0.001e0) AS "duration", ("f_drift" / 0.01e0) AS "drift" FROM f3);
+COMMENT ON VIEW "abstract_spin_experience__by_turn" IS 'abstract experiences of spin_experience, abstraction by_turn, computed from the raw steps of its informative episodes';
 COMMENT ON COLUMN "abstract_spin_experience__by_turn"."turned" IS 'turned [rad]';
 COMMENT ON COLUMN "abstract_spin_experience__by_turn"."cmd_turn" IS 'cmd_turn [rad/s]';
 COMMENT ON COLUMN "abstract_spin_experience__by_turn"."duration" IS 'duration [ms]';
 COMMENT ON COLUMN "abstract_spin_experience__by_turn"."drift" IS 'drift [cm]';
 
-CREATE TABLE IF NOT EXISTS "abstract_spin_experience__mirrored" (
-    "episode_id" BIGINT NOT NULL,
-    "step" INTEGER NOT NULL,
-    "turned" DOUBLE NOT NULL,
-    "cmd_turn" DOUBLE NOT NULL,
-    "duration" DOUBLE NOT NULL
-);
-COMMENT ON TABLE "abstract_spin_experience__mirrored" IS 'abstract experiences of spin_experience, abstraction mirrored';
+CREATE OR REPLACE VIEW "abstract_spin_experience__mirrored" AS SELECT CAST("episode_id" AS BIGINT) AS "episode_id", CAST("step" AS INTEGER) AS "step", CAST("turned" AS DOUBLE) AS "turned", CAST("cmd_turn" AS DOUBLE) AS "cmd_turn", CAST("duration" AS DOUBLE) AS "duration" FROM (WITH raw AS (SELECT r.* FROM raw_steps AS r JOIN episodes AS e ON r.episode_id = e.episode_id WHERE e.informative AND e.experience_class = 'spin_experience'), s AS (SELECT episode_id, step, t, 0.0e0 AS t_start, ("px" * 0.01e0) AS "s_px", ("py" * 0.01e0) AS "s_py", "heading" AS "s_heading", ("speed" * 0.01e0) AS "s_speed", "turn_rate" AS "s_turn_rate", ("cmd_speed" * 0.01e0) AS "s_cmd_speed", "cmd_turn" AS "s_cmd_turn" FROM raw), s0 AS (SELECT episode_id, "s_heading" AS "s0_heading", "s_px" AS "s0_px", "s_py" AS "s0_py" FROM s WHERE step = 0), f0 AS (SELECT * FROM s JOIN s0 USING (episode_id)), f1 AS (SELECT *, rpllearn_wrap_angle(("s_heading" - "s0_heading")) AS "f_turned" FROM f0), f2 AS (SELECT *, rpllearn_hypot(("s_px" - "s0_px"), ("s_py" - "s0_py")) AS "f_drift" FROM f1), f3 AS (SELECT *, (t - t_start) AS "f_duration" FROM f2) SELECT episode_id, step, ((CASE WHEN rpllearn_lt("f_turned", 0.0e0) THEN -1.0e0 ELSE 1.0e0 END) * "f_turned") AS "turned", ((CASE WHEN rpllearn_lt("f_turned", 0.0e0) THEN -1.0e0 ELSE 1.0e0 END) * "s_cmd_turn") AS "cmd_turn", ("f_duration" / 0.001e0) AS "duration" FROM f3);
+COMMENT ON VIEW "abstract_spin_experience__mirrored" IS 'abstract experiences of spin_experience, abstraction mirrored, computed from the raw steps of its informative episodes';
 COMMENT ON COLUMN "abstract_spin_experience__mirrored"."turned" IS 'turned [rad]';
 COMMENT ON COLUMN "abstract_spin_experience__mirrored"."cmd_turn" IS 'cmd_turn [rad/s]';
 COMMENT ON COLUMN "abstract_spin_experience__mirrored"."duration" IS 'duration [ms]';
