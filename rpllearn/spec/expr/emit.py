@@ -17,7 +17,7 @@ from rpllearn.spec.expr.functions import EPISODE_FUNCTIONS, FUNCTIONS
 from rpllearn.spec.expr.kernels import nest
 from rpllearn.spec.units import UnitEnv, parse_unit, si_factor
 
-__all__ = ["emit_numpy", "si_value"]
+__all__ = ["emit_numpy", "episode_key", "si_value"]
 
 
 def si_value(num: tree.Num) -> float:
@@ -27,6 +27,12 @@ def si_value(num: tree.Num) -> float:
     if not math.isfinite(value):
         raise ExprError("E111", "number is out of range", num.offset, num.length)
     return value
+
+
+def episode_key(call: tree.Call) -> str:
+    """The key a lowering's names give ``initial(x)`` or ``final(x)``: the call's text."""
+    arg = call.args[0]
+    return f"{call.func}({arg.id})" if isinstance(arg, tree.Name) else ""
 
 
 # What a generated name may look like: an identifier with attributes or constant subscripts.
@@ -88,9 +94,7 @@ class _Emitter:
             return f"np.logical_not({self.emit(expr.operand)})"
         if isinstance(expr, tree.Call):
             if expr.func in EPISODE_FUNCTIONS:
-                arg = expr.args[0]
-                key = f"{expr.func}({arg.id})" if isinstance(arg, tree.Name) else ""
-                return self.target(key, expr)
+                return self.target(episode_key(expr), expr)
             fdef = FUNCTIONS[expr.func]
             if fdef.emit is None:  # pragma: no cover - only initial() has no lowering
                 raise TypeError(f"no numpy lowering for {expr.func}()")

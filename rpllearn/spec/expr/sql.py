@@ -22,8 +22,9 @@ from typing import Final
 from rpllearn.errors import ExprError
 from rpllearn.spec.expr import tree
 from rpllearn.spec.expr.dimensions import const_exponent
-from rpllearn.spec.expr.emit import si_value
+from rpllearn.spec.expr.emit import episode_key, si_value
 from rpllearn.spec.expr.functions import EPISODE_FUNCTIONS, FUNCTIONS
+from rpllearn.spec.expr.kernels import nest, np_call
 
 __all__ = ["MACROS", "NAN", "emit_sql", "sql_number", "sql_quote"]
 
@@ -125,43 +126,27 @@ MACROS: Final[tuple[tuple[str, str, str], ...]] = (
 )
 
 
-def _call(func: str) -> Callable[[Sequence[str]], str]:
-    return lambda a: f"{func}({', '.join(a)})"
-
-
-def _fold(func: str) -> Callable[[Sequence[str]], str]:
-    """A binary macro applied left to right, as numpy's ``minimum`` in the generated code."""
-
-    def emit(a: Sequence[str]) -> str:
-        out = a[0]
-        for arg in a[1:]:
-            out = f"{func}({out}, {arg})"
-        return out
-
-    return emit
-
-
 #: How each function of the expression language is computed in SQL.
 _FUNCTIONS: Final[Mapping[str, Callable[[Sequence[str]], str]]] = {
-    "abs": _call("abs"),
-    "sqrt": _call("sqrt"),
-    "hypot": _call("rpllearn_hypot"),
-    "atan2": _call("atan2"),
-    "sin": _call("sin"),
-    "cos": _call("cos"),
-    "tan": _call("tan"),
-    "asin": _call("asin"),
-    "acos": _call("acos"),
-    "atan": _call("atan"),
-    "exp": _call("exp"),
-    "log": _call("ln"),
-    "min": _fold("rpllearn_min"),
-    "max": _fold("rpllearn_max"),
+    "abs": np_call("abs"),
+    "sqrt": np_call("sqrt"),
+    "hypot": np_call("rpllearn_hypot"),
+    "atan2": np_call("atan2"),
+    "sin": np_call("sin"),
+    "cos": np_call("cos"),
+    "tan": np_call("tan"),
+    "asin": np_call("asin"),
+    "acos": np_call("acos"),
+    "atan": np_call("atan"),
+    "exp": np_call("exp"),
+    "log": np_call("ln"),
+    "min": nest("rpllearn_min"),
+    "max": nest("rpllearn_max"),
     "clip": lambda a: f"rpllearn_min(rpllearn_max({a[0]}, {a[1]}), {a[2]})",
-    "sign": _call("rpllearn_sign"),
+    "sign": np_call("rpllearn_sign"),
     "angle_diff": lambda a: f"rpllearn_wrap_angle(({a[0]} - {a[1]}))",
-    "wrap_angle": _call("rpllearn_wrap_angle"),
-    "min_travel_time": _call("rpllearn_min_travel_time"),
+    "wrap_angle": np_call("rpllearn_wrap_angle"),
+    "min_travel_time": np_call("rpllearn_min_travel_time"),
 }
 if set(_FUNCTIONS) != set(FUNCTIONS) - EPISODE_FUNCTIONS:  # pragma: no cover - a new function
     raise ImportError("every function of the expression language needs a SQL lowering")
@@ -226,9 +211,7 @@ def emit_sql(expr: tree.Expr, columns: Mapping[str, str]) -> str:
             return f"(CASE WHEN {go(e.test)} THEN {go(e.body)} ELSE {go(e.orelse)} END)"
         if isinstance(e, tree.Call):
             if e.func in EPISODE_FUNCTIONS:
-                arg = e.args[0]
-                key = f"{e.func}({arg.id})" if isinstance(arg, tree.Name) else ""
-                return column(key, e)
+                return column(episode_key(e), e)
             return _FUNCTIONS[e.func]([go(a) for a in e.args])
         raise TypeError(f"not an expression node: {type(e).__name__}")
 
