@@ -67,3 +67,41 @@ def test_every_view_row_equals_the_generated_abstraction(
                         assert np.all(np.abs(got - want) <= 2 * np.spacing(np.abs(want))), e.name
                     else:
                         np.testing.assert_array_equal(got, want, err_msg=f"{name}.{e.name}")
+
+
+def test_an_opening_for_writing_brings_the_views_up_to_date_with_its_specs(
+    tmp_path: Path,
+) -> None:
+    """A feature edited after a collection: a read-only opening leaves the file (and its
+    views) as they are; an opening for writing with the edited specs replaces the views,
+    which a plain DuckDB connection then reads."""
+    import duckdb
+
+    from tests.specs import edit, spec_copy
+
+    view = "abstract_spin_experience__by_turn"
+    with contextlib.chdir(tmp_path):
+        before = ensure_compiled([DATA / "spin_skill"], tmp_path / "before")
+        db = tmp_path / "e.duckdb"
+        collect(before, db, "spin_experience", "spins")
+        specs = spec_copy(DATA / "spin_skill", tmp_path / "edited")
+        edit(specs / "model.yaml", '"t - t_start", unit: ms', '"2 * (t - t_start)", unit: ms')
+        after = ensure_compiled([specs], tmp_path / "after")
+
+        def plain() -> np.ndarray:
+            with contextlib.closing(duckdb.connect(str(db), read_only=True)) as con:
+                rows = con.execute(f"SELECT duration FROM {view} ORDER BY episode_id, step")
+                return np.array([r[0] for r in rows.fetchall()])
+
+        first = plain()
+        stored = db.read_bytes()
+        with EpisodeStore(db, after.ir, read_only=True):
+            pass
+        assert db.read_bytes() == stored
+        with EpisodeStore(db, before.ir):  # the same specs: nothing to write
+            pass
+        assert db.read_bytes() == stored
+        np.testing.assert_array_equal(plain(), first)
+        with EpisodeStore(db, after.ir):
+            pass
+        np.testing.assert_array_equal(plain(), 2 * first)
