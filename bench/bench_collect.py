@@ -6,11 +6,16 @@ Collects a dense variant of the AGILO navigation distribution (``medium_curves``
 tenfold finer grid, 16,441 parameterizations) and reports robot-steps per second of
 
 * the simulator alone (``step`` + ``observe``) at the same number of lanes: the baseline,
-* ``collect_shard``: simulate + monitor (generated critic) + abstract, and the same with
-  the simulator's draws as before issue 15 (numpy's ``standard_normal``), for the ratio,
-* storing alone: one shard's episodes written into a fresh DuckDB file (open, insert,
-  commit, close), the rate storage allows however fast the rest is,
-* ``collect`` into a DuckDB file: the above plus Arrow bulk inserts (end to end),
+* ``collect_shard``: simulate + monitor (generated critic), the same followed by the
+  generated numpy abstraction (what a collection computed before the abstract experiences
+  became views), and the same with the simulator's draws as before issue 15 (numpy's
+  ``standard_normal``), for the ratios,
+* storing alone: one shard's episodes and raw steps written into a fresh DuckDB file
+  (open, insert, commit, close), and as Parquet files, the rates storage allows however
+  fast the rest is,
+* ``collect`` end to end (simulate, monitor, store, close) into the single-file layout and
+  into the Parquet layout, with shards of the whole distribution, 16 384 and 4 096,
+* reading one abstraction's rows from its view against the same rows stored in a table,
 * with ``--ray``: the Ray executor with 1 and 2 workers (one writer), against the local one,
 * with ``--layouts`` (instead of the above): the storage layouts in one run, all with the
   same shards: local into the single-file layout, local into the Parquet layout, Ray with
@@ -42,8 +47,10 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from rpllearn.compiler.pipeline import Compiled, ensure_compiled  # noqa: E402
+from rpllearn.db.shards import write_shard  # noqa: E402
 from rpllearn.db.store import EpisodeStore, run_key  # noqa: E402
 from rpllearn.defaults import StorageLayout  # noqa: E402
+from rpllearn.runtime.abstraction import abstract_episodes  # noqa: E402
 from rpllearn.runtime.binding import pioneer_params  # noqa: E402
 from rpllearn.runtime.collect import CollectOptions, EpisodeBatch, collect_shard  # noqa: E402
 from rpllearn.runtime.executor import collect  # noqa: E402
@@ -215,6 +222,28 @@ def _commit_cost(compiled: Compiled, db: Path) -> None:
             print(f"  N = {target}: {statistics.median(took) * 1e3:.1f} ms (median of {REPEAT})")
 
 
+def _reads(db: Path, compiled: Compiled) -> None:
+    """Reading one abstraction's rows: its view (computed from the raw steps) against the
+    same rows stored in a table (what a database stored before the views), same run."""
+    import duckdb
+
+    view = "abstract_nav_experience__reflected"
+    with contextlib.closing(duckdb.connect(str(db))) as con:
+        con.execute(f"CREATE TABLE stored_copy AS SELECT * FROM {view}")
+        (n,) = con.execute("SELECT count(*) FROM stored_copy").fetchone() or (0,)
+
+        def read(name: str) -> float:
+            t0 = time.perf_counter()
+            con.execute(f"SELECT * FROM {name} ORDER BY episode_id, step").fetchnumpy()
+            return time.perf_counter() - t0
+
+        took = {name: _median(lambda name=name: read(name)) for name in (view, "stored_copy")}
+    print(f"reading one abstraction ({n:,} rows, median of {REPEAT}):")
+    print(f"  view over the raw steps: {took[view]:.3f} s")
+    print(f"  the same rows stored in a table: {took['stored_copy']:.3f} s")
+    print(f"  view / table: {took[view] / took['stored_copy']:.2f}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="a coarser grid (fewer episodes)")
@@ -244,16 +273,24 @@ def main() -> None:
             return
         sh = shards(size, size, 0)[0]
 
-        def shard_rate() -> float:
+        def shard_rate(abstract: bool = False) -> float:
             t0 = time.perf_counter()
             batch = collect_shard(
                 compiled, "nav_experience", "dense_curves", sh, CollectOptions(lanes=lanes)
             )
+            if abstract:
+                abstract_episodes(compiled, batch)
             return batch.robot_steps / (time.perf_counter() - t0)
 
-        rows.append(("simulate + monitor + abstract", _median(shard_rate)))
+        rows.append(("simulate + monitor", _median(shard_rate)))
+        rows.append(
+            (
+                "simulate + monitor + numpy abstraction (a collection before the views)",
+                _median(lambda: shard_rate(True)),
+            )
+        )
         with _ziggurat_draws():
-            rows.append(("simulate + monitor + abstract, ziggurat draws", _median(shard_rate)))
+            rows.append(("simulate + monitor, ziggurat draws", _median(shard_rate)))
 
         prepared = collect_shard(
             compiled, "nav_experience", "dense_curves", sh, CollectOptions(lanes=lanes)
@@ -268,25 +305,38 @@ def main() -> None:
                 store.write_batch(key, store.run_ordinal(key, "-", "-", 0), batch)
             return batch.robot_steps / (time.perf_counter() - t0)
 
+        def files_rate(batch: EpisodeBatch = prepared) -> float:
+            root = work / "files_only"
+            shutil.rmtree(root, ignore_errors=True)
+            t0 = time.perf_counter()
+            write_shard(compiled.ir, root, key, 1, 0, batch)
+            return batch.robot_steps / (time.perf_counter() - t0)
+
         rows.append(("storing alone (one shard into a fresh DuckDB file)", _median(store_rate)))
+        rows.append(("storing alone (one shard as Parquet files)", _median(files_rate)))
         del prepared
 
-        for shard_size in dict.fromkeys((size, min(size, 16384), min(size, 4096))):
+        for layout in (StorageLayout.single, StorageLayout.parquet):
+            for shard_size in dict.fromkeys((size, min(size, 16384), min(size, 4096))):
 
-            def e2e_rate(shard_size: int = shard_size) -> float:
-                db = work / f"local_{shard_size}.duckdb"
-                db.unlink(missing_ok=True)
-                report = collect(
-                    compiled,
-                    db,
-                    "nav_experience",
-                    "dense_curves",
-                    shard_size=shard_size,
-                    options=CollectOptions(lanes=lanes),
-                )
-                return report.steps_per_second
+                def e2e_rate(shard_size: int = shard_size, layout: StorageLayout = layout) -> float:
+                    db = work / f"local_{layout}_{shard_size}.duckdb"
+                    db.unlink(missing_ok=True)
+                    shutil.rmtree(db.with_name(db.name + ".data"), ignore_errors=True)
+                    report = collect(
+                        compiled,
+                        db,
+                        "nav_experience",
+                        "dense_curves",
+                        shard_size=shard_size,
+                        options=CollectOptions(lanes=min(lanes, shard_size)),
+                        layout=layout,
+                    )
+                    return report.steps_per_second
 
-            rows.append((f"end to end into DuckDB, shards of {shard_size}", _median(e2e_rate)))
+                where = "into DuckDB" if layout is StorageLayout.single else "Parquet layout"
+                rows.append((f"end to end, {where}, shards of {shard_size}", _median(e2e_rate)))
+        _reads(work / f"local_{StorageLayout.single}_{size}.duckdb", compiled)
 
         if args.ray:
             import ray

@@ -7,9 +7,10 @@ parameterizations, 795 356 recorded robot-steps) once, then stores that same bat
 REPEAT times in each way and reports the median time, robot-steps per second and bytes per
 recorded robot-step on disk:
 
-* ``DuckDB``: ``EpisodeStore.write_batch`` into a fresh file (open, insert the episodes,
-  raw steps and both abstract tables, commit, close: what a collection does today),
-* ``Parquet (<codec>)``: the same four tables as Arrow tables built from the batch, each
+* ``DuckDB``: ``EpisodeStore.write_batch`` into a fresh file (open, insert the episodes
+  and raw steps, commit, close: what a collection does; the abstract experiences are
+  views over them),
+* ``Parquet (<codec>)``: the same two tables as Arrow tables built from the batch, each
   written by pyarrow into a fresh directory that is then renamed into place (how a shard
   would be published atomically), for the codecs none, snappy and zstd,
 * ``Parquet (snappy), float32 raw``: the raw steps' measured columns stored as float32
@@ -63,7 +64,8 @@ REPEAT = 5
 
 
 def _tables(compiled: Compiled, batch: EpisodeBatch, raw_f32: bool) -> dict[str, pa.Table]:
-    """The four tables of a shard as Arrow tables (the columns the DuckDB store writes)."""
+    """The stored tables of a shard as Arrow tables (the columns the DuckDB store writes:
+    episodes and raw steps; the abstract experiences are views)."""
     ids = np.asarray(batch.episodes["param_index"], np.int64)  # the shard's own episode ids
     n = batch.n_episodes
     episodes: dict[str, Any] = {
@@ -80,18 +82,7 @@ def _tables(compiled: Compiled, batch: EpisodeBatch, raw_f32: bool) -> dict[str,
         "t": batch.raw["t"],
         **{c: np.asarray(batch.raw[c], raw_type) for c in compiled.ir.raw_columns},
     }
-    out = {"episodes": pa.table(episodes), "raw_steps": pa.table(raw)}
-    cls = compiled.ir.experience_class(batch.experience_class)
-    for ab in cls.abstractions:
-        cols = batch.abstract[ab.name]
-        out[cls.abstract_table(ab.name)] = pa.table(
-            {
-                "episode_id": ids[cols["episode"]],
-                "step": cols["step"],
-                **{e.name: cols[e.name] for e in ab.elements},
-            }
-        )
-    return out
+    return {"episodes": pa.table(episodes), "raw_steps": pa.table(raw)}
 
 
 def _write_parquet(tables: dict[str, pa.Table], into: Path, codec: str) -> int:
