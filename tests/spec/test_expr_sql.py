@@ -96,6 +96,10 @@ def _assert_bits(numpy_value: np.ndarray, sql_value: np.ndarray, source: str) ->
         return
     got = sql_value.astype(np.float64)
     np.testing.assert_array_equal(got, numpy_value, err_msg=source)  # nan equals nan here
+    numbers = ~np.isnan(numpy_value)  # and the sign of every zero
+    np.testing.assert_array_equal(
+        np.signbit(got[numbers]), np.signbit(numpy_value[numbers]), err_msg=source
+    )
 
 
 def _assert_ulp(numpy_value: np.ndarray, sql_value: np.ndarray, source: str) -> None:
@@ -201,4 +205,23 @@ def test_powers_take_numpys_shortcuts(source: str) -> None:
     expr = parse_expr(source)
     column = np.concatenate([HOSTILE, np.random.default_rng(6).uniform(-10.0, 10.0, 20_000)])
     numpy_value, sql_value = _both(expr, {"x": column})
+    _assert_bits(numpy_value, sql_value, source)
+
+
+TIES = [
+    "max(x, y)", "min(x, y, d)", "max(x, 0 m)", "min(0 m, x)", "clip(x, y, d)",
+    "clip(x, -0 m, 0 m)", "clip(x, 0 m, 1 m)", "clip(x, y, 0 m)", "clip(x, -1 m, y)",
+    "atan2(0 m, max(0 m, -x))",
+]  # fmt: skip
+
+
+@pytest.mark.parametrize("source", TIES)
+def test_ties_of_zeros_give_numpys_signs(source: str) -> None:
+    """numpy's minimum and maximum give the second argument on a tie (0 and -0), its clip
+    with constant bounds keeps x: the sign of a zero decides atan2's 0 or 180 deg."""
+    expr = parse_expr(source)
+    grid = np.array([-0.0, 0.0, -1.0, 1.0, math.nan, -math.inf, math.inf])
+    x, y, d = (a.ravel() for a in np.meshgrid(grid, grid, grid, indexing="ij"))
+    values = {"x": x, "y": y, "d": d}
+    numpy_value, sql_value = _both(expr, {k: v for k, v in values.items() if k in names_used(expr)})
     _assert_bits(numpy_value, sql_value, source)

@@ -1,14 +1,15 @@
 """Lowering to DuckDB SQL: the text a view or a query computes a checked expression with.
 
 The SQL computes what the generated numpy code computes, operation for operation: the
-same float64 arithmetic in the same order, numpy's treatment of nan (a comparison with nan
-is false, except ``!=``; ``min``, ``max``, ``clip`` and ``sign`` propagate it, where
-DuckDB orders nan above every number) and the runtime library's ``wrap_angle`` and
-``min_travel_time``. Functions of more than one SQL call are the macros of
-:data:`MACROS`, which every episode database holds. On the machines we measured, libm and
-numpy round every function alike, so the results are the same bits, with one exception:
-DuckDB has no ``hypot``, and ``sqrt(a*a + b*b)`` rounds differently from libm's ``hypot``
-in about one result of six, by one unit in the last place.
+same float64 arithmetic in the same order, numpy's treatment of nan (a comparison with
+nan is false, except ``!=``; ``min``, ``max``, ``clip`` and ``sign`` propagate it, where
+DuckDB orders nan above every number), numpy's choice between 0 and -0 on a tie of
+``min``, ``max`` and ``clip`` (which decides ``atan2``'s 0 or 180 deg), and the runtime
+library's ``wrap_angle`` and ``min_travel_time``. Functions of more than one SQL call
+are the macros of :data:`MACROS`, which every episode database holds. On the machines we
+measured, libm and numpy round every function alike, so the results are the same bits,
+with one exception: DuckDB has no ``hypot``, and ``sqrt(a*a + b*b)`` rounds differently
+from libm's ``hypot`` in about one result of six, by one unit in the last place.
 
 Nothing here evaluates anything; the same input always gives the same string.
 """
@@ -25,6 +26,7 @@ from rpllearn.spec.expr.dimensions import const_exponent
 from rpllearn.spec.expr.emit import episode_key, si_value
 from rpllearn.spec.expr.functions import EPISODE_FUNCTIONS, FUNCTIONS
 from rpllearn.spec.expr.kernels import nest, np_call
+from rpllearn.spec.expr.walk import final_names_used, initial_names_used, names_used
 
 __all__ = ["MACROS", "NAN", "emit_sql", "sql_number", "sql_quote"]
 
@@ -68,11 +70,25 @@ MACROS: Final[tuple[tuple[str, str, str], ...]] = (
     ("rpllearn_eq", "a, b", _nan_false("=")),
     ("rpllearn_ne", "a, b", "(a <> b OR isnan(a) OR isnan(b))"),
     # numpy's minimum, maximum and sign propagate nan.
-    ("rpllearn_min", "a, b", f"(CASE WHEN isnan(a) OR isnan(b) THEN {NAN} ELSE least(a, b) END)"),
+    # On a tie (0 and -0) numpy's minimum and maximum give their second argument.
+    (
+        "rpllearn_min",
+        "a, b",
+        f"(CASE WHEN isnan(a) OR isnan(b) THEN {NAN} WHEN a < b THEN a ELSE b END)",
+    ),
     (
         "rpllearn_max",
         "a, b",
-        f"(CASE WHEN isnan(a) OR isnan(b) THEN {NAN} ELSE greatest(a, b) END)",
+        f"(CASE WHEN isnan(a) OR isnan(b) THEN {NAN} WHEN a > b THEN a ELSE b END)",
+    ),
+    # numpy's clip with constant bounds keeps x on a tie with a bound (with array bounds it
+    # is minimum(maximum(x, lo), hi)).
+    ("rpllearn_at_least", "x, lo", "(CASE WHEN x >= lo THEN x ELSE lo END)"),
+    (
+        "rpllearn_clip_constant",
+        "x, lo, hi",
+        f"(CASE WHEN isnan(x) OR isnan(lo) OR isnan(hi) THEN {NAN} "
+        "WHEN rpllearn_at_least(x, lo) <= hi THEN rpllearn_at_least(x, lo) ELSE hi END)",
     ),
     ("rpllearn_sign", "a", "(CASE WHEN isnan(a) THEN a ELSE CAST(sign(a) AS DOUBLE) END)"),
     # hypot: infinite if either is, nan if either is; the squares where they neither
@@ -142,7 +158,7 @@ _FUNCTIONS: Final[Mapping[str, Callable[[Sequence[str]], str]]] = {
     "log": np_call("ln"),
     "min": nest("rpllearn_min"),
     "max": nest("rpllearn_max"),
-    "clip": lambda a: f"rpllearn_min(rpllearn_max({a[0]}, {a[1]}), {a[2]})",
+    "clip": lambda a: f"rpllearn_min(rpllearn_max({a[0]}, {a[1]}), {a[2]})",  # array bounds
     "sign": np_call("rpllearn_sign"),
     "angle_diff": lambda a: f"rpllearn_wrap_angle(({a[0]} - {a[1]}))",
     "wrap_angle": np_call("rpllearn_wrap_angle"),
@@ -175,6 +191,11 @@ def _power(base: str, exponent: float) -> str:
     if exponent == 0.0:
         return "1.0e0"
     return f"pow({base}, {sql_number(exponent)})"
+
+
+def _constant(expr: tree.Expr) -> bool:
+    """Whether an expression reads nothing: numpy computes it as a scalar, not an array."""
+    return not (names_used(expr) or initial_names_used(expr) or final_names_used(expr))
 
 
 def emit_sql(expr: tree.Expr, columns: Mapping[str, str]) -> str:
@@ -212,7 +233,10 @@ def emit_sql(expr: tree.Expr, columns: Mapping[str, str]) -> str:
         if isinstance(e, tree.Call):
             if e.func in EPISODE_FUNCTIONS:
                 return column(episode_key(e), e)
-            return _FUNCTIONS[e.func]([go(a) for a in e.args])
+            args = [go(a) for a in e.args]
+            if e.func == "clip" and all(_constant(a) for a in e.args[1:]):
+                return f"rpllearn_clip_constant({', '.join(args)})"
+            return _FUNCTIONS[e.func](args)
         raise TypeError(f"not an expression node: {type(e).__name__}")
 
     return go(expr)
