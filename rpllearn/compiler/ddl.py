@@ -44,6 +44,16 @@ class Table:
         return self.view is None
 
     @property
+    def source(self) -> str:
+        """What a query reads the table's rows from: its name if stored, else the query of
+        its view as these specs compute it (the database's own view is that of the specs of
+        the last run stored)."""
+        if self.view is None:
+            return _q(self.name)
+        cols = ", ".join(f"CAST({_q(c.name)} AS {c.type}) AS {_q(c.name)}" for c in self.columns)
+        return f"(SELECT {cols} FROM ({self.view}))"
+
+    @property
     def column_names(self) -> tuple[str, ...]:
         return tuple(c.name for c in self.columns)
 
@@ -171,8 +181,7 @@ def create_table_sql(table: Table) -> str:
 def create_view_sql(table: Table) -> str:
     """CREATE OR REPLACE VIEW for a computed table, its columns cast to their types."""
     assert table.view is not None
-    cols = ", ".join(f"CAST({_q(c.name)} AS {c.type}) AS {_q(c.name)}" for c in table.columns)
-    return f"CREATE OR REPLACE VIEW {_q(table.name)} AS SELECT {cols} FROM ({table.view})"
+    return f"CREATE OR REPLACE VIEW {_q(table.name)} AS SELECT * FROM {table.source}"
 
 
 def _comments(table: Table, kind: str) -> list[str]:

@@ -510,9 +510,9 @@ def export(
                 args: Sequence[Any] = []
             elif t.name == "episodes":
                 sql, args = f"SELECT * FROM episodes{where} ORDER BY episode_id", params
-            else:
+            else:  # raw steps, and each abstraction as these specs compute it
                 sql = (
-                    f'SELECT * FROM "{t.name}" WHERE episode_id IN '
+                    f"SELECT * FROM {t.source} WHERE episode_id IN "
                     f"(SELECT episode_id FROM episodes{where}) ORDER BY episode_id, step"
                 )
                 args = params

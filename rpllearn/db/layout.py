@@ -21,10 +21,11 @@ from rpllearn.db.connection import damaged, duckdb, run_sql, storage_error
 from rpllearn.db.shards import TMP_MARK, publish
 from rpllearn.defaults import StorageLayout, choose
 from rpllearn.errors import StorageError
-from rpllearn.spec.expr.sql import MACROS
 
 __all__ = [
+    "ABSTRACT_VIEW_PREFIX",
     "LAYOUT_TABLES",
+    "MACRO_PREFIX",
     "RUN_SPECS",
     "check_files",
     "clean",
@@ -89,34 +90,44 @@ def episode_tables(ir: ProjectIR) -> list[Table]:
     return [t for t in tables(ir) if t.stored and t.name not in ("schema_version", "runs")]
 
 
+#: Prefixes of the views and macros rpllearn makes for the abstract experiences.
+ABSTRACT_VIEW_PREFIX, MACRO_PREFIX = "abstract_", "rpllearn_"
+
+
 def create_views(con: duckdb.DuckDBPyConnection, ir: ProjectIR) -> None:
-    """(Re)create the macros and the views of the abstract experiences, as these specs
-    compute them."""
+    """(Re)create the macros and the views of the abstract experiences as these specs
+    compute them, and drop views of abstractions these specs do not have."""
     computed = [t for t in tables(ir) if not t.stored]
     if computed:
         for statement in macro_ddl():
             con.execute(statement)
     for t in computed:
         con.execute(create_view_sql(t))
+    names = {t.name for t in computed}
+    for kind, name, _ in _definitions(con):
+        if kind == "view" and name not in names:
+            con.execute(f'DROP VIEW "{name}"')
 
 
-_VIEWS = """
+_VIEWS = f"""
 SELECT 'view', view_name, sql FROM duckdb_views()
     WHERE database_name = current_database() AND NOT internal AND NOT temporary
+    AND starts_with(view_name, '{ABSTRACT_VIEW_PREFIX}')
 UNION ALL SELECT 'macro', function_name, macro_definition FROM duckdb_functions()
     WHERE database_name = current_database() AND NOT internal AND function_type = 'macro'
+    AND starts_with(function_name, '{MACRO_PREFIX}')
 """
 _expected: dict[str, set[tuple[str, str, str]]] = {}
 
 
-def _definitions(con: duckdb.DuckDBPyConnection, names: set[str]) -> set[tuple[str, str, str]]:
-    return {(str(k), str(n), str(d)) for k, n, d in con.execute(_VIEWS).fetchall() if n in names}
+def _definitions(con: duckdb.DuckDBPyConnection) -> set[tuple[str, str, str]]:
+    """The abstract views and rpllearn's macros of a database, as DuckDB renders them."""
+    return {(str(k), str(n), str(d)) for k, n, d in con.execute(_VIEWS).fetchall()}
 
 
 def views_current(con: duckdb.DuckDBPyConnection, ir: ProjectIR) -> bool:
     """Whether the database's abstract views (and their macros) are those these specs make,
     as DuckDB renders them (made once per specs in a scratch database to compare with)."""
-    names = {t.name for t in tables(ir) if not t.stored} | {m for m, _, _ in MACROS}
     want = _expected.get(ir.sha256)
     if want is None:
         scratch = duckdb.connect()
@@ -125,10 +136,10 @@ def views_current(con: duckdb.DuckDBPyConnection, ir: ProjectIR) -> bool:
                 if t.stored:
                     scratch.execute(create_table(t))
             create_views(scratch, ir)
-            want = _expected[ir.sha256] = _definitions(scratch, names)
+            want = _expected[ir.sha256] = _definitions(scratch)
         finally:
             scratch.close()
-    return _definitions(con, names) == want
+    return _definitions(con) == want
 
 
 def wanted_layout(

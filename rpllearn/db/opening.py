@@ -15,10 +15,15 @@ from pathlib import Path
 from rpllearn.compiler.ddl import SCHEMA_VERSION, tables
 from rpllearn.compiler.ir import ProjectIR
 from rpllearn.db.connection import connect, damaged, duckdb, storage_error
-from rpllearn.db.layout import LAYOUT_TABLES, RUN_SPECS, episode_tables
+from rpllearn.db.layout import (
+    ABSTRACT_VIEW_PREFIX,
+    LAYOUT_TABLES,
+    MACRO_PREFIX,
+    RUN_SPECS,
+    episode_tables,
+)
 from rpllearn.db.naming import command
 from rpllearn.errors import StorageError
-from rpllearn.spec.expr.sql import MACROS
 
 __all__ = [
     "check_contents",
@@ -153,12 +158,10 @@ def check_contents(
             _check_not_truncated(con, path, present)
     except duckdb.Error as exc:
         raise storage_error(path, exc, "cannot read the episode database") from None
-    # Views: the abstract experiences in every layout, every episode table in the Parquet
+    # Views: the abstract experiences in every layout (those of abstractions the specs no
+    # longer have too: the next run stored drops them), every episode table in the Parquet
     # layout's; macros: those the views call.
-    views = {t.name for t in tables(ir) if not t.stored}
-    if "storage" in present:
-        views |= {t.name for t in episode_tables(ir)}
-    macros = {name for name, _, _ in MACROS}
+    views = {t.name for t in episode_tables(ir)} if "storage" in present else set()
     extra = [
         o
         for o in objects
@@ -166,8 +169,8 @@ def check_contents(
             o[1] == "main"
             and (
                 (o[0] == "table" and o[2] in present)
-                or (o[0] == "view" and o[2] in views)
-                or (o[0] == "macro" and o[2] in macros)
+                or (o[0] == "view" and (o[2] in views or o[2].startswith(ABSTRACT_VIEW_PREFIX)))
+                or (o[0] == "macro" and o[2].startswith(MACRO_PREFIX))
             )
         )
     ]
@@ -248,7 +251,9 @@ def check_tables(con: duckdb.DuckDBPyConnection, path: Path, ir: ProjectIR) -> s
     Returns the names of the schema's tables that exist. A `schema_version` of other
     columns is not rpllearn's: it is left out, so the database counts as foreign.
     """
-    expected = {t.name: t.column_names for t in (*tables(ir), *LAYOUT_TABLES, RUN_SPECS)}
+    # The abstract experiences' views are not checked: a run of these specs replaces them.
+    stored = [t for t in tables(ir) if t.stored]
+    expected = {t.name: t.column_names for t in (*stored, *LAYOUT_TABLES, RUN_SPECS)}
     have: dict[str, list[str]] = {}
     for table, column in con.execute(
         "SELECT table_name, column_name FROM duckdb_columns() "

@@ -133,12 +133,10 @@ class EpisodeStore:
             if not read_only:
                 # Bulk inserts may then run in parallel; every read orders explicitly.
                 self.con.execute("SET preserve_insertion_order = false")
-                if not {t.name for t in tables(self.ir)} <= present:
+                if not {t.name for t in tables(self.ir) if t.stored} <= present:
                     self._ensure_schema(wanted if not present else None, data_dir)
             check_version(self.con, path, ir)
             self._read_layout(wanted, data_dir)
-            if not read_only and not views_current(self.con, self.ir):
-                self._update_views()  # the abstract experiences as these specs compute them
             if not read_only and self.layout is StorageLayout.parquet:
                 self._clean()
         except BaseException:
@@ -184,7 +182,7 @@ class EpisodeStore:
                 parquet = has_table(self.con, "storage")
                 if parquet:  # the episode tables are views (refreshed below), not tables
                     for t in tables(self.ir):
-                        if t not in episode_tables(self.ir):
+                        if t.stored and t not in episode_tables(self.ir):
                             self.con.execute(create_table(t))
                 else:
                     self.con.execute(render_ddl(self.ir, "-- rpllearn episode database"))
@@ -211,7 +209,11 @@ class EpisodeStore:
             raise self._error(exc, "cannot create the schema in") from None
 
     def _update_views(self) -> None:
-        """The views of the abstract experiences as these specs compute them."""
+        """The views of the abstract experiences as these specs compute them, written when
+        a run of these specs is about to store rows (not by any other opening: a refused
+        collection, a deletion or a read leaves them as they are)."""
+        if views_current(self.con, self.ir):
+            return
         try:
             with self.transaction():
                 create_views(self.con, self.ir)
@@ -271,7 +273,8 @@ class EpisodeStore:
 
         A run's episodes depend on its collection options (shard size, lanes); resuming
         with other options would mix episodes of two different runs, so it is refused (a
-        `complete` run's refusal says that it is complete).
+        `complete` run's refusal says that it is complete). The abstract experiences' views
+        become those of these specs (`rpllearn.db.layout.create_views`).
         """
         rows = self._sql("SELECT run_id, options, ordinal FROM runs")
         keys = [r[0] for r in rows]
@@ -289,6 +292,7 @@ class EpisodeStore:
                     f"run {key} was collected with {was}; {again}: "
                     + command(self.ir, self.path, ["experiences", "delete"], ["--run", key])
                 )
+            self._update_views()
             return int(rows[keys.index(key)][2])
         ordinal = max((int(r[2]) for r in rows), default=0) + 1
         row = [key, ordinal, self.ir.sha256, __version__, experience_class, distribution]
@@ -299,6 +303,8 @@ class EpisodeStore:
             if digests is not None:
                 self._sql(create_table(RUN_SPECS))
                 self._sql("INSERT INTO run_specs VALUES (?, ?)", [key, digests])
+            if not views_current(self.con, self.ir):
+                create_views(self.con, self.ir)
         return ordinal
 
     def forget_run(self, key: str) -> None:

@@ -133,6 +133,15 @@ def select_training_set(
             f"'{lp.experience_class}', distribution '{lp.distribution}') in {db}{also}; collect "
             f"them first: {run}"
         )
+    for c in (*ab.inputs, *ab.outputs):
+        bad = int((~np.isfinite(np.asarray(rows[c], np.float64))).sum())
+        if bad:
+            raise TrainError(
+                f"element '{c}' of abstraction '{ab.name}' is not finite (nan or infinite) in "
+                f"{bad} of the {n} experiences selected for learning problem '{problem}'; keep "
+                "them out with a `where:` condition in the problem's selection (a comparison "
+                "with nan is false), or define the feature where it is finite"
+            )
     x = np.column_stack([np.asarray(rows[c], np.float64) for c in ab.inputs])
     y = np.column_stack([np.asarray(rows[c], np.float64) for c in ab.outputs])
     return x, y, sql

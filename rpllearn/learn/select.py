@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 
+from rpllearn.compiler.ddl import tables
 from rpllearn.compiler.ir import AbstractionIR, LearningProblemIR, ProjectIR
 from rpllearn.errors import CompileError
 from rpllearn.spec.expr import names_used, parse_expr, tree
@@ -46,11 +47,18 @@ def _si_column(ab: AbstractionIR, name: str, alias: str = "") -> str:
     return col if e.si_factor == 1.0 else f"({col} * {_num(e.si_factor)})"
 
 
-def selection_sql(ir: ProjectIR, problem: LearningProblemIR) -> tuple[str, list[object]]:
-    """The query selecting a problem's training rows: inputs, then outputs, then keep."""
+def selection_sql(
+    ir: ProjectIR, problem: LearningProblemIR, rows_from: str | None = None
+) -> tuple[str, list[object]]:
+    """The query selecting a problem's training rows: inputs, then outputs, then keep.
+
+    The rows are the abstraction's as these specs compute them from the raw steps (not the
+    database's view, which is that of the specs of the last run stored), unless `rows_from`
+    names a table of them."""
     cls = ir.experience_class(problem.experience_class)
     ab = cls.abstraction(problem.abstraction)
-    table = _q(cls.abstract_table(ab.name))
+    name = cls.abstract_table(ab.name)
+    table = rows_from or next(t for t in tables(ir) if t.name == name).source
     elements = [e.name for e in ab.elements]
     cols = ", ".join(f"a.{_q(n)}" for n in elements)
     where = [

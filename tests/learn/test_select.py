@@ -18,12 +18,14 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from numpy.typing import NDArray
 
+from rpllearn.compiler.ddl import tables
 from rpllearn.compiler.pipeline import Compiled, ensure_compiled
 from rpllearn.compiler.views import macro_ddl
 from rpllearn.db.store import EpisodeStore
 from rpllearn.errors import CompileError, TrainError
 from rpllearn.learn.problem import select_training_set
 from rpllearn.learn.select import expr_to_sql, selection_sql
+from rpllearn.runtime.executor import collect
 from rpllearn.spec.expr import parse_expr
 
 REPO = Path(__file__).resolve().parents[2]
@@ -95,8 +97,8 @@ def compiled(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Compiled:
 def make_db(compiled: Compiled, db: Path, seed: int = 0) -> dict[str, NDArray[Any]]:
     """Fill the compiled schema by hand; returns every abstract row with its episode's facts.
 
-    The selection reads an abstraction by its name; here a table of chosen rows stands in
-    for the abstraction's view (which computes its rows from raw steps)."""
+    The abstraction's rows are chosen freely: a table of them stands in for the view (which
+    computes its rows from raw steps), and the selection reads it (`rows_from`)."""
     with EpisodeStore(db, compiled.ir) as store:  # creates the schema
         for run_id, (cls, dist) in RUNS.items():
             store.run_ordinal(run_id, cls, dist, 0)
@@ -153,7 +155,7 @@ def make_db(compiled: Compiled, db: Path, seed: int = 0) -> dict[str, NDArray[An
 
 
 def select(compiled: Compiled, db: Path, problem: str) -> NDArray[np.float64]:
-    sql, params = selection_sql(compiled.ir, compiled.ir.problem(problem))
+    sql, params = selection_sql(compiled.ir, compiled.ir.problem(problem), rows_from=TABLE)
     with contextlib.closing(duckdb.connect(str(db), read_only=True)) as con:
         got = con.execute(sql, params).fetchall()
     return np.array(got, dtype=np.float64).reshape(-1, len(ELEMENTS))
@@ -230,14 +232,25 @@ def test_most_efficient_keeps_per_cell_the_row_with_the_smallest_by(
     np.testing.assert_array_equal(got, expected)
 
 
-def test_select_training_set_splits_inputs_and_outputs(compiled: Compiled, tmp_path: Path) -> None:
-    db = tmp_path / "hand.duckdb"
-    make_db(compiled, db)
+def test_select_training_set_splits_inputs_and_outputs_of_the_collected_abstraction(
+    compiled: Compiled, tmp_path: Path
+) -> None:
+    db = tmp_path / "collected.duckdb"
+    collect(compiled, db, "nav_experience", "medium_curves")
     x, y, sql = select_training_set(compiled, db, "probe_where")
-    got = select(compiled, db, "probe_where")
+    query, params = selection_sql(compiled.ir, compiled.ir.problem("probe_where"))
+    with contextlib.closing(duckdb.connect(str(db), read_only=True)) as con:
+        got = np.array(con.execute(query, params).fetchall(), dtype=np.float64)
+        # the database's own view holds the same rows: its specs are these
+        view = np.array(con.execute(query.replace(_source(compiled), TABLE), params).fetchall())
+    assert len(got) > 0 and sql.startswith("SELECT")
     np.testing.assert_array_equal(x, got[:, :2])  # d, phi
     np.testing.assert_array_equal(y, got[:, 2:4])  # c_trans, c_rot
-    assert sql.startswith("SELECT")
+    np.testing.assert_array_equal(view, got)
+
+
+def _source(compiled: Compiled) -> str:
+    return next(t for t in tables(compiled.ir) if t.name == TABLE).source
 
 
 def test_no_selected_experience_names_the_collect_command(
@@ -316,3 +329,26 @@ def test_expr_to_sql_scales_literals_to_si_and_refuses_unknown_names() -> None:
     assert _con.execute("SELECT " + big).fetchone() == (pytest.approx(1e45),)
     with pytest.raises(CompileError, match="'q' is not a column"):
         expr_to_sql(parse_expr("q > 1"), {"a": "t.a"})
+
+
+def test_a_non_finite_element_is_named_with_its_abstraction_and_what_to_do(tmp_path: Path) -> None:
+    from tests.specs import edit, spec_copy
+
+    spin = REPO / "tests" / "data" / "spin_skill"
+    specs = spec_copy(spin, tmp_path / "spin")
+    # the turn as a feature that is nan wherever the robot has turned left
+    edit(
+        specs / "model.yaml",
+        '"angle_diff(heading, initial(heading))"',
+        '"angle_diff(heading, initial(heading))'
+        ' * sqrt(-sign(angle_diff(heading, initial(heading))))"',
+    )
+    with contextlib.chdir(tmp_path):
+        compiled = ensure_compiled([specs], tmp_path / "plans")
+        db = tmp_path / "e.duckdb"
+        collect(compiled, db, "spin_experience", "spins")
+        with pytest.raises(TrainError) as info:
+            select_training_set(compiled, db, "spin_problem")
+    message = str(info.value)
+    assert "element 'turned' of abstraction 'mirrored' is not finite" in message
+    assert "learning problem 'spin_problem'" in message and "`where:`" in message
