@@ -7,6 +7,7 @@ the schema carry (and Parquet exports carry as field metadata).
 
 from __future__ import annotations
 
+import contextlib
 import math
 import re
 from collections.abc import Sequence
@@ -460,7 +461,19 @@ def delete_episodes(
             store.forget_run(key)
     for path in obsolete:
         path.unlink(missing_ok=True)
+    if store.root is not None:
+        _remove_empty_dirs(obsolete, store.root)
     return plan
+
+
+def _remove_empty_dirs(files: list[Path], root: Path) -> None:
+    """The directories of the removed files (a table's, then its run's) that are left
+    empty go too; the database's own directory `root` stays."""
+    dirs = {p.parent for p in files} | {p.parent.parent for p in files}
+    for d in sorted(dirs, key=lambda p: len(p.parts), reverse=True):
+        if root in d.parents:
+            with contextlib.suppress(OSError):  # not empty: another shard's files
+                d.rmdir()
 
 
 def format_deleted(deleted: Deleted, db: Path) -> list[str]:

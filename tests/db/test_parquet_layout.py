@@ -209,6 +209,9 @@ def test_collect_and_delete_on_the_command_line(work: Path) -> None:
     assert deleted.exit_code == 0, deleted.output
     assert "deleted 533 episodes" in deleted.output
     assert list(data.rglob("*.parquet")) == []
+    # the run's directories go with its files; the database's own directory stays
+    (own,) = data.iterdir()
+    assert list(data.rglob("*")) == [own] and own.is_dir()
 
 
 def test_passive_collection_into_the_parquet_layout_stores_the_single_file_rows(
