@@ -1,11 +1,14 @@
 """What stored experiences and learned models follow from, among a project's documents.
 
-A run of an experience class over a distribution follows from the class, its feature
-language, the distribution and the parameters it is of, and from the state variables, the
-robot and its world; a model of a learning problem follows from those of the problem's
-experiences and from the problem and its learning element. Other documents (other classes,
-distributions and languages, control tasks, other learning problems and elements) may
-change without changing them. A kind this module does not name counts, to be safe.
+A run of an experience class over a distribution follows from the class, the distribution
+and the parameters it is of, and from the state variables, the robot and its world: what
+its raw steps follow from (not its feature language: the abstract experiences are computed
+from the raw steps when they are read, by the specs that read them). A model of a learning
+problem follows from those of the problem's experiences, from the class's feature language
+(its inputs are features) and from the problem and its learning element. Other documents
+(other classes, distributions and languages, control tasks, other learning problems and
+elements) may change without changing them. A kind this module does not name counts, to
+be safe.
 """
 
 from __future__ import annotations
@@ -27,9 +30,9 @@ def collected_from(ir: ProjectIR, experience_class: str, distribution: str) -> C
     (a passive run's distribution, ``-``, names none)."""
     cls = ir.experience_class(experience_class)
     of = {d.of for d in ir.distributions if d.name == distribution}
-    named = {
+    named: dict[str, set[str]] = {
         "ExperienceClass": {cls.name},
-        "FeatureLanguage": {cls.language},
+        "FeatureLanguage": set(),  # the raw steps read no feature
         "Distribution": {distribution},
         "DistributionParameters": of,
     }
@@ -44,10 +47,15 @@ def collected_from(ir: ProjectIR, experience_class: str, distribution: str) -> C
 
 def learned_from(ir: ProjectIR, problem: str) -> Counts:
     """The documents a model of learning problem `problem` follows from: what its
-    experiences follow from, the problem and its learning element."""
+    experiences follow from, the features they are abstracted by, the problem and its
+    learning element."""
     lp = ir.problem(problem)
     collected = collected_from(ir, lp.experience_class, lp.distribution)
-    own = {"LearningProblem": lp.name, "LearningElement": lp.learning_element}
+    own = {
+        "LearningProblem": lp.name,
+        "LearningElement": lp.learning_element,
+        "FeatureLanguage": ir.experience_class(lp.experience_class).language,
+    }
 
     def counts(kind: str, name: str) -> bool:
         return name == own[kind] if kind in own else collected(kind, name)

@@ -14,13 +14,12 @@ def spin(packages: dict[str, Compiled]) -> ProjectIR:
     return packages["spin_skill"].ir
 
 
-def test_a_run_follows_from_its_class_language_distribution_and_the_world(
+def test_a_run_follows_from_its_class_distribution_and_the_world_not_its_features(
     spin: ProjectIR,
 ) -> None:
     counts = collected_from(spin, "spin_experience", "spins")
     for kind, name in [
         ("ExperienceClass", "spin_experience"),
-        ("FeatureLanguage", "spin_features"),
         ("Distribution", "spins"),
         ("DistributionParameters", "spin_parameters"),
         ("StateVariables", "turtle_state"),
@@ -31,6 +30,7 @@ def test_a_run_follows_from_its_class_language_distribution_and_the_world(
         assert counts(kind, name), (kind, name)
     for kind, name in [
         ("ExperienceClass", "other_experience"),
+        ("FeatureLanguage", "spin_features"),  # abstracted when read, by the specs reading
         ("FeatureLanguage", "other_features"),
         ("Distribution", "paired_spins"),
         ("DistributionParameters", "other_parameters"),
@@ -52,6 +52,7 @@ def test_a_model_follows_from_its_problem_element_and_experiences(spin: ProjectI
     counts = learned_from(spin, "spin_problem")
     assert counts("LearningProblem", "spin_problem") and counts("LearningElement", "spin_net")
     assert counts("FeatureLanguage", "spin_features") and counts("Distribution", "spins")
+    assert not counts("FeatureLanguage", "other_features")
     assert not counts("LearningProblem", "another_problem")
     assert not counts("LearningElement", "another_net")
     assert not counts("ControlTask", "face_heading")

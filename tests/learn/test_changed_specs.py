@@ -22,6 +22,7 @@ from typer.testing import CliRunner
 
 from rpllearn.cli import app
 from rpllearn.compiler.pipeline import Compiled, ensure_compiled
+from rpllearn.db.store import EpisodeStore
 from rpllearn.errors import StorageError, TrainError
 from rpllearn.learn.artifact import load_artifact, save_artifact
 from rpllearn.learn.problem import learn_problem, load_routine
@@ -213,7 +214,7 @@ def test_the_model_loads_after_what_it_does_not_depend_on_changed(project: Learn
     assert module.read_text(encoding="utf-8") == before
 
 
-def test_the_model_is_refused_after_its_features_changed_saying_to_collect_first(
+def test_the_model_is_refused_after_its_features_changed_saying_to_learn_it_again(
     project: Learned,
 ) -> None:
     edit(
@@ -224,12 +225,10 @@ def test_the_model_is_refused_after_its_features_changed_saying_to_collect_first
     message = _refusal(project)
     assert message.startswith(
         f"models/{PROBLEM}.npz was learned from other specs: "
-        "spin/model.yaml: FeatureLanguage 'spin_features' changed; "
+        "spin/model.yaml: FeatureLanguage 'spin_features' changed"
     )
-    assert (
-        "Its experiences follow from what changed (FeatureLanguage 'spin_features' changed): "
-        "collect them again first (learn says how), then learn it again: rpllearn learn spin"
-    ) in message
+    assert ". Learn it again: rpllearn learn spin" in message
+    assert "collect them again" not in message  # the raw steps do not follow from features
 
 
 def test_a_complete_run_resumes_after_what_its_experiences_do_not_follow_from_changed(
@@ -254,30 +253,35 @@ def test_a_complete_run_resumes_after_what_its_experiences_do_not_follow_from_ch
     assert routine.metadata["cycles"] == 150
 
 
-def test_a_run_is_not_resumed_nor_learned_from_after_its_features_changed(
+def test_a_run_is_resumed_and_learned_from_after_its_features_changed(
     project: Learned, work: Path
 ) -> None:
+    """The raw steps do not follow from the features: the complete run stays complete, and
+    learning again abstracts it by the edited features."""
+    from rpllearn.compiler.ddl import tables
+
     db = work / "copy.duckdb"
     shutil.copy(project.db, db)
+    table = "abstract_spin_experience__mirrored"
+    with EpisodeStore(db, _compile(project).ir, read_only=True) as store:
+        (in_ms,) = store.query(f"SELECT max(duration) FROM {table}")[0]
     edit(
         project.specs / "model.yaml",
         'expr: "t - t_start", unit: ms',
         'expr: "t - t_start", unit: s',
     )
     compiled = _compile(project)
-    with pytest.raises(StorageError) as refused:
-        collect(compiled, db, "spin_experience", "spins")
-    assert "was made from other specs (FeatureLanguage 'spin_features' changed; sha256 " in str(
-        refused.value
-    )
-    with pytest.raises(TrainError) as info:
-        learn_problem(compiled, db, PROBLEM, work / "new_models")
-    message = str(info.value)
-    assert message.startswith(f"run active:spin_experience/spins/seed=0 in {db} was collected")
-    assert "(FeatureLanguage 'spin_features' changed since)" in message
-    assert "learn from this project's own --db, or, if this is it, delete the run" in message
-    assert "rpllearn experiences delete spin --db" in message
-    assert not (work / "new_models" / f"{PROBLEM}.npz").exists()
+    report = collect(compiled, db, "spin_experience", "spins")
+    assert report.stored == 0 and report.skipped == report.total > 0
+    routine = learn_problem(compiled, db, PROBLEM, work / "new_models")
+    assert (work / "new_models" / f"{PROBLEM}.npz").exists() and routine.problem == PROBLEM
+    edited = next(t for t in tables(compiled.ir) if t.name == table).source
+    with EpisodeStore(db, compiled.ir, read_only=True) as store:
+        (in_s, view) = store.query(
+            f"SELECT (SELECT max(duration) FROM {edited}), (SELECT max(duration) FROM {table})"
+        )[0]
+    # the edited features: durations in s, not ms; the resumed run brought the view along
+    assert in_s == pytest.approx(in_ms / 1000) and view == in_s
 
 
 def test_learning_from_another_projects_run_of_the_same_class_is_refused(

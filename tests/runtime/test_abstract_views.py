@@ -20,7 +20,7 @@ import pytest
 from rpllearn.compiler.pipeline import ensure_compiled
 from rpllearn.db.store import EpisodeStore
 from rpllearn.runtime.abstraction import abstract_episodes
-from rpllearn.runtime.collect import collect_shard
+from rpllearn.runtime.collect import CollectOptions, collect_shard
 from rpllearn.runtime.executor import collect
 from rpllearn.runtime.generator import shards
 
@@ -95,7 +95,7 @@ def test_a_run_stored_brings_the_views_to_its_specs_and_reads_follow_the_reading
     tmp_path: Path,
 ) -> None:
     """A feature edited after a collection. Openings that store nothing (read-only, a
-    refused collection) leave the file as it is; a run of the edited specs replaces the
+    refused resume) leave the file as it is; a run of the edited specs replaces the
     database's views; rpllearn's own reads compute each abstraction as the specs they are
     given say, whichever specs the database's views follow."""
     from rpllearn.compiler.ddl import tables
@@ -120,8 +120,8 @@ def test_a_run_stored_brings_the_views_to_its_specs_and_reads_follow_the_reading
             pass
         with EpisodeStore(db, after.ir):  # opened for writing, nothing stored
             pass
-        with pytest.raises(StorageError, match="made from other specs"):
-            collect(after, db, "spin_experience", "spins")  # resuming from other specs
+        with pytest.raises(StorageError, match="was collected with --shard-size"):
+            collect(after, db, "spin_experience", "spins", options=CollectOptions(lanes=7))
         assert db.read_bytes() == stored
         np.testing.assert_array_equal(_durations(db, new_rows), 2 * first)
 
