@@ -129,7 +129,11 @@ def experiences_delete(
         if not typer.confirm("delete them?", default=False):
             typer.echo("nothing deleted")
             return
-    for line in format_deleted(_run(lambda: delete(dry_run)), db):
+    done = _run(lambda: delete(dry_run))
+    if done.episodes == 0 and not done.runs:
+        typer.echo("nothing to delete: no episode matches")
+        return
+    for line in format_deleted(done, db):
         typer.echo(line)
 
 

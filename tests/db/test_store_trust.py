@@ -245,6 +245,21 @@ def test_deleting_a_run_lets_the_advised_retry_collect_it_with_other_options(
         assert store.query("SELECT count(*) FROM episodes") == [(5,)]
 
 
+def test_deleting_what_matches_nothing_says_so_with_or_without_asking(
+    work: Path, spin: Compiled
+) -> None:
+    db = work / "e.duckdb"
+    with EpisodeStore(db, spin.ir):
+        pass
+    for extra in (["--yes"], ["--dry-run"]):
+        proc = cli(
+            work, "experiences", "delete", str(SPIN), "--db", str(db), "--status", "aborted",
+            *extra,
+        )  # fmt: skip
+        assert proc.returncode == 0, proc.stderr
+        assert proc.stdout.strip() == "nothing to delete: no episode matches"
+
+
 @pytest.mark.slow
 def test_deleting_a_run_without_episodes_removes_it(work: Path, spin: Compiled) -> None:
     """A run killed before its first shard has a runs row and no episodes."""
