@@ -6,6 +6,8 @@ from dataclasses import dataclass
 
 from rpllearn.compiler.ir import ProjectIR
 from rpllearn.compiler.views import abstract_view_sql, macro_ddl
+from rpllearn.spec.expr.sql import sql_quote as _q
+from rpllearn.spec.expr.sql import sql_text as _lit
 
 __all__ = [
     "SCHEMA_VERSION",
@@ -60,14 +62,6 @@ class Table:
 
 #: The columns that key a recorded cycle, first in `raw_steps` and in every abstract table.
 _CYCLE = (Column("episode_id", "BIGINT", False), Column("step", "INTEGER", False))
-
-
-def _q(name: str) -> str:
-    return '"' + name.replace('"', '""') + '"'
-
-
-def _lit(text: str) -> str:
-    return "'" + text.replace("'", "''") + "'"
 
 
 def tables(ir: ProjectIR) -> tuple[Table, ...]:

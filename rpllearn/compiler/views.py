@@ -13,7 +13,7 @@ unit.
 from __future__ import annotations
 
 from rpllearn.compiler.ir import AbstractionIR, ExperienceClassIR, ProjectIR
-from rpllearn.spec.expr.sql import MACROS, NAN, emit_sql, sql_number, sql_quote
+from rpllearn.spec.expr.sql import MACROS, NAN, emit_sql, sql_number, sql_quote, sql_text
 
 __all__ = ["abstract_view_sql", "macro_ddl"]
 
@@ -21,10 +21,6 @@ __all__ = ["abstract_view_sql", "macro_ddl"]
 def macro_ddl() -> list[str]:
     """The statements that (re)create the macros the views call."""
     return [f"CREATE OR REPLACE MACRO {name}({args}) AS {body}" for name, args, body in MACROS]
-
-
-def _lit(text: str) -> str:
-    return "'" + text.replace("'", "''") + "'"
 
 
 def abstract_view_sql(ir: ProjectIR, cls: ExperienceClassIR, ab: AbstractionIR) -> str:
@@ -48,7 +44,7 @@ def abstract_view_sql(ir: ProjectIR, cls: ExperienceClassIR, ab: AbstractionIR) 
     layers = [
         "raw AS (SELECT r.* FROM raw_steps AS r JOIN episodes AS e "
         "ON r.episode_id = e.episode_id "
-        f"WHERE e.informative AND e.experience_class = {_lit(cls.name)})",
+        f"WHERE e.informative AND e.experience_class = {sql_text(cls.name)})",
         f"s AS (SELECT episode_id, step, t, 0.0e0 AS t_start, {', '.join(state)} FROM raw)",
     ]
     joined = "s"

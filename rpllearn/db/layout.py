@@ -21,6 +21,7 @@ from rpllearn.db.connection import damaged, duckdb, run_sql, storage_error
 from rpllearn.db.shards import TMP_MARK, publish
 from rpllearn.defaults import StorageLayout, choose
 from rpllearn.errors import StorageError
+from rpllearn.spec.expr.sql import sql_text as _lit
 
 __all__ = [
     "ABSTRACT_VIEW_PREFIX",
@@ -327,10 +328,6 @@ def _arrow(con: duckdb.DuckDBPyConnection, path: Path, sql: str, params: Sequenc
         return con.sql(sql, params=list(params)).to_arrow_table()
     except duckdb.Error as exc:
         raise storage_error(path, exc, "cannot use the episode database") from None
-
-
-def _lit(text: str) -> str:
-    return "'" + text.replace("'", "''") + "'"
 
 
 def create_table(table: Table) -> str:

@@ -17,12 +17,9 @@ from rpllearn.compiler.ir import AbstractionIR, LearningProblemIR, ProjectIR
 from rpllearn.errors import CompileError
 from rpllearn.spec.expr import names_used, parse_expr, tree
 from rpllearn.spec.expr.sql import emit_sql, sql_number
+from rpllearn.spec.expr.sql import sql_quote as _q
 
 __all__ = ["expr_to_sql", "selection_sql"]
-
-
-def _q(name: str) -> str:
-    return '"' + name.replace('"', '""') + '"'
 
 
 def _num(value: float) -> str:

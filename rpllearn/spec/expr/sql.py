@@ -28,7 +28,7 @@ from rpllearn.spec.expr.functions import EPISODE_FUNCTIONS, FUNCTIONS
 from rpllearn.spec.expr.kernels import nest, np_call
 from rpllearn.spec.expr.walk import final_names_used, initial_names_used, names_used
 
-__all__ = ["MACROS", "NAN", "emit_sql", "sql_number", "sql_quote"]
+__all__ = ["MACROS", "NAN", "emit_sql", "sql_number", "sql_quote", "sql_text"]
 
 
 def sql_number(value: float) -> str:
@@ -44,6 +44,11 @@ def sql_number(value: float) -> str:
 def sql_quote(name: str) -> str:
     """A quoted SQL identifier."""
     return '"' + name.replace('"', '""') + '"'
+
+
+def sql_text(text: str) -> str:
+    """A SQL string literal."""
+    return "'" + text.replace("'", "''") + "'"
 
 
 #: Not a number, as SQL.
