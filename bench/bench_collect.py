@@ -97,11 +97,20 @@ def _ziggurat_draws() -> Iterator[None]:
     """The simulator's draws as before issue 15 (numpy's ``standard_normal``), for the ratio."""
     fill, values = NormalDraws.fill, NormalDraws.values
 
+    scales: dict[int, np.ndarray] = {}  # each NormalDraws's standard deviations, as an array
+
+    def scale(self: NormalDraws) -> np.ndarray:
+        if id(self) not in scales:
+            scales[id(self)] = np.array(self._scale)
+        return scales[id(self)]
+
     def ziggurat_fill(self: NormalDraws, rng: np.random.Generator, out: np.ndarray) -> None:
-        rng.standard_normal(out=out.reshape(-1))
+        flat = out.reshape(-1)
+        rng.standard_normal(out=flat)
+        np.multiply(flat, scale(self), out=flat)
 
     def ziggurat_values(self: NormalDraws, rng: np.random.Generator) -> list[float]:
-        return rng.standard_normal(self.count).tolist()  # type: ignore[no-any-return]
+        return (rng.standard_normal(self.count) * scale(self)).tolist()  # type: ignore[no-any-return]
 
     NormalDraws.fill, NormalDraws.values = ziggurat_fill, ziggurat_values  # type: ignore[method-assign]
     try:

@@ -28,6 +28,7 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 from rpllearn.sim import BallParams, PioneerParams, PioneerReference, PioneerSim
+from rpllearn.sim.noise import NormalDraws
 
 
 def _measure(step: Callable[[], None], robots: int, budget: float) -> tuple[int, float]:
@@ -46,10 +47,15 @@ def _measure(step: Callable[[], None], robots: int, budget: float) -> tuple[int,
 
 
 class _ZigguratDraws:
-    """The draws before issue 15: numpy's ``standard_normal`` (a ziggurat), for the ratio."""
+    """The draws before issue 15: numpy's ``standard_normal`` (a ziggurat) times the
+    deviations of the draws it replaces (as the simulator multiplied them then), for the ratio."""
+
+    def __init__(self, draws: NormalDraws, shape: tuple[int, int]) -> None:
+        self._scale = np.array(draws._scale).reshape(shape)
 
     def fill(self, rng: np.random.Generator, out: np.ndarray) -> None:
         rng.standard_normal(out=out)
+        np.multiply(out, self._scale, out=out)
 
 
 def _sim_case(n: int, observe: bool, ziggurat: bool = False) -> tuple[Callable[[], None], int]:
@@ -57,7 +63,9 @@ def _sim_case(n: int, observe: bool, ziggurat: bool = False) -> tuple[Callable[[
     sim = PioneerSim(n, PioneerParams(), rng)
     if ziggurat:
         # The simulator's private noise sources swapped for the old draws (bench only).
-        sim._normal_wheels = sim._normal_robot = _ZigguratDraws()  # type: ignore[assignment]
+        wheels, robot = sim._normal_wheels, sim._normal_robot
+        sim._normal_wheels = _ZigguratDraws(wheels, (2, n))  # type: ignore[assignment]
+        sim._normal_robot = _ZigguratDraws(robot, (5, n))  # type: ignore[assignment]
     cmd_rng = np.random.default_rng(1)
     sim.reset(np.ones(n, bool), *cmd_rng.uniform(-3, 3, (3, n)))
     ct = cmd_rng.uniform(-1.2, 1.2, n)

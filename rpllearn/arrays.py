@@ -5,8 +5,16 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["BoolArray", "FloatArray", "IntArray"]
+__all__ = ["BoolArray", "FloatArray", "IntArray", "constant"]
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
 IntArray = NDArray[np.int64]
+
+
+def constant(value: float) -> FloatArray:
+    """``value`` as a read-only 0-d ``float64`` array. A ufunc takes one at about half a Python
+    float's per-call cost (no scalar conversion), which counts where arrays are small."""
+    arr = np.array(value, np.float64)
+    arr.setflags(write=False)
+    return arr

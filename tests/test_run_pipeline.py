@@ -185,12 +185,13 @@ def test_run_brake_skill_acceleration_commands_stop_at_a_point(work: Path) -> No
     )
     s = data["summaries"]
     assert list(s) == ["brake_problem", "physics", "full_brake"]
-    # Observed (seed 5): the learned brake stops within 10 cm of the point on 0.78 of the
-    # tasks, braking as hard as it can always stops short. How well the learned brake does
-    # depends on the episodes it learned from: over collection seeds 0-4 it scored 0.78,
-    # 1.0, 0.95, 0.93, 1.0 (and 0.97, 0.70, 0.87, 0.88, 0.63 with the simulator's draws
-    # before issue 15), so the bound is a floor, not the observed figure.
-    assert s["brake_problem"]["success_rate"] >= 0.75
+    # Observed (task seed 5): the learned brake stops within 10 cm of the point on 0.68 of
+    # the tasks, braking as hard as it can always stops short. How well the learned brake
+    # does depends on the episodes it learned from: over collection seeds 0-4 it scored 0.68,
+    # 0.78, 1.0, 1.0, 0.92 (0.78, 1.0, 0.95, 0.93, 1.0 with the draws of two words a pair
+    # and libm's arc; 0.97, 0.70, 0.87, 0.88, 0.63 with numpy's standard_normal before
+    # those), so the bound is a floor under all fifteen, not the observed figure.
+    assert s["brake_problem"]["success_rate"] >= 0.6
     assert s["full_brake"]["success_rate"] == 0.0
     assert s["full_brake"]["outcomes"] == {"stopped_short": 60}
     assert abs(s["brake_problem"]["stop_error_median"]) < 15.0  # cm

@@ -27,16 +27,19 @@ The model of one control cycle, shared exactly with :mod:`rpllearn.sim.reference
 5. Multiplicative actuation noise ``(1 + sigma * N(0, 1))`` perturbs each wheel speed; the
    noisy velocities are the robot's true velocities.
 6. The pose is integrated exactly for constant ``(v, omega)`` over the cycle (an arc, or a
-   straight line when ``omega == 0``) and ``theta`` is wrapped into ``[-pi, pi)``.
+   straight line when ``omega == 0``; :mod:`rpllearn.sim.arc`, whose sine and cosine are
+   polynomials within one unit in the last place of libm's) and ``theta`` is wrapped into
+   ``[-pi, pi)``.
 
 With a ball (:attr:`PioneerParams.ball`), every lane has one, advanced after the robot's
 pose as :mod:`rpllearn.sim.ball` describes (kick, rolling, walls, push).
 
-Random draws, in this order, from the constructor's generator, standard normals by
-:class:`rpllearn.sim.noise.NormalDraws` into a ``(rows, n)`` array: ``step`` draws ``2 n``
-(left, right wheel), ``observe`` ``5 n`` (x, y, theta, v, omega) and, with a ball, ``4 n``
-(ball x, y, vx, vy). They happen whatever the noise parameters and whichever lanes have
-failed, so one lane's stream never depends on another lane's fate; the ball draws nothing.
+Random draws, in this order, from the constructor's generator, normals scaled by their
+standard deviations by :class:`rpllearn.sim.noise.NormalDraws` into a ``(rows, n)`` array:
+``step`` draws ``2 n`` (left, right wheel), ``observe`` ``5 n`` (x, y, theta, v, omega) and,
+with a ball, ``4 n`` (ball x, y, vx, vy). They happen whatever the noise parameters and
+whichever lanes have failed, so one lane's stream never depends on another lane's fate; the
+ball draws nothing.
 """
 
 from __future__ import annotations
@@ -48,7 +51,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from rpllearn.angles import wrap_angle
+from rpllearn.arrays import constant
 from rpllearn.errors import SimError
+from rpllearn.sim.arc import ArcScratch, arc
 from rpllearn.sim.ball import BallKernel
 from rpllearn.sim.motion import LaneMotion, PerLane, given_ball
 from rpllearn.sim.noise import NormalDraws
@@ -62,6 +67,8 @@ from rpllearn.sim.params import (
 from rpllearn.sim.percept import Percept, locate
 
 __all__ = ["PioneerSim"]
+
+_HALF, _ONE = constant(0.5), constant(1.0)
 
 
 class PioneerSim:
@@ -117,14 +124,16 @@ class PioneerSim:
         self.ball_vy: NDArray[np.float64] = np.zeros(n, f64)  # (n,) m/s
         self._head = 0  # ring-buffer slot holding the oldest command
 
-        # Constants of the step, as Python floats (the reference uses the same values).
-        self._dt = float(params.control_cycle)
-        self._half_dt = self._dt * 0.5
-        self._b = float(params.wheel_base)
-        self._hb = self._b * 0.5
-        self._vmax = float(params.max_wheel_speed)
-        self._dv = float(params.max_trans_accel) * self._dt
-        self._dw = float(params.max_rot_accel) * self._dt
+        # Constants of the step, the values the reference uses, as 0-d arrays (which ufuncs
+        # take more cheaply than Python floats).
+        dt = float(params.control_cycle)
+        self._dt = constant(dt)
+        self._half_dt = constant(dt * 0.5)
+        self._b = constant(float(params.wheel_base))
+        self._hb = constant(float(params.wheel_base) * 0.5)
+        self._vmax = constant(float(params.max_wheel_speed))
+        self._dv = constant(float(params.max_trans_accel) * dt)
+        self._dw = constant(float(params.max_rot_accel) * dt)
         self._sigma = float(params.actuation_noise)
         self._acc_t = params.trans_command == "acceleration"
         self._acc_r = params.rot_command == "acceleration"
@@ -132,7 +141,7 @@ class PioneerSim:
         self._amax_r = float(params.max_rot_accel)
         xy, th = params.perception_noise_xy, params.perception_noise_theta
         noise = (xy, xy, th, params.perception_noise_v, params.perception_noise_omega)
-        self._sig_observe = np.array(noise, np.float64)[:, None]  # (5, 1), rows of observe()
+        self._sig_observe = [float(s) for s in noise]  # the rows of observe()
         self._ball = params.ball
         self._kernel = None if params.ball is None else BallKernel(params, n)
 
@@ -146,9 +155,12 @@ class PioneerSim:
         self._b1: NDArray[np.bool_] = np.empty(n, np.bool_)
         self._b2: NDArray[np.bool_] = np.empty(n, np.bool_)
         self._ok: NDArray[np.bool_] = np.empty(n, np.bool_)
-        self._normal_wheels = NormalDraws(2 * n)  # the draws of step()
-        self._normal_robot = NormalDraws(5 * n)  # the draws of observe()
-        self._normal_ball = None if self._kernel is None else NormalDraws(4 * n)
+        self._arc = ArcScratch(n)
+        self._normal_wheels = NormalDraws(2 * n, self._sigma)  # the draws of step()
+        self._normal_robot = NormalDraws(5 * n, self._sig_observe)  # the draws of observe()
+        self._normal_ball = (
+            None if self._ball is None else NormalDraws(4 * n, float(self._ball.perception_noise))
+        )
         if self._kernel is not None:
             self._kernel.resize(n)
 
@@ -436,41 +448,24 @@ class PioneerSim:
         # 6. Multiplicative wheel-speed noise, expressed as increments so that zero noise
         #    leaves v1, w1 bit-identical.
         noise = self._noise
-        self._normal_wheels.fill(self._rng, noise)
-        np.multiply(noise, self._sigma, out=noise)
+        self._normal_wheels.fill(self._rng, noise)  # sigma N(0, 1)
         np.multiply(w1, self._hb, out=s0)
         np.subtract(v1, s0, out=s1)  # left wheel speed
         np.multiply(s1, noise[0], out=s1)  # its noise increment
         np.add(v1, s0, out=s2)  # right wheel speed
         np.multiply(s2, noise[1], out=s2)
         np.add(s1, s2, out=s0)
-        np.multiply(s0, 0.5, out=s0)
+        np.multiply(s0, _HALF, out=s0)
         np.add(v1, s0, out=v1)  # v over this cycle
         np.subtract(s2, s1, out=s0)
         np.divide(s0, self._b, out=s0)
         np.add(w1, s0, out=w1)  # omega over this cycle
 
-        # 7. Exact arc integration: chord length v dt sin(h)/h along heading theta + h,
-        #    h = omega dt / 2. The arithmetic mask z = (h == 0) makes sin(h)/h -> 1 without
-        #    a division by zero (for any h != 0, sin(h)/h is accurate in floating point).
+        # 7. Exact arc integration (rpllearn.sim.arc): a chord along the mid-arc heading.
         h = s5
         np.multiply(w1, self._half_dt, out=h)
-        np.not_equal(h, 0.0, out=b1)
-        np.sin(h, out=s0)
-        s1.fill(1.0)
-        np.divide(s0, h, out=s1, where=b1)  # sinc factor f
-        np.multiply(v1, self._dt, out=s2)
-        np.multiply(s2, s1, out=s2)  # chord d
-        np.add(self.theta, h, out=s0)  # mid-arc heading a
         nx, ny, nth = s6, s7, s8
-        np.cos(s0, out=s1)
-        np.multiply(s1, s2, out=s1)
-        np.add(self.x, s1, out=nx)
-        np.sin(s0, out=s1)
-        np.multiply(s1, s2, out=s1)
-        np.add(self.y, s1, out=ny)
-        np.multiply(h, 2.0, out=nth)
-        np.add(self.theta, nth, out=nth)
+        arc(self.x, self.y, self.theta, v1, h, self._dt, nx, ny, nth, self._arc)
         wrap_angle(nth, s9)
 
         # 8. State validity. x and y are finite iff the old pose and the new v, omega are
@@ -496,7 +491,7 @@ class PioneerSim:
             np.copyto(self.theta, nth)
             np.copyto(self.v, v1)
             np.copyto(self.omega, w1)
-            np.add(self._cycles, 1.0, out=self._cycles)
+            np.add(self._cycles, _ONE, out=self._cycles)
             self._clock()
             if kernel is not None:
                 bs = kernel.scratch
@@ -525,8 +520,7 @@ class PioneerSim:
     def observe(self) -> Percept:
         """Perceived state of every lane: true state plus Gaussian perception noise."""
         noise = np.empty((5, self._n), np.float64)  # (5, n): x, y, theta, v, omega
-        self._normal_robot.fill(self._rng, noise)
-        noise *= self._sig_observe
+        self._normal_robot.fill(self._rng, noise)  # sigma N(0, 1) a row
         noise[0] += self.x
         noise[1] += self.y
         noise[2] += self.theta
@@ -537,8 +531,7 @@ class PioneerSim:
             return Percept(noise[0], noise[1], noise[2], noise[3], noise[4])
         assert self._normal_ball is not None
         ball = np.empty((4, self._n), np.float64)  # (4, n): ball x, y, vx, vy
-        self._normal_ball.fill(self._rng, ball)
-        ball *= float(self._ball.perception_noise)
+        self._normal_ball.fill(self._rng, ball)  # sigma N(0, 1)
         ball[0] += self.ball_x
         ball[1] += self.ball_y
         ball[2] += self.ball_vx

@@ -4,8 +4,10 @@ It performs exactly the arithmetic of :class:`rpllearn.sim.pioneer.PioneerSim`, 
 order, command modes and ball included, and draws its random numbers in the same order
 (with :class:`rpllearn.sim.noise.NormalDraws`: two normals per step, five per observation,
 then four with a ball), so that a 1-lane ``PioneerSim`` and a
-``PioneerReference`` given equally seeded generators produce the same trajectory (up to
-last-bit differences between numpy's and libm's ``sin``/``cos``/``atan2``). It
+``PioneerReference`` given equally seeded generators produce the same trajectory: the arc
+of a cycle bit for bit (:mod:`rpllearn.sim.arc`, the same operations in both), the ball's
+kick, push and perceived bearing up to last-bit differences between numpy's and libm's
+``sin``/``cos``/``atan2``. It
 doubles as the "plain per-robot Python loop" baseline of ``bench/bench_sim.py``.
 """
 
@@ -21,6 +23,7 @@ import numpy as np
 
 from rpllearn.angles import wrap_angle_scalar
 from rpllearn.errors import SimError
+from rpllearn.sim.arc import arc_scalar
 from rpllearn.sim.motion import Motion, given_ball
 from rpllearn.sim.noise import NormalDraws
 from rpllearn.sim.params import (
@@ -90,9 +93,12 @@ class PioneerReference:
         self.commands: deque[tuple[float, float]] = deque([(0.0, 0.0)] * self._latency)
         self.kicks: deque[float] = deque([0.0] * self._latency)
         # The draws of step() and observe(), drawn as PioneerSim's are.
-        self._normal_wheels = NormalDraws(2)
-        self._normal_robot = NormalDraws(5)
-        self._normal_ball = NormalDraws(4)
+        xy, th = params.perception_noise_xy, params.perception_noise_theta
+        robot = (xy, xy, th, params.perception_noise_v, params.perception_noise_omega)
+        ball = 0.0 if params.ball is None else float(params.ball.perception_noise)
+        self._normal_wheels = NormalDraws(2, float(params.actuation_noise))
+        self._normal_robot = NormalDraws(5, [float(s) for s in robot])
+        self._normal_ball = NormalDraws(4, ball)
 
     @property
     def failure_reason(self) -> str:
@@ -192,21 +198,16 @@ class PioneerReference:
         w1 = min(max(wt, self.omega - dw), self.omega + dw)
 
         # Multiplicative wheel noise as increments.
-        nl, nr = self._normal_wheels.values(self.rng)
-        sigma = float(p.actuation_noise)
-        el = (v1 - w1 * hb) * (float(nl) * sigma)
-        er = (v1 + w1 * hb) * (float(nr) * sigma)
+        nl, nr = self._normal_wheels.values(self.rng)  # sigma N(0, 1)
+        el = (v1 - w1 * hb) * nl
+        er = (v1 + w1 * hb) * nr
         v1 = v1 + (el + er) * 0.5
         w1 = w1 + (er - el) / b
 
         # Exact arc integration.
         h = w1 * (dt * 0.5)
-        f = 1.0 if h == 0.0 else math.sin(h) / h
-        d = (v1 * dt) * f
-        a = self.theta + h
-        nx = self.x + math.cos(a) * d
-        ny = self.y + math.sin(a) * d
-        nth = wrap_angle_scalar(self.theta + h * 2.0)
+        nx, ny, nth = arc_scalar(self.x, self.y, self.theta, v1, h, dt)
+        nth = wrap_angle_scalar(nth)
 
         finite = math.isfinite(nx) and math.isfinite(ny)
         ball = self._ball_step(nx, ny, nth, v1, kc) if p.ball is not None else None
@@ -286,20 +287,19 @@ class PioneerReference:
     def observe(self) -> ScalarPercept:
         """Perceived state: true state plus Gaussian perception noise."""
         p = self.params
-        n = self._normal_robot.values(self.rng)
-        x = self.x + p.perception_noise_xy * float(n[0])
-        y = self.y + p.perception_noise_xy * float(n[1])
-        theta = wrap_angle_scalar(self.theta + p.perception_noise_theta * float(n[2]))
-        v = self.v + p.perception_noise_v * float(n[3])
-        omega = self.omega + p.perception_noise_omega * float(n[4])
+        n = self._normal_robot.values(self.rng)  # sigma N(0, 1) each
+        x = self.x + n[0]
+        y = self.y + n[1]
+        theta = wrap_angle_scalar(self.theta + n[2])
+        v = self.v + n[3]
+        omega = self.omega + n[4]
         if p.ball is None:
             return ScalarPercept(x, y, theta, v, omega)
-        sig = float(p.ball.perception_noise)
         nb = self._normal_ball.values(self.rng)
-        bx = self.ball_x + sig * float(nb[0])
-        by = self.ball_y + sig * float(nb[1])
-        bvx = self.ball_vx + sig * float(nb[2])
-        bvy = self.ball_vy + sig * float(nb[3])
+        bx = self.ball_x + nb[0]
+        by = self.ball_y + nb[1]
+        bvx = self.ball_vx + nb[2]
+        bvy = self.ball_vy + nb[3]
         dist, bearing = _locate(x, y, theta, bx, by)
         return ScalarPercept(x, y, theta, v, omega, bx, by, bvx, bvy, dist, bearing)
 

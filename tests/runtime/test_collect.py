@@ -87,16 +87,16 @@ def test_agilo_medium_curves_stores_every_parameterization_with_raw_and_abstract
     # The two widest, fastest curves (20 deg/s at 1.2 and 1.15 m/s, radii 3.4 and 3.3 m)
     # nominally reach y = 4.4 and 4.1 m before their end heading of 170 deg and leave the
     # field; the start-up and the noise decide whether the narrower one stays in (it does in
-    # some attempts with other seeds or shard sizes: here all three of its attempts leave).
-    assert report.status == {"succeeded": 859, "failed": 2}
+    # some attempts, depending on the seed, the shard size and the draws: here it does).
+    assert report.status == {"succeeded": 860, "failed": 1}
     with reading(db) as con:
         rows = con.execute(
             "SELECT status, failure, attempts, informative, count(*) FROM episodes GROUP BY ALL "
             "ORDER BY ALL"
         ).fetchall()
         assert rows == [
-            ("failed", "out_of_bounds", 3, False, 2),
-            ("succeeded", None, 1, True, 859),
+            ("failed", "out_of_bounds", 3, False, 1),
+            ("succeeded", None, 1, True, 860),
         ]
         # raw steps: exactly n_steps per episode, numbered 0..n_steps-1
         bad = con.execute(

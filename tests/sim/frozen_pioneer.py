@@ -2,12 +2,15 @@
 the ball were added; ``test_no_ball_unchanged.py`` checks that the simulator without a ball
 still behaves bit-identically to it.
 
-Two amendments since it was frozen, and only these: its standard normals are drawn by
+Three amendments since it was frozen, and only these: its normals are drawn by
 :class:`rpllearn.sim.noise.NormalDraws` (the Box-Muller transform that replaced
-``Generator.standard_normal`` in the simulator, issue 15), in the same places and numbers;
-and its clock counts control cycles, ``t = cycles / rate``, as the simulator's came to (a
-sum of cycles drifts by its round-off). So the comparison goes on checking everything else
-bit for bit. The two draws and the clock are marked ``amended``.
+``Generator.standard_normal`` in the simulator, issue 15), in the same places and numbers,
+scaled by their standard deviations as they are drawn, as the simulator's came to be; its
+clock counts control cycles, ``t = cycles / rate``, as the simulator's came to (a sum of
+cycles drifts by its round-off); and its arc takes sine and cosine from the polynomials of
+:func:`rpllearn.sim.arc.arc` instead of libm, as the simulator's came to. So the comparison
+goes on checking everything else bit for bit. The draws, the clock and the arc are marked
+``amended``.
 
 Vectorized simulator of Pioneer I differential-drive soccer robots.
 
@@ -51,6 +54,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from rpllearn.errors import SimError
+from rpllearn.sim.arc import ArcScratch, arc  # amended
 from rpllearn.sim.noise import NormalDraws
 
 __all__ = [
@@ -461,8 +465,7 @@ class PioneerSim:
         # 5. Multiplicative wheel-speed noise, expressed as increments so that zero noise
         #    leaves v1, w1 bit-identical.
         noise = self._noise
-        NormalDraws(noise.size).fill(self._rng, noise)  # amended
-        np.multiply(noise, self._sigma, out=noise)
+        NormalDraws(noise.size, self._sigma).fill(self._rng, noise)  # amended: sigma N(0, 1)
         np.multiply(w1, self._hb, out=s0)
         np.subtract(v1, s0, out=s1)  # left wheel speed
         np.multiply(s1, noise[0], out=s1)  # its noise increment
@@ -480,22 +483,9 @@ class PioneerSim:
         #    a division by zero (for any h != 0, sin(h)/h is accurate in floating point).
         h = s5
         np.multiply(w1, self._half_dt, out=h)
-        np.not_equal(h, 0.0, out=b1)
-        np.sin(h, out=s0)
-        s1.fill(1.0)
-        np.divide(s0, h, out=s1, where=b1)  # sinc factor f
-        np.multiply(v1, self._dt, out=s2)
-        np.multiply(s2, s1, out=s2)  # chord d
-        np.add(self.theta, h, out=s0)  # mid-arc heading a
         nx, ny, nth = s6, s7, s8
-        np.cos(s0, out=s1)
-        np.multiply(s1, s2, out=s1)
-        np.add(self.x, s1, out=nx)
-        np.sin(s0, out=s1)
-        np.multiply(s1, s2, out=s1)
-        np.add(self.y, s1, out=ny)
-        np.multiply(h, 2.0, out=nth)
-        np.add(self.theta, nth, out=nth)
+        scratch = ArcScratch(self._n)  # amended: the arc of rpllearn.sim.arc
+        arc(self.x, self.y, self.theta, v1, h, self._dt, nx, ny, nth, scratch)  # amended
         wrap_angle(nth, s9)
 
         # 7. State validity. x and y are finite iff the old pose and the new v, omega are
@@ -535,18 +525,14 @@ class PioneerSim:
     def observe(self) -> Percept:
         """Perceived state of every lane: true state plus Gaussian perception noise."""
         p = self._params
-        noise = NormalDraws(5 * self._n).draw(self._rng).reshape(5, self._n)  # amended
-        sig = np.array(
-            [
-                p.perception_noise_xy,
-                p.perception_noise_xy,
-                p.perception_noise_theta,
-                p.perception_noise_v,
-                p.perception_noise_omega,
-            ],
-            dtype=np.float64,
-        )
-        noise *= sig[:, None]
+        sig = [
+            p.perception_noise_xy,
+            p.perception_noise_xy,
+            p.perception_noise_theta,
+            p.perception_noise_v,
+            p.perception_noise_omega,
+        ]
+        noise = NormalDraws(5 * self._n, sig).draw(self._rng).reshape(5, self._n)  # amended
         noise[0] += self.x
         noise[1] += self.y
         noise[2] += self.theta

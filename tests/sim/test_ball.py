@@ -495,14 +495,16 @@ def test_observe_with_a_ball_draws_four_more_rows_after_the_robot() -> None:
     sim.teleport(np.ones(n, bool), sim.x, sim.y, sim.theta, ball_vx=bvx, ball_vy=bvy)
     p = sim.observe()
     twin = np.random.default_rng(7)
-    robot = NormalDraws(5 * n).draw(twin).reshape(5, n)
-    ball = NormalDraws(4 * n).draw(twin).reshape(4, n)
-    np.testing.assert_array_equal(p.x, robot[0] * 0.005 + sim.x)
-    sig = BALL.perception_noise
+    q = PioneerParams()
+    xy, th = q.perception_noise_xy, q.perception_noise_theta
+    scales = [xy, xy, th, q.perception_noise_v, q.perception_noise_omega]
+    robot = NormalDraws(5 * n, scales).draw(twin).reshape(5, n)
+    ball = NormalDraws(4 * n, BALL.perception_noise).draw(twin).reshape(4, n)
+    np.testing.assert_array_equal(p.x, robot[0] + sim.x)
     for got, row, true in zip(
         (p.ball_x, p.ball_y, p.ball_vx, p.ball_vy), ball, (bx, by, bvx, bvy), strict=True
     ):
-        np.testing.assert_array_equal(got, row * sig + true)
+        np.testing.assert_array_equal(got, row + true)
     assert p.ball_x is not None and p.ball_y is not None
     dx, dy = p.ball_x - p.x, p.ball_y - p.y
     np.testing.assert_allclose(p.ball_distance, np.hypot(dx, dy), rtol=0, atol=1e-15)

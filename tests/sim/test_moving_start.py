@@ -255,9 +255,11 @@ def test_default_reset_matches_the_expectation_recorded_before_speeds_existed() 
     # those of the code before the change byte for byte (they do not depend on the draws).
     # It covers the state after reset/teleport, the buffers and the random stream. Re-recorded
     # once more when the clock began counting cycles: with t = 0.1 + 0.1 + 0.1 (the sum it
-    # was) in place of 0.3 the digest is the one before, fde457ba...
+    # was) in place of 0.3 the digest is the one before, fde457ba... And once more when the
+    # draws came to take one generator word a pair of normals: the percepts and states are
+    # the same bytes as before (checked then), the generator's state after them is not.
     digest = _rest_digest()
-    assert digest == "be81721cb8b8b5aff65e823c4f6107626238e1ef1a274e9c3e1f05815fdc1d19"
+    assert digest == "75a7307859c7d867de43c36bae4595bdf17d0bd97505a532b12cc9a161b6fdc1"
 
 
 if __name__ == "__main__":

@@ -10,8 +10,12 @@ in the frozen copy too). The Box-Muller normals go through ``log``, ``cos`` and 
 the digest scenarios now run without perception noise (as they always ran without actuation
 noise): their percepts and states do not depend on the values drawn, only the generator's
 state at the end does, and that is integer arithmetic. The digests were re-recorded from the
-frozen copy with ``python tests/sim/test_no_ball_unchanged.py``, which prints them; and
-again when the clock began counting control cycles (in the frozen copy too).
+frozen copy with ``PYTHONPATH=. python tests/sim/test_no_ball_unchanged.py``, which prints
+them; again when the clock began counting control cycles (in the frozen copy too); and again
+when the draws came to take one generator word a pair of normals and the arc's sine and
+cosine came from polynomials: the scenarios' percepts and states stayed the same bytes (their
+headings are 0 or their chords are 0, which both compute exactly), the generator's state
+after them did not.
 """
 
 from __future__ import annotations
@@ -104,9 +108,9 @@ def _trig_free_digest(lat: int, mod: Any = None) -> str:
 @pytest.mark.parametrize(
     ("lat", "digest"),
     [
-        (0, "8bdf795add960ec46f200ca6963d7c6c326350046edcfa4d5f7dd1461b8b5756"),
-        (1, "4db11ed3af37848595f960164159807cbffa9e939bef3a4d6decd3e19508d81f"),
-        (3, "6930d59ef8d72aa478cbc3b0da951850caba1e656dc0c3f77bda688b71bab018"),
+        (0, "137c81b16e8b287db83c9cfef9321409af33d545df7c82dba2ad4d6318f2abe8"),
+        (1, "fe78112c0980b78f7d61078583af167fbc30adaef30639052252b0f95fc3e8d2"),
+        (3, "735dd74b5a3c2cbacbee8ec88062ddee4afd18ed936e26ed5e8f6ec2d4c5f810"),
     ],
 )
 def test_matches_the_digest_recorded_before_modes_and_ball(lat: int, digest: str) -> None:
