@@ -35,7 +35,7 @@ from numpy.typing import NDArray
 
 from rpllearn.arrays import constant
 
-__all__ = ["PIO4", "ArcScratch", "arc", "arc_scalar"]
+__all__ = ["PIO4", "SCALAR_LANES", "ArcScratch", "arc", "arc_scalar"]
 
 # fdlibm, k_sin.c: sin(x) = x + x^3 (S1 + x^2 (S2 + ... + x^2 S6)) on [-pi/4, pi/4].
 S1 = -1.66666666666666324348e-01
@@ -57,6 +57,9 @@ P1 = 1.57079632673412561417e00
 P1T = 6.07710050650619224932e-11
 #: The largest ``|h|`` of the polynomial path.
 PIO4 = math.pi / 4
+#: Below this many lanes :func:`arc` computes lane by lane with :func:`arc_scalar` (the same
+#: bits): its eighty ufunc calls cost more than the arithmetic there.
+SCALAR_LANES = 8
 
 
 _S = [constant(c) for c in (S1, S2, S3, S4, S5, S6)]
@@ -92,6 +95,12 @@ def arc(
     Every ufunc is given its output positionally and its constants as 0-d arrays: at a
     hundred lanes a call's overhead costs more than its arithmetic.
     """
+    if len(h) < SCALAR_LANES:  # the same bits lane by lane, without the calls' overhead
+        step = float(dt)
+        lanes = zip(x.tolist(), y.tolist(), theta.tolist(), v.tolist(), h.tolist(), strict=True)
+        for i, (xi, yi, ti, vi, hi) in enumerate(lanes):
+            nx[i], ny[i], nth[i] = arc_scalar(xi, yi, ti, vi, hi, step)
+        return
     mul, add, sub = np.multiply, np.add, np.subtract
     s1, s2, s3, s4, s5, s6 = _S
     c1, c2, c3, c4, c5, c6 = _C
@@ -188,40 +197,28 @@ def arc_scalar(
 ) -> tuple[float, float, float]:
     """The arithmetic of :func:`arc` for one robot, in Python floats: ``(x', y', theta')``."""
     z = h * h
-    p = z * S6
-    for coef in (S5, S4, S3, S2, S1):
-        p = (p + coef) * z
-    p = p + 1.0
-    beyond = not abs(h) <= PIO4
-    if beyond:
-        p = math.sin(h) / h if math.isfinite(h) else math.nan
-    d = (v * dt) * p
-    a = theta + h
-    if beyond:
-        c, s, da, db = (
-            (math.cos(a), math.sin(a), 1.0, 0.0)
-            if math.isfinite(a)
-            else (math.nan, math.nan, 1.0, 0.0)
-        )
-    else:
+    p = ((((((((z * S6 + S5) * z + S4) * z + S3) * z) + S2) * z) + S1) * z) + 1.0
+    if abs(h) <= PIO4:
+        d = (v * dt) * p
+        a = theta + h
         n = float(round(a * INVPIO2))
         w = (a - n * P1) - n * P1T
         z = w * w
-        s = z * S6
-        for coef in (S5, S4, S3):
-            s = (s + coef) * z
-        s = ((s + S2) * z + S1) * (z * w)
-        s = w + s
+        s = w + ((((((z * S6 + S5) * z + S4) * z + S3) * z + S2) * z + S1) * (z * w))
         c4 = ((z * C6 + C5) * z + C4) * ((z * z) * (z * z))
         r = (((z * C3 + C2) * z + C1) * z + c4) * z
         hz = z * 0.5
         wc = 1.0 - hz
         c = wc + (((1.0 - wc) - hz) + r)
         m = abs(n)
-        db = (2.0 - m) * n
-        da = 1.0 - m
-    da = da * d
-    db = db * d
+        da = (1.0 - m) * d
+        db = ((2.0 - m) * n) * d
+    else:  # libm's, as the lanes beyond the polynomials take it
+        finite = math.isfinite(h)
+        d = (v * dt) * (math.sin(h) / h if finite else math.nan)
+        a = theta + h
+        c, s = (math.cos(a), math.sin(a)) if finite else (math.nan, math.nan)
+        da, db = 1.0 * d, 0.0 * d
     nx = x + ((da * c) - (db * s))
     ny = y + ((da * s) + (db * c))
     return nx, ny, theta + h * 2.0

@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from rpllearn.sim.arc import PIO4, ArcScratch, arc, arc_scalar
+from rpllearn.sim.arc import PIO4, SCALAR_LANES, ArcScratch, arc, arc_scalar
 
 
 def _arc(x, y, theta, v, h, dt=0.1):  # type: ignore[no-untyped-def]
@@ -110,3 +110,14 @@ def test_a_non_finite_speed_reaches_the_position(v: float, h: float) -> None:
     assert math.isfinite(nx[1]) and math.isfinite(ny[1])
     sx, sy, _ = arc_scalar(0.5, 1.0, 0.3, v, h, 0.1)
     assert not (math.isfinite(sx) and math.isfinite(sy))
+
+
+def test_a_few_lanes_are_computed_lane_by_lane_with_the_same_bits() -> None:
+    x, y, theta, v, h = _lanes(3 * SCALAR_LANES, 7)
+    h[1], h[5], v[2] = 3.0, math.nan, math.inf  # libm's lanes and a failing one
+    whole = _arc(x, y, theta, v, h)
+    for start in range(0, 3 * SCALAR_LANES, SCALAR_LANES - 1):  # fewer than SCALAR_LANES
+        part = slice(start, start + SCALAR_LANES - 1)
+        few = _arc(x[part], y[part], theta[part], v[part], h[part])
+        for a, b in zip(whole, few, strict=True):
+            np.testing.assert_array_equal(a[part], b)
