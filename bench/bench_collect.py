@@ -97,12 +97,12 @@ def _ziggurat_draws() -> Iterator[None]:
     """The simulator's draws as before issue 15 (numpy's ``standard_normal``), for the ratio."""
     fill, values = NormalDraws.fill, NormalDraws.values
 
-    scales: dict[int, np.ndarray] = {}  # each NormalDraws's standard deviations, as an array
-
     def scale(self: NormalDraws) -> np.ndarray:
-        if id(self) not in scales:
-            scales[id(self)] = np.array(self._scale)
-        return scales[id(self)]
+        # Its standard deviations as an array, computed once a NormalDraws.
+        if "_bench_scale" not in self.__dict__:
+            self.__dict__["_bench_scale"] = np.array(self._scale)
+        found: np.ndarray = self.__dict__["_bench_scale"]
+        return found
 
     def ziggurat_fill(self: NormalDraws, rng: np.random.Generator, out: np.ndarray) -> None:
         flat = out.reshape(-1)
