@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from rpllearn.compiler.depends import Counts, collected_from
+from rpllearn.compiler.depends import RUN_PARTS, Counts, collected_from
 from rpllearn.compiler.pipeline import Compiled
 from rpllearn.db.shards import ShardFiles
 from rpllearn.db.store import EpisodeStore, command, run_key
@@ -117,7 +117,11 @@ def _same_specs(
     if row is None or row[0] == compiled.ir.sha256:
         return
     old, new = stored_digests(store.run_digests(key)), compiled.spec.digests
-    changes = differing_documents(old, new, counts) if old is not None and new is not None else None
+    changes = (
+        differing_documents(old, new, counts, RUN_PARTS)
+        if old is not None and new is not None
+        else None
+    )
     if changes == []:
         return
     what = f"{'; '.join(changes)}; " if changes else ""

@@ -28,7 +28,12 @@ from rpllearn.learn.artifact import load_artifact, save_artifact
 from rpllearn.learn.problem import learn_problem, load_routine
 from rpllearn.runtime.executor import collect
 from rpllearn.spec.check import load_project
-from rpllearn.spec.check.digest import SpecDigests, describe_changes, document_digest
+from rpllearn.spec.check.digest import (
+    SpecDigests,
+    describe_changes,
+    document_digest,
+    spec_digests,
+)
 from tests.specs import edit
 
 SPIN = Path(__file__).resolve().parents[2] / "tests" / "data" / "spin_skill"
@@ -284,6 +289,99 @@ def test_a_run_is_resumed_and_learned_from_after_its_features_changed(
     assert in_s == pytest.approx(in_ms / 1000) and view == in_s
 
 
+ADDED_ABSTRACTION = """\
+  - name: mirrored_too
+    inputs: [turned]
+    outputs: [cmd_turn]
+    keep: [duration, drift]
+detect:"""
+
+
+def _edit_abstractions(spin: Path) -> None:
+    """One abstraction edited (mirrored keeps drift too) and one added (mirrored_too)."""
+    edit(spin, "    keep: [duration]\n    reflect:", "    keep: [duration, drift]\n    reflect:")
+    edit(spin, "detect:", ADDED_ABSTRACTION)
+
+
+def test_a_run_is_resumed_and_learned_from_after_its_abstractions_changed(
+    project: Learned, work: Path
+) -> None:
+    """The raw steps do not follow from the class's abstractions either: an abstraction
+    edited and one added keep the complete run complete and learnable; an edit of the
+    class's detect method does not."""
+    db = work / "copy.duckdb"
+    shutil.copy(project.db, db)
+    spin = project.specs / "spin.yaml"
+    _edit_abstractions(spin)
+    compiled = _compile(project)
+    report = collect(compiled, db, "spin_experience", "spins")
+    assert report.stored == 0 and report.skipped == report.total > 0
+    routine = learn_problem(compiled, db, PROBLEM, work / "new_models")
+    assert routine.problem == PROBLEM
+    with EpisodeStore(db, compiled.ir, read_only=True) as store:
+        (rows, added, drift) = store.query(
+            "SELECT (SELECT count(*) FROM abstract_spin_experience__by_turn), "
+            "(SELECT count(*) FROM abstract_spin_experience__mirrored_too), "
+            "(SELECT count(drift) FROM abstract_spin_experience__mirrored)"
+        )[0]
+    assert rows == added == drift > 0  # the resumed run brought the views along
+    # The detect method is what the raw steps follow from: the run is refused.
+    edit(spin, 'end: "t - t_start >= run_time"', 'end: "t - t_start >= run_time + 0.1 s"')
+    edited = _compile(project)
+    with pytest.raises(StorageError, match=r"ExperienceClass 'spin_experience' changed"):
+        collect(edited, db, "spin_experience", "spins")
+    with pytest.raises(TrainError, match=r"ExperienceClass 'spin_experience' changed since"):
+        learn_problem(edited, db, PROBLEM, work / "refused")
+
+
+def test_runs_recorded_without_run_parts_are_compared_whole(project: Learned, work: Path) -> None:
+    """Digests stored before there were run parts cannot tell an abstraction edit from a
+    detect edit: the run is refused after either, as it was."""
+    import json
+
+    db = work / "copy.duckdb"
+    shutil.copy(project.db, db)
+    with EpisodeStore(db, _compile(project).ir) as store:
+        (run_id, stored) = store.query("SELECT run_id, digests FROM run_specs")[0]
+        old = json.loads(stored)
+        assert "parts" in old
+        del old["parts"]
+        store.con.execute(
+            "UPDATE run_specs SET digests = ? WHERE run_id = ?", [json.dumps(old), run_id]
+        )
+    _edit_abstractions(project.specs / "spin.yaml")
+    with pytest.raises(StorageError, match=r"ExperienceClass 'spin_experience' changed"):
+        collect(_compile(project), db, "spin_experience", "spins")
+
+
+def test_the_run_part_leaves_out_only_what_raw_steps_do_not_follow_from() -> None:
+    cls = {
+        "kind": "ExperienceClass",
+        "name": "c",
+        "description": "d",
+        "learning_tasks": ["t"],
+        "feature_language": "f",
+        "parameters": "p",
+        "distribution": "x",
+        "abstractions": [{"name": "a"}],
+        "detect": {"start": "t > 0 s"},
+        "collect": {"plan": {"seq": []}},
+    }
+
+    def part(doc: dict[str, object]) -> str:
+        digests = spec_digests(
+            "", [], [("s.yaml", b"")], [], [("s.yaml", "ExperienceClass", "c", doc)]
+        )
+        return digests.parts["ExperienceClass 'c'"]
+
+    same = {**cls, "description": "e", "learning_tasks": ["u"], "feature_language": "g"}
+    same |= {"distribution": "y", "abstractions": [{"name": "b"}]}
+    assert part(same) == part(cls)
+    for key, value in (("parameters", "q"), ("detect", {"start": "t > 1 s"}), ("collect", {})):
+        assert part({**cls, key: value}) != part(cls), key
+    assert part({**cls, "new_field": 1}) != part(cls)  # what it does not name counts
+
+
 def test_learning_from_another_projects_run_of_the_same_class_is_refused(
     learned: Learned, work: Path
 ) -> None:
@@ -420,7 +518,8 @@ def test_file_digests_name_files_relative_to_the_project_root(work: Path) -> Non
     assert a is not None and b is not None
     assert list(a.files) == list(b.files) == ["model.yaml", "spin.yaml"]
     assert a.to_json() == b.to_json()
-    assert SpecDigests.from_json(a.to_json()) == SpecDigests(a.files, a.documents)
+    assert SpecDigests.from_json(a.to_json()) == SpecDigests(a.files, a.documents, parts=a.parts)
+    assert list(a.parts) == ["ExperienceClass 'spin_experience'"]
     assert describe_changes(a, b) == []
 
 

@@ -7,7 +7,11 @@ name and bytes, length-prefixed, so that no two projects give the same sequence 
 The hash says only whether two projects differ. `SpecDigests` says where: the sha256 of
 every file by its relative name, and of every document by file and `Kind 'name'` (over its
 content, so that a comment or a layout change changes the file but no document);
-`describe_changes` names what was added, removed and changed between two of them.
+`describe_changes` names what was added, removed and changed between two of them. A
+document of a kind in `RUN_PART_LEFT_OUT` has a second digest, of its *run part*: the
+document without the fields a run's raw steps do not follow from (an experience class's
+abstractions, its feature language, ...), so that what a run follows from can be compared
+without them.
 """
 
 from __future__ import annotations
@@ -21,6 +25,7 @@ from pathlib import Path
 from typing import Any
 
 __all__ = [
+    "RUN_PART_LEFT_OUT",
     "SpecDigests",
     "describe_changes",
     "differing_documents",
@@ -32,6 +37,17 @@ __all__ = [
     "spec_digests",
     "stored_digests",
 ]
+
+
+#: By kind, the fields a run's raw steps do not follow from: an experience class's raw steps
+#: follow from its parameters, detect and collect methods, not from its abstractions (views
+#: compute them when they are read), its feature language (the raw steps read no feature),
+#: its default distribution (a run names its own), its learning tasks or its description.
+RUN_PART_LEFT_OUT: Mapping[str, frozenset[str]] = {
+    "ExperienceClass": frozenset(
+        {"description", "learning_tasks", "feature_language", "distribution", "abstractions"}
+    ),
+}
 
 
 def project_root(paths: Sequence[Path]) -> str:
@@ -98,7 +114,9 @@ class SpecDigests:
     file's name, in project order, to its documents, `Kind 'name'` to `document_digest` (a
     second document of the same kind and name in one file is `Kind 'name' #2`). `root`
     (the absolute project root) and `paths` (the paths the project was loaded from, as
-    shown to the user) are where the project is now; only `files` and `documents` are
+    shown to the user) are where the project is now; `parts` maps the documents of the kinds
+    of `RUN_PART_LEFT_OUT`, by the same keys, to the digest of their run part (empty in
+    digests stored before there were parts). Only `files`, `documents` and `parts` are
     stored with what is made from it.
     """
 
@@ -106,13 +124,17 @@ class SpecDigests:
     documents: Mapping[str, Mapping[str, str]]
     root: str = ""
     paths: tuple[str, ...] = field(default=())
+    parts: Mapping[str, str] = field(default_factory=dict)
 
     def to_json(self) -> dict[str, dict[str, Any]]:
-        """The stored form: `{"files": {...}, "documents": {...}}`."""
-        return {
+        """The stored form: `{"files": {...}, "documents": {...}, "parts": {...}}`."""
+        out: dict[str, dict[str, Any]] = {
             "files": dict(self.files),
             "documents": {f: dict(docs) for f, docs in self.documents.items()},
         }
+        if self.parts:
+            out["parts"] = dict(self.parts)
+        return out
 
     @classmethod
     def from_json(cls, value: object) -> SpecDigests | None:
@@ -124,9 +146,13 @@ class SpecDigests:
             return None
         if not all(isinstance(f, str) and _str_map(d) for f, d in documents.items()):
             return None
+        parts = value.get("parts", {})
+        if not _str_map(parts):
+            return None
         return cls(
             {str(k): str(v) for k, v in files.items()},
             {str(f): {str(k): str(v) for k, v in d.items()} for f, d in documents.items()},
+            parts={str(k): str(v) for k, v in parts.items()},
         )
 
 
@@ -148,6 +174,7 @@ def spec_digests(
     spec = [(name, data) for name, data in files]
     file_sha = {name: hashlib.sha256(data).hexdigest() for name, data in (*spec, *logs)}
     docs: dict[str, dict[str, str]] = {name: {} for name, _ in spec}
+    parts: dict[str, str] = {}
     for file, kind, name, data in documents:
         in_file = docs.setdefault(file, {})
         key = base = document_key(kind, name)
@@ -156,7 +183,10 @@ def spec_digests(
             n += 1
             key = f"{base} #{n}"
         in_file[key] = document_digest(data)
-    return SpecDigests(file_sha, docs, root, tuple(paths))
+        if kind in RUN_PART_LEFT_OUT:
+            left_out = RUN_PART_LEFT_OUT[kind]
+            parts[key] = document_digest({k: v for k, v in data.items() if k not in left_out})
+    return SpecDigests(file_sha, docs, root, tuple(paths), parts)
 
 
 def _kind_and_name(key: str) -> tuple[str, str]:
@@ -166,16 +196,24 @@ def _kind_and_name(key: str) -> tuple[str, str]:
 
 
 def differing_documents(
-    old: SpecDigests, new: SpecDigests, counts: Callable[[str, str], bool]
+    old: SpecDigests,
+    new: SpecDigests,
+    counts: Callable[[str, str], bool],
+    parts: frozenset[str] = frozenset(),
 ) -> list[str]:
     """What changed from `old` to `new` among the documents `counts(kind, name)` is true
     of (wherever they stand), as `Kind 'name' changed` (`added`, `removed`) in the new
     project's order, then `log <name> changed` for every log that changed; empty when what
     counts is the same. Comments, layout and moving a document to another file do not
-    count."""
+    count. A document of a kind in `parts` counts by its run part when both digests have
+    one (by all of it when `old` was stored before there were parts)."""
 
     def flat(d: SpecDigests) -> dict[str, str]:
-        return {key: sha for docs in d.documents.values() for key, sha in docs.items()}
+        whole = {key: sha for docs in d.documents.values() for key, sha in docs.items()}
+        if not parts or not old.parts:
+            return whole
+        by_part = {k: v for k, v in d.parts.items() if _kind_and_name(k)[0] in parts}
+        return {key: by_part.get(key, sha) for key, sha in whole.items()}
 
     before, after = flat(old), flat(new)
     out = []
