@@ -44,6 +44,7 @@ CODES: dict[str, str] = {
     "E043": "collect plan is malformed",
     "E044": "feature unit does not match its expression",
     "E045": "quantity has the wrong dimension",
+    "E046": "command latency is not a whole number of control cycles",
     # distributions
     "E050": "distribution value lies outside the parameter's range",
     "E051": "step must be positive",

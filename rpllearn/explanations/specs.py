@@ -277,6 +277,17 @@ SPEC_EXPLANATIONS: Final[dict[str, Explanation]] = {
         example="name: pioneer1\ncontrol_cycle: 0.1 s\nwheel_base: 0.33 s\n",
         error="error[E045]: '0.33 s' is a time, expected a length",
     ),
+    "E046": Explanation(
+        "E046",
+        "Write the command latency as a whole number of control cycles (`0 s` for none): the "
+        "simulator applies a command that many cycles after it is given. Without "
+        "`command_latency` the default is 0.1 s, which needs a cycle that divides it.",
+        case="E046_latency_not_whole_cycles",
+        file="robot.yaml",
+        example="control_cycle: 0.1 s\ncommand_latency: 0.15 s\n",
+        error="error[E046]: command_latency 0.15 s is 1.5 control cycles of 0.1 s: the "
+        "simulator delays a command by whole cycles; write 1 or 2 cycles (e.g. 0.1 s or 0.2 s)",
+    ),
     "E050": Explanation(
         "E050",
         "Keep the values inside the parameter's `range`, or widen the range in the "

@@ -284,3 +284,35 @@ def test_a_composite_is_made_of_state_variables_each_once(tmp_path: Path) -> Non
     )
     (msg,) = _composite_errors(tmp_path / "again", "state.yaml", old, "    of: [x, y, x]\n")
     assert "error[E020]: 'x' is a part of composite 'pose' twice" in msg
+
+
+@pytest.mark.parametrize(
+    ("cycle", "latency", "whole"),
+    [("0.1 s", "0.3 s", True), ("100 ms", "0.2 s", True), ("50 ms", "0 s", True),
+     ("0.1 s", "0.15 s", False), ("0.5 s", "0.1 s", False), ("30 ms", "0.1 s", False)],
+)  # fmt: skip
+def test_the_command_latency_is_a_whole_number_of_cycles(
+    tmp_path: Path, cycle: str, latency: str, whole: bool
+) -> None:
+    # 0.3 / 0.1 is 2.9999999999999996 in floating point: whole all the same.
+    root = _agilo_with(tmp_path, "robot.yaml", "control_cycle: 0.1 s", f"control_cycle: {cycle}")
+    edit(root / "robot.yaml", "command_latency: 0.1 s", f"command_latency: {latency}")
+    try:
+        load_project([root])
+        errors: list[Diagnostic] = []
+    except SpecError as exc:
+        errors = [e for e in exc.diagnostics if e.code == "E046"]
+    assert (errors == []) == whole, errors
+    if not whole:
+        assert errors[0].pos is not None and errors[0].pos.line == 10
+        assert f"command_latency {latency} is" in errors[0].message
+
+
+def test_the_default_latency_needs_a_cycle_that_divides_it(tmp_path: Path) -> None:
+    root = _agilo_with(tmp_path, "robot.yaml", "control_cycle: 0.1 s", "control_cycle: 0.5 s")
+    edit(root / "robot.yaml", "command_latency: 0.1 s\n", "")
+    (error,) = [e for e in _errors([root]) if e.code == "E046"]
+    assert error.message.startswith(
+        "command_latency 0.1 s (the default) is 0.2 control cycles of 0.5 s: the simulator "
+        "delays a command by whole cycles; write 0 or 1 cycles (e.g. 0 s or 0.5 s)"
+    ), error.message

@@ -18,7 +18,7 @@ def _si(text: str) -> float:
 
 
 def lower_robot(ctx: LowerContext) -> RobotIR:
-    """The robot in its world; the command latency is rounded to whole control cycles."""
+    """The robot in its world; the command latency in control cycles (whole: E046)."""
     robot = ctx.project.one(m.Robot)
     world = ctx.project.one(m.World)
     r = robot.model if robot else m.Robot(kind="Robot", name="pioneer_default")
