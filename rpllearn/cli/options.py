@@ -43,7 +43,16 @@ SeedOpt = Annotated[
         "lanes' noise from one stream).",
     ),
 ]
-LanesOpt = Annotated[int, typer.Option("--lanes", min=1, help="Robots simulated at once.")]
+LanesOpt = Annotated[
+    int,
+    typer.Option(
+        "--lanes",
+        min=1,
+        help="Robots simulated at once (at most a shard's). Which noise each robot draws "
+        "follows from how many run together: other --lanes (below the shard size) give "
+        "other, equally likely episodes, as another --seed does.",
+    ),
+]
 LayoutOpt = Annotated[
     StorageLayout | None,
     _described(
