@@ -26,6 +26,7 @@ from rpllearn.db.store import EpisodeStore, command, episode_id, episode_label
 from rpllearn.defaults import ExportFormat, StorageLayout, choose
 from rpllearn.errors import StorageError
 from rpllearn.logio import SIGNIFICANT_DIGITS
+from rpllearn.spec.expr.sql import sql_quote as _q
 
 __all__ = [
     "Deleted",
@@ -534,8 +535,13 @@ def export(
             written.append(path)
         return written
     log = compiled.module("log")
+    episodes_table = next(t for t in tables(store.ir) if t.name == "episodes")
+    param_cols = [
+        c for c in episodes_table.column_names if c.startswith("param_") and c != "param_index"
+    ]
     episodes = store.arrays(
-        f"SELECT episode_id, experience_class, status FROM episodes{where} ORDER BY episode_id",
+        f"SELECT episode_id, experience_class, status"
+        f"{''.join(f', {_q(c)}' for c in param_cols)} FROM episodes{where} ORDER BY episode_id",
         params,
     )
     steps = store.arrays(
@@ -553,8 +559,14 @@ def export(
         for k, eid in enumerate(episodes.get("episode_id", [])):
             lo = int(bounds[k])
             hi = int(bounds[k + 1]) if k + 1 < len(bounds) else len(steps["episode_id"])
+            # The episode's parameters (declared units) in its start marker, so that a
+            # passive collection of the export finds the detect parameters' values there.
+            known = {c[len("param_") :]: float(episodes[c][k]) for c in param_cols}
             exp = log.RawExperience(
-                str(episodes["experience_class"][k]), int(eid), str(episodes["status"][k])
+                str(episodes["experience_class"][k]),
+                int(eid),
+                str(episodes["status"][k]),
+                params={name: v for name, v in known.items() if math.isfinite(v)},
             )
             for i in range(lo, hi):
                 exp.steps.append(

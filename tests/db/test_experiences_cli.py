@@ -474,3 +474,36 @@ def test_collect_after_deleting_part_of_a_run_explains_what_to_do(
             "WHERE e.status <> 'aborted' ORDER BY ALL"
         ).fetchall()
     assert again == kept
+
+
+@pytest.mark.parametrize(
+    ("fmt", "name"), [("jsonl", "experiences.jsonl"), ("paper", "experiences.log")]
+)
+def test_an_export_collects_again_passively_with_its_recorded_parameters(
+    work: Path, mixed: tuple[Path, Path], fmt: str, name: str
+) -> None:
+    """Each episode's start marker holds its parameters (declared units), so that a passive
+    collection of the export reads the detect parameters agilo varies from it."""
+    spec, db = mixed
+    experiences(work, "export", spec, db, "--out", "logs", "--format", fmt)
+    log = work / "logs" / name
+    with contextlib.closing(duckdb.connect(str(db), read_only=True)) as con:
+        stored = con.execute(
+            "SELECT param_x_s, param_theta_end, param_rotation FROM episodes ORDER BY episode_id"
+        ).fetchall()
+    if fmt == "jsonl":
+        import json
+
+        starts = [json.loads(line) for line in log.read_text(encoding="utf-8").splitlines()]
+        params = [r["params"] for r in starts if r["record"] == "start"]
+        assert [(p["x_s"], p["theta_end"], p["rotation"]) for p in params] == stored
+    again = work / "again.duckdb"
+    out = ok(cli(work, "collect", str(spec), "-e", "nav_experience", "--passive", str(log),
+                 "--db", str(again)))  # fmt: skip
+    assert "x_s = " in out and "(recorded in the log" in out, out
+    with contextlib.closing(duckdb.connect(str(again), read_only=True)) as con:
+        (n,) = con.execute("SELECT count(*) FROM episodes").fetchone() or (0,)
+        back = con.execute(
+            "SELECT param_x_s, param_theta_end, param_rotation FROM episodes ORDER BY episode_id"
+        ).fetchall()
+    assert n == len(stored) and back == stored
