@@ -71,6 +71,7 @@ class RunOptions:
     lanes: int = LANES
     executor: Executor = Executor.local
     ray_address: str | None = None
+    ray_workers: int | None = None  # of the local Ray instance (None: one a core)
     layout: StorageLayout | None = None  # of a database created now (None: single)
     data_dir: Path | None = None  # Parquet layout: its files (None: <db>.data)
     problems: Sequence[str] | None = None
@@ -225,6 +226,7 @@ def collect_stage(
             options=CollectOptions(lanes=opts.lanes),
             executor=opts.executor,
             ray_address=opts.ray_address,
+            ray_workers=opts.ray_workers,
             progress=on_shard,
             layout=opts.layout,
             data_dir=opts.data_dir,

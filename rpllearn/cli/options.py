@@ -106,6 +106,15 @@ AddressOpt = Annotated[
         default="start a local cluster",
     ),
 ]
+WorkersOpt = Annotated[
+    int | None,
+    _described(
+        "--workers",
+        min=1,
+        help="Workers of the local Ray instance, with --executor ray (not with --address).",
+        default="one a core",
+    ),
+]
 ModelsOpt = Annotated[
     Path | None,
     _described("--models", help="Directory of learned routines.", default="runs/<project>/models"),
@@ -165,6 +174,7 @@ def _collection(
     shard_steps: ShardStepsOpt = None,
     executor: ExecutorOpt = Executor.local,
     address: AddressOpt = None,
+    workers: WorkersOpt = None,
     layout: LayoutOpt = None,
     data_dir: DataDirOpt = None,
 ) -> RunOptions:
@@ -178,6 +188,7 @@ def _collection(
         lanes=lanes,
         executor=executor,
         ray_address=address,
+        ray_workers=workers,
         layout=layout,
         data_dir=data_dir,
     )

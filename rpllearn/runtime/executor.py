@@ -140,14 +140,18 @@ def _digests_json(compiled: Compiled) -> str | None:
 
 
 def _batches(
-    job: ShardJob, todo: list[Shard], executor: Executor, ray_address: str | None
+    job: ShardJob,
+    todo: list[Shard],
+    executor: Executor,
+    ray_address: str | None,
+    ray_workers: int | None,
 ) -> Iterable[EpisodeBatch]:
     """The batches of the shards `todo`, in shard order, collected by `executor`."""
     if executor is Executor.local:
         return (job.collect(sh) for sh in todo)
     from rpllearn.runtime.ray_executor import ray_batches
 
-    return ray_batches(job, todo, ray_address)
+    return ray_batches(job, todo, ray_address, num_cpus=ray_workers)
 
 
 @dataclass
@@ -215,6 +219,7 @@ def collect(
     options: CollectOptions | None = None,
     executor: Executor | str = Executor.local,
     ray_address: str | None = None,
+    ray_workers: int | None = None,
     progress: Progress | None = None,
     max_shards: int | None = None,
     layout: StorageLayout | str | None = None,
@@ -229,9 +234,17 @@ def collect(
     executor, the workers write their shards' files and this process commits only their
     manifest rows. A shard that cannot fit in this machine's memory (`shard_memory_error`;
     on Ray, the driver's machine stands in for the workers') is refused before anything is
-    stored, unless the collection is complete.
+    stored, unless the collection is complete. `ray_workers` is the number of workers of
+    the local Ray instance the Ray executor starts (default: one a core); a cluster at
+    `ray_address` has its own.
     """
     executor = choose(Executor, executor, "executor")
+    if ray_workers is not None and (executor is not Executor.ray or ray_address is not None):
+        raise SimError(
+            "--workers is the number of workers of the local Ray instance --executor ray "
+            "starts; "
+            + ("a cluster at --address has its own" if ray_address else "give --executor ray")
+        )
     options = options or CollectOptions()
     size = compiled.ir.distribution(distribution).size
     compiled.ir.experience_class(experience_class)  # a clear error for an unknown class
@@ -271,7 +284,7 @@ def collect(
             progress(report)
         job = ShardJob(compiled, experience_class, distribution, options)
         writer = _Writer(store, key, ordinal, report, start, progress)
-        _store_shards(job, todo, writer, executor, ray_address)
+        _store_shards(job, todo, writer, executor, ray_address, ray_workers)
     # Closing checkpoints the database: part of storing, so part of the time.
     report.seconds = time.perf_counter() - start
     return report
@@ -283,6 +296,7 @@ def _store_shards(
     writer: _Writer,
     executor: Executor,
     ray_address: str | None,
+    ray_workers: int | None,
 ) -> None:
     """Collect the shards `todo` with `executor` and store each one through `writer`."""
     store = writer.store
@@ -293,11 +307,11 @@ def _store_shards(
         assert store.root is not None
         key, ordinal = writer.key, writer.ordinal
         for files in ray_shard_files(
-            job, todo, ray_address, key=key, ordinal=ordinal, root=store.root
+            job, todo, ray_address, key=key, ordinal=ordinal, root=store.root, num_cpus=ray_workers
         ):
             writer.commit_files(files)
         return
-    batches = _batches(job, todo, executor, ray_address)
+    batches = _batches(job, todo, executor, ray_address, ray_workers)
     with ThreadPoolExecutor(max_workers=1, thread_name_prefix="rpllearn-writer") as pool:
         for sh, batch in zip(todo, batches, strict=True):
             writer.submit(pool, batch, sh.index)
