@@ -121,7 +121,8 @@ class PlanNode(_Model):
     drive: dict[Ident, Expr] | None = None
     """controllable variable -> expression of its command, held until the step ends"""
     wait: Expr | None = None
-    """a duration to wait"""
+    """a duration to wait: it ends at the first control cycle at or after it (a duration
+    between two cycles is waited up to the next)"""
     until: Expr | None = Field(
         None, description="a condition over the state, the parameters and t that ends the step"
     )

@@ -42,7 +42,8 @@ class TaskCondition(_Model):
     name: Ident
     """the condition's name, reported with the result"""
     when: Expr
-    """a condition over the percepts, the goal, t and t_start"""
+    """a condition over the percepts (the state as the robot perceives it, its noise
+    included), the goal, t and t_start"""
 
 
 class _RoutineBody(_Model):
@@ -127,8 +128,9 @@ class Metric(_Model):
     name: Ident
     """the metric's name, a column of the report"""
     expr: Expr = Field(
-        description="over the final state (state variables), initial(x), the goal, t, t_start, "
-        "time_limit and the robot limits"
+        description="over the final state (the state variables as they are, not as "
+        "perceived: a task judged done by its noisy percepts is measured by where the robot "
+        "stands), initial(x), the goal, t, t_start, time_limit and the robot limits"
     )
     unit: Unit
     """the unit the metric is reported in"""
