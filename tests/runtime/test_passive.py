@@ -53,9 +53,9 @@ def abstract_by_index(db: Path, table: str, where: str = "TRUE") -> list[tuple[o
 
 
 # An attempt restarted after a failure starts from a perturbed start (x_s, y_s), which the
-# critic, detecting with the spec's constant start, cannot recognise in the log: passive
-# mode recovers the episodes whose first attempt succeeded (how many restarted depends on
-# the noise drawn).
+# critic, detecting with the spec's constant start, cannot recognise in a log that does not
+# record it: from such a log passive mode recovers the episodes whose first attempt
+# succeeded (how many restarted depends on the noise drawn).
 FIRST_ATTEMPT = "e.attempts = 1"
 
 
@@ -91,33 +91,36 @@ def test_passive_mode_recovers_the_episodes_of_an_exported_log(work: Path) -> No
         "failed",
         "--yes",
     )
-    assert count(active, "SELECT count(*) FROM episodes") == 532
-    n = count(active, "SELECT count(*) FROM episodes e WHERE " + FIRST_ATTEMPT)
-    assert isinstance(n, int) and 500 < n <= 532  # 530 with the draws of seed 0
+    n = count(active, "SELECT count(*) FROM episodes")
+    assert n == 532
+    first_attempts = count(active, "SELECT count(*) FROM episodes e WHERE " + FIRST_ATTEMPT)
+    assert isinstance(first_attempts, int) and 500 < first_attempts < n  # some restarted
     spec, db_opt = str(AGILO), ["--db", str(active)]
     cli(work, "experiences", "export", spec, *db_opt, "--out", "logs", "--format", "paper")
     cli(work, "experiences", "export", spec, *db_opt, "--out", "logs", "--format", "jsonl")
     paper, jsonl = work / "logs" / "experiences.log", work / "logs" / "experiences.jsonl"
     assert paper.exists() and jsonl.exists()
 
+    # The export's start markers hold each episode's parameters, the perturbed start of an
+    # attempt restarted after a failure included: the critic recovers every episode.
     passive = work / "passive.duckdb"
     args = ["collect", spec, "-e", "nav_experience", "--passive", str(paper), "--db", str(passive)]
     first = cli(work, *args)
     assert f"stored {n} episodes" in first.stdout
+    assert "(recorded in the log" in first.stdout
     assert count(passive, "SELECT count(*) FROM episodes") == n
     assert count(passive, "SELECT count(*) FROM episodes WHERE status <> 'succeeded'") == 0
     assert count(passive, "SELECT count(*) FROM runs WHERE mode = 'passive'") == 1
-    expected = raw_by_index(active, FIRST_ATTEMPT)
+    expected = raw_by_index(active)
     assert_rows_close(raw_by_index(passive), expected)  # every float to 12 digits
     for table in TABLES:
         rows = abstract_by_index(passive, table)
         assert len(rows) == len(expected)
         # an angle between two positions a fraction of a mm apart (the first cycles of an
         # episode) amplifies their rounding to 12 digits by 1e4 and more
-        assert_rows_close(rows, abstract_by_index(active, table, FIRST_ATTEMPT), rel=1e-6)
-    # parameters that a recorded stream does not tell are unknown, not invented
-    assert count(passive, "SELECT count(*) FROM episodes WHERE param_rotation IS NOT NULL") == 0
-    assert count(passive, "SELECT count(*) FROM episodes WHERE param_x_s = -5.0") == n
+        assert_rows_close(rows, abstract_by_index(active, table), rel=1e-6)
+    params = f"SELECT {RANK} AS k, param_x_s, param_rotation FROM episodes e ORDER BY k"
+    assert_rows_close(_rows(passive, params), _rows(active, params))
 
     # The same log again stores nothing new.
     second = cli(work, *args)
@@ -130,6 +133,26 @@ def test_passive_mode_recovers_the_episodes_of_an_exported_log(work: Path) -> No
     report = collect_passive(compiled, from_jsonl, "nav_experience", jsonl)
     assert report.stored == n
     assert_rows_close(raw_by_index(from_jsonl), expected)
+
+    # A log whose markers hold no parameters: the critic detects with the spec's constant
+    # start, so it recovers the episodes whose first attempt succeeded, and the parameters
+    # a recorded stream does not tell are unknown, not invented.
+    bare = work / "logs" / "bare.jsonl"
+    lines = jsonl.read_text(encoding="utf-8").splitlines()
+    bare.write_text("".join(re.sub(r', "params": \{[^}]*\}', "", ln) + "\n" for ln in lines))
+    from_bare = work / "bare.duckdb"
+    report = collect_passive(compiled, from_bare, "nav_experience", bare)
+    assert report.stored == first_attempts
+    assert_rows_close(raw_by_index(from_bare), raw_by_index(active, FIRST_ATTEMPT))
+    assert count(from_bare, "SELECT count(*) FROM episodes WHERE param_rotation IS NOT NULL") == 0
+    assert (
+        count(from_bare, "SELECT count(*) FROM episodes WHERE param_x_s = -5.0") == first_attempts
+    )
+
+
+def _rows(db: Path, sql: str) -> list[tuple[object, ...]]:
+    with contextlib.closing(duckdb.connect(str(db), read_only=True)) as con:
+        return con.execute(sql).fetchall()
 
 
 def test_critic_segments_a_stream_without_markers_into_episodes(work: Path) -> None:
