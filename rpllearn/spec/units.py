@@ -49,8 +49,18 @@ __all__ = [
 #: name to its unit).
 UnitEnv: TypeAlias = Mapping[str, pint.Unit]
 
+
+def _registry() -> pint.UnitRegistry[Any]:
+    """pint's registry, its parsed definitions cached in the user's cache directory (about
+    0.2 s of every command's start); built afresh where the cache cannot be read or written."""
+    try:
+        return pint.UnitRegistry(cache_folder=":auto:")
+    except Exception:  # an unwritable or damaged cache: the same registry, uncached
+        return pint.UnitRegistry()
+
+
 #: The one registry of the process; pint units from different registries cannot be mixed.
-ureg: Final[pint.UnitRegistry[Any]] = pint.UnitRegistry()
+ureg: Final[pint.UnitRegistry[Any]] = _registry()
 
 dimensionless: Final[pint.Unit] = ureg.parse_units("dimensionless")
 radian: Final[pint.Unit] = ureg.parse_units("radian")

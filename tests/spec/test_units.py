@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -169,3 +170,23 @@ def test_known_conversions() -> None:
     assert from_si(math.pi, parse_unit("deg")) == pytest.approx(180.0)
     assert from_si(1.0, parse_unit("rad/s")) == pytest.approx(1.0)
     assert from_si(math.pi, parse_unit("deg/s")) == pytest.approx(180.0)
+
+
+def test_a_damaged_unit_cache_falls_back_to_an_uncached_registry(tmp_path: Path) -> None:
+    # pint's parsed definitions are cached in the user's cache directory; a cache that cannot
+    # be read gives the same registry, built afresh.
+    import os
+    import subprocess
+    import sys
+
+    env = {**os.environ, "XDG_CACHE_HOME": str(tmp_path)}
+    code = "from rpllearn.spec.units import ureg; print(ureg.Quantity(90, 'deg').to('rad').m)"
+    first = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+    assert first.returncode == 0, first.stderr
+    pickles = list((tmp_path / "pint").glob("*.pickle"))
+    assert pickles  # the cache was written
+    for p in pickles:
+        p.write_bytes(b"not a pickle")
+    again = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+    assert again.returncode == 0, again.stderr
+    assert float(again.stdout) == float(first.stdout) == pytest.approx(1.5707963267948966)
