@@ -170,3 +170,17 @@ def test_a_flag_is_shown_without_a_value_type(words: list[str]) -> None:
     text = _help(*words)
     assert "--help" in text
     assert "<bool>" not in text  # a flag takes no value: `--yes`, not `--yes <bool>`
+
+
+@pytest.mark.parametrize("name", sorted(COMMANDS))
+def test_a_commands_description_is_wrapped_to_the_terminal_not_to_its_source(name: str) -> None:
+    # The docstring's paragraphs are reflowed: on an 80-column terminal no line of the
+    # description ends a dozen columns early in mid-sentence, as the source's own line
+    # breaks (at about 90 columns) made it do.
+    result = CliRunner().invoke(app, [*name.split(), "--help"], env={"COLUMNS": "80"})
+    assert result.exit_code == 0, result.output
+    text = result.output.split("╭", 1)[0]
+    lines = [line.rstrip() for line in text.splitlines()[3:]]  # after the usage line
+    for line, after in zip(lines, [*lines[1:], ""], strict=True):
+        if line and after:  # not a paragraph's last line
+            assert len(line) >= 60, (name, line, after)

@@ -6,6 +6,7 @@ need them, so `rpllearn --help` and `rpllearn validate` start fast.
 
 from __future__ import annotations
 
+import inspect
 import sys
 
 import typer
@@ -20,10 +21,30 @@ __all__ = ["COMMAND_MODULES", "ExitCode", "app", "main"]
 COMMAND_MODULES = (spec_commands, collect, experiences, learn_eval, fit)
 
 
+def _reflowed(text: str) -> str:
+    """A docstring's paragraphs each as one line, for the help renderer to wrap to the
+    terminal (it keeps a docstring's line breaks, which break lines mid-sentence on a
+    terminal narrower than the source); lines that start a list item stay on their own."""
+    paragraphs = []
+    for para in text.split("\n\n"):
+        lines = [line.strip() for line in para.strip().splitlines()]
+        out: list[str] = []
+        for line in lines:
+            if out and not line.startswith(("- ", "* ")):
+                out[-1] = f"{out[-1]} {line}"
+            else:
+                out.append(line)
+        paragraphs.append("\n".join(out))
+    return "\n\n".join(paragraphs)
+
+
 def _use_command_class(group: typer.Typer) -> None:
     for info in group.registered_commands:
         if info.cls in (None, TyperCommand):
             info.cls = _Command
+        text = info.help if info.help is not None else inspect.getdoc(info.callback)
+        if text:
+            info.help = _reflowed(text)
     for sub in group.registered_groups:
         if sub.typer_instance is not None:
             _use_command_class(sub.typer_instance)
