@@ -51,12 +51,14 @@ Goal = tuple[float | None, float | None, float | None]
 class Variable:
     """A traced variable as a figure shows it: traces hold SI values, a figure shows them
     in the unit the spec declares. `wraps` marks an angle wrapped to one turn, whose course
-    is broken where it wraps instead of drawn as a jump across the panel."""
+    is broken where it wraps instead of drawn as a jump across the panel; `held` a command,
+    which holds over its cycle, drawn as steps."""
 
     name: str
     unit: str = ""
     si_factor: float = 1.0
     wraps: bool = False
+    held: bool = False
 
     @property
     def label(self) -> str:
@@ -368,9 +370,16 @@ def _course_panel(
     colors = pyplot().get_cmap("tab10")
     trace = res.trace[var.name][:, :k]
     t: NDArray[np.float64] = np.arange(trace.shape[0], dtype=np.float64) * res.dt
+    style: dict[str, Any] = {"drawstyle": "steps-post"} if var.held else {}
     for lane in range(k):
         tl, yl = _break_wraps(t, trace[:, lane]) if var.wraps else (t, trace[:, lane])
-        ax.plot(tl, var.shown(yl), lw=0.9, color=colors(lane % 10))
+        ax.plot(tl, var.shown(yl), lw=0.9, color=colors(lane % 10), **style)
+        # A wrapped angle's course may break at every cycle (a robot turning more than half
+        # a turn a cycle): a value between two breaks is no line, so it is marked.
+        alone = _isolated(yl)
+        if alone.any():
+            ax.plot(tl[alone], var.shown(yl[alone]), ls="none", marker=".", ms=3,
+                    color=colors(lane % 10))  # fmt: skip
         if goal is not None:
             ax.axhline(float(var.shown(goal[lane])), lw=0.7, ls="--", color=colors(lane % 10))
     ax.grid(True, lw=0.3)
@@ -383,6 +392,15 @@ def _break_wraps(
     the line breaks there rather than crossing the panel."""
     jumps = np.flatnonzero(np.abs(np.diff(angle)) > math.pi) + 1
     return np.insert(t, jumps, np.nan), np.insert(angle, jumps, np.nan)
+
+
+def _isolated(values: NDArray[np.float64]) -> NDArray[np.bool_]:
+    """The finite values whose neighbours (before and after) are not: no line reaches them."""
+    finite = np.isfinite(values)
+    before = np.concatenate([[False], finite[:-1]])
+    after = np.concatenate([finite[1:], [False]])
+    out: NDArray[np.bool_] = finite & ~before & ~after
+    return out
 
 
 def _courses_key(k: int, with_goal: bool) -> list[Any]:
@@ -470,7 +488,8 @@ def evaluation_figures(ir: ProjectIR, result: TaskResult) -> Iterator[tuple[str,
 
 def _variable(v: VariableIR) -> Variable:
     """A state variable as the figures show it: its declared unit, and whether it wraps."""
-    return Variable(v.name, v.unit, v.si_factor, wraps=v.quantity in {"orientation", "bearing"})
+    wraps = v.quantity in {"orientation", "bearing"}
+    return Variable(v.name, v.unit, v.si_factor, wraps=wraps, held=v.controllable)
 
 
 def _report_trajectories(

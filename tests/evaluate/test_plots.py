@@ -208,6 +208,33 @@ def test_a_wrapped_angle_breaks_where_it_wraps_instead_of_crossing_the_panel() -
     assert "the task's goal" not in _legend_texts(fig)
 
 
+def test_a_heading_that_wraps_every_cycle_is_still_drawn_and_commands_as_steps() -> None:
+    # A robot turning more than half a turn a cycle: its course breaks at every cycle, so
+    # each value is marked; a command holds over its cycle, so it is drawn as steps.
+    res = _episodes()
+    steps = res.trace["theta"].shape[0]
+    res.trace["theta"][:, 1] = np.where(np.arange(steps) % 2, 3.0, -3.0)  # +-172 deg
+    cmd = Variable("cmd", "m/s", held=True)
+    fig = courses_figure({"a": res}, variables=[THETA, cmd], goals={})
+    theta_ax, cmd_ax = fig.axes[:2]
+    marked = [
+        ln for ln in theta_ax.get_lines() if ln.get_marker() == "." and ln.get_linestyle() == "None"
+    ]
+    (dots,) = marked  # lane 1 only: the other lanes' courses are lines
+    assert len(dots.get_ydata()) == steps
+    np.testing.assert_allclose(np.abs(dots.get_ydata()), np.degrees(3.0))
+    assert all(ln.get_drawstyle() == "steps-post" for ln in cmd_ax.get_lines())
+    assert all(ln.get_drawstyle() == "default" for ln in theta_ax.get_lines())
+
+
+def test_isolated_values_are_those_no_line_reaches() -> None:
+    from rpllearn.evaluate.plots import _isolated
+
+    values = np.array([np.nan, 1.0, np.nan, 2.0, 3.0, np.nan, 4.0])
+    assert _isolated(values).tolist() == [False, True, False, False, False, False, True]
+    assert _isolated(np.array([5.0])).tolist() == [True]
+
+
 # -- metrics --------------------------------------------------------------------------------
 
 
