@@ -91,7 +91,8 @@ def arc(
 ) -> None:
     """The arc's end ``(nx, ny, nth)`` (``nth`` unwrapped) of every lane; ``h = omega dt / 2``.
 
-    ``dt`` is the cycle as a 0-d array. The outputs must be other arrays than the inputs.
+    ``dt`` is the cycle as a 0-d array, ``theta`` wrapped into ``[-pi, pi)`` (a ValueError
+    otherwise). The outputs must be other arrays than the inputs.
     Every ufunc is given its output positionally and its constants as 0-d arrays: at a
     hundred lanes a call's overhead costs more than its arithmetic.
     """
@@ -169,6 +170,9 @@ def arc(
     add(w, da, c)
     # alpha = 1 - |n|, beta = n (2 - |n|), times d.
     np.abs(n, z)
+    widest = np.where(big, 0.0, z).max() if beyond else z.max()
+    if not bool(widest <= 2.0):  # a heading outside [-pi, pi) on the polynomial path
+        raise ValueError("arc: theta must be wrapped into [-pi, pi)")
     sub(_TWO, z, w)
     mul(w, n, db)
     sub(one, z, da)
@@ -202,6 +206,8 @@ def arc_scalar(
         d = (v * dt) * p
         a = theta + h
         n = float(round(a * INVPIO2))
+        if abs(n) > 2.0:
+            raise ValueError("arc: theta must be wrapped into [-pi, pi)")
         w = (a - n * P1) - n * P1T
         z = w * w
         s = w + ((((((z * S6 + S5) * z + S4) * z + S3) * z + S2) * z + S1) * (z * w))

@@ -121,3 +121,13 @@ def test_a_few_lanes_are_computed_lane_by_lane_with_the_same_bits() -> None:
         few = _arc(x[part], y[part], theta[part], v[part], h[part])
         for a, b in zip(whole, few, strict=True):
             np.testing.assert_array_equal(a[part], b)
+
+
+@pytest.mark.parametrize("n", [3, SCALAR_LANES + 2])  # lane by lane, and whole arrays
+def test_a_heading_outside_one_turn_is_refused_not_rotated_wrongly(n: int) -> None:
+    x, y, theta, v, h = _lanes(n, 8)
+    theta[1] = 4.5  # unwrapped: a quarter-turn count of 3 would need another rotation
+    with pytest.raises(ValueError, match="theta must be wrapped"):
+        _arc(x, y, theta, v, h)
+    theta[1], h[1] = 4.5, 2.0  # beyond the polynomials: libm's, whatever the heading
+    _arc(x, y, theta, v, h)
