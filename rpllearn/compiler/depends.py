@@ -4,9 +4,11 @@ A run of an experience class over a distribution follows from the class, the dis
 and the parameters it is of, and from the state variables, the robot and its world: what
 its raw steps follow from. Not from its feature language, nor from the class's
 abstractions: the abstract experiences are computed from the raw steps when they are read,
-by the specs that read them. So the class counts by its run part (`RUN_PARTS`: the document
-without its abstractions, feature language, default distribution, learning tasks and
-description; see `rpllearn.spec.check.digest.RUN_PART_LEFT_OUT`). A model of a learning
+by the specs that read them. So the class counts by its run part (the document without
+its abstractions, feature language, default distribution, learning tasks and description;
+see `rpllearn.spec.check.digest.RUN_PART_LEFT_OUT`; compare with `differing_documents(...,
+by="run")`). Neither a run nor a model follows from a document's free-text descriptions
+(`by="meaning"`). A model of a learning
 problem follows from those of the problem's experiences, from the class's feature language
 (its inputs are features) and from the problem and its learning element. Other documents
 (other classes, distributions and languages, control tasks, other learning problems and
@@ -19,18 +21,13 @@ from __future__ import annotations
 from collections.abc import Callable
 
 from rpllearn.compiler.ir import ProjectIR
-from rpllearn.spec.check.digest import RUN_PART_LEFT_OUT
 
-__all__ = ["RUN_PARTS", "Counts", "collected_from", "learned_from"]
+__all__ = ["Counts", "collected_from", "learned_from"]
 
 #: Whether a document (its kind and name) counts: ``counts(kind, name)``.
 Counts = Callable[[str, str], bool]
 
 _NEVER = frozenset({"ControlTask", "LearningElement", "LearningProblem"})
-
-#: The kinds whose documents a run follows from by their run part only: give it to
-#: `differing_documents` with `collected_from`'s counts (a model follows from all of them).
-RUN_PARTS = frozenset(RUN_PART_LEFT_OUT)
 
 
 def collected_from(ir: ProjectIR, experience_class: str, distribution: str) -> Counts:

@@ -23,7 +23,7 @@ from numpy.typing import NDArray
 
 from rpllearn import __version__
 from rpllearn.compiler.codegen import python_header
-from rpllearn.compiler.depends import RUN_PARTS, collected_from, learned_from
+from rpllearn.compiler.depends import collected_from, learned_from
 from rpllearn.compiler.ir import AbstractionIR, LearningProblemIR, ProjectIR
 from rpllearn.compiler.pipeline import Compiled
 from rpllearn.db.store import EpisodeStore, command
@@ -165,7 +165,7 @@ def _collected_from_these_specs(
             continue
         old = stored_digests(store.run_digests(str(run_id)))
         counts = collected_from(ir, lp.experience_class, str(distribution))
-        changes = differing_documents(old, new, counts, RUN_PARTS) if old is not None else []
+        changes = differing_documents(old, new, counts, "run") if old is not None else []
         if changes:
             delete = command(ir, db, ["experiences", "delete"], ["--run", str(run_id)])
             collect = (
@@ -366,7 +366,7 @@ def _learned_from(
     if old is None or new is None or not isinstance(sha, str):
         return "unknown specs"
 
-    changed = differing_documents(old, new, learned_from(compiled.ir, lp.name))
+    changed = differing_documents(old, new, learned_from(compiled.ir, lp.name), "meaning")
     return "other specs" if changed else (sha, old)
 
 
@@ -383,7 +383,7 @@ def _other_specs(
     what = "; ".join(changes) if changes else "no file or document differs, but their hash does"
     lp = compiled.ir.problem(problem)
     collected = differing_documents(
-        old, new, collected_from(compiled.ir, lp.experience_class, lp.distribution), RUN_PARTS
+        old, new, collected_from(compiled.ir, lp.experience_class, lp.distribution), "run"
     )
     if collected:  # learning again would be refused until they are collected again
         return TrainError(

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from rpllearn.compiler.depends import RUN_PARTS, Counts, collected_from
+from rpllearn.compiler.depends import Counts, collected_from
 from rpllearn.compiler.pipeline import Compiled
 from rpllearn.db.shards import ShardFiles
 from rpllearn.db.store import EpisodeStore, command, run_key
@@ -118,7 +118,7 @@ def _same_specs(
         return
     old, new = stored_digests(store.run_digests(key)), compiled.spec.digests
     changes = (
-        differing_documents(old, new, counts, RUN_PARTS)
+        differing_documents(old, new, counts, "run")
         if old is not None and new is not None
         else None
     )

@@ -219,6 +219,36 @@ def test_the_model_loads_after_what_it_does_not_depend_on_changed(project: Learn
     assert module.read_text(encoding="utf-8") == before
 
 
+def test_descriptions_are_no_part_of_what_runs_and_models_follow_from(
+    project: Learned, work: Path
+) -> None:
+    """Free text added to the feature language, a feature, a state variable and the
+    experience class: the model loads, the run resumes complete and is learned from."""
+    model = project.specs / "model.yaml"
+    edit(model, "name: spin_features\n", "name: spin_features\ndescription: how a turn went\n")
+    edit(
+        model,
+        "unit: cm}\n  - {name: duration",
+        "unit: cm, description: off the spot}\n  - {name: duration",
+    )
+    edit(model, "unit: rad, observable: true}", "unit: rad, observable: true, description: yaw}")
+    edit(
+        project.specs / "spin.yaml",
+        "name: spin_experience\n",
+        "name: spin_experience\ndescription: a spin\n",
+    )
+    compiled = _compile(project)
+    assert load_routine(compiled, PROBLEM, project.models).problem == PROBLEM
+    db = work / "copy.duckdb"
+    shutil.copy(project.db, db)
+    report = collect(compiled, db, "spin_experience", "spins")
+    assert report.stored == 0 and report.skipped == report.total > 0
+    learn_problem(compiled, db, PROBLEM, work / "relearned")
+    # what a feature computes is part of what the model follows from
+    edit(model, "unit: cm, description: off the spot}", "unit: mm, description: off the spot}")
+    assert "FeatureLanguage 'spin_features' changed" in _refusal(project)
+
+
 def test_the_model_is_refused_after_its_features_changed_saying_to_learn_it_again(
     project: Learned,
 ) -> None:
@@ -518,7 +548,8 @@ def test_file_digests_name_files_relative_to_the_project_root(work: Path) -> Non
     assert a is not None and b is not None
     assert list(a.files) == list(b.files) == ["model.yaml", "spin.yaml"]
     assert a.to_json() == b.to_json()
-    assert SpecDigests.from_json(a.to_json()) == SpecDigests(a.files, a.documents, parts=a.parts)
+    back = SpecDigests(a.files, a.documents, parts=a.parts, meanings=a.meanings)
+    assert SpecDigests.from_json(a.to_json()) == back
     assert list(a.parts) == ["ExperienceClass 'spin_experience'"]
     assert describe_changes(a, b) == []
 

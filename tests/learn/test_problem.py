@@ -260,9 +260,17 @@ def test_artifact_learned_from_other_specs_is_refused(agilo_db: Path, work: Path
     commented = ensure_compiled([spec])
     assert commented.ir.sha256 != compiled.ir.sha256
     assert load_routine(commented, "variant_2", work / "models").problem == "variant_2"
-    # a changed feature is what the model was learned from
+    # so does a changed description: free text, which no model follows from
     text = features.read_text(encoding="utf-8")
     features.write_text(text.replace("heading change since the start", "heading change", 1))
+    described = ensure_compiled([spec])
+    assert load_routine(described, "variant_2", work / "models").problem == "variant_2"
+    # a changed feature is what the model was learned from
+    text = features.read_text(encoding="utf-8")
+    assert "    unit: deg\n  - name: dtheta" in text
+    features.write_text(
+        text.replace("    unit: deg\n  - name: dtheta", "    unit: rad\n  - name: dtheta", 1)
+    )
     edited = ensure_compiled([spec])
     with pytest.raises(TrainError, match="learned from other specs"):
         load_routine(edited, "variant_2", work / "models")

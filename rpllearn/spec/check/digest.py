@@ -7,11 +7,12 @@ name and bytes, length-prefixed, so that no two projects give the same sequence 
 The hash says only whether two projects differ. `SpecDigests` says where: the sha256 of
 every file by its relative name, and of every document by file and `Kind 'name'` (over its
 content, so that a comment or a layout change changes the file but no document);
-`describe_changes` names what was added, removed and changed between two of them. A
-document of a kind in `RUN_PART_LEFT_OUT` has a second digest, of its *run part*: the
-document without the fields a run's raw steps do not follow from (an experience class's
-abstractions, its feature language, ...), so that what a run follows from can be compared
-without them.
+`describe_changes` names what was added, removed and changed between two of them. Every
+document has a second digest, of its *meaning*: the document without its free-text
+descriptions (its own and those of the items of its lists, a feature's or a variable's),
+which no experience and no model follows from. A document of a kind in `RUN_PART_LEFT_OUT`
+has a third, of its *run part*: its meaning without the fields a run's raw steps do not
+follow from (an experience class's abstractions, its feature language, ...).
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ import os
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 __all__ = [
     "RUN_PART_LEFT_OUT",
@@ -115,9 +116,10 @@ class SpecDigests:
     second document of the same kind and name in one file is `Kind 'name' #2`). `root`
     (the absolute project root) and `paths` (the paths the project was loaded from, as
     shown to the user) are where the project is now; `parts` maps the documents of the kinds
-    of `RUN_PART_LEFT_OUT`, by the same keys, to the digest of their run part (empty in
-    digests stored before there were parts). Only `files`, `documents` and `parts` are
-    stored with what is made from it.
+    of `RUN_PART_LEFT_OUT`, by the same keys, to the digest of their run part, and `meanings`
+    every document to the digest of its meaning (both empty in digests stored before there
+    were parts). Only `files`, `documents`, `parts` and `meanings` are stored with what is
+    made from it.
     """
 
     files: Mapping[str, str]
@@ -125,15 +127,19 @@ class SpecDigests:
     root: str = ""
     paths: tuple[str, ...] = field(default=())
     parts: Mapping[str, str] = field(default_factory=dict)
+    meanings: Mapping[str, str] = field(default_factory=dict)
 
     def to_json(self) -> dict[str, dict[str, Any]]:
-        """The stored form: `{"files": {...}, "documents": {...}, "parts": {...}}`."""
+        """The stored form: `{"files": {...}, "documents": {...}, "parts": {...},
+        "meanings": {...}}`."""
         out: dict[str, dict[str, Any]] = {
             "files": dict(self.files),
             "documents": {f: dict(docs) for f, docs in self.documents.items()},
         }
         if self.parts:
             out["parts"] = dict(self.parts)
+        if self.meanings:
+            out["meanings"] = dict(self.meanings)
         return out
 
     @classmethod
@@ -146,13 +152,14 @@ class SpecDigests:
             return None
         if not all(isinstance(f, str) and _str_map(d) for f, d in documents.items()):
             return None
-        parts = value.get("parts", {})
-        if not _str_map(parts):
+        parts, meanings = value.get("parts", {}), value.get("meanings", {})
+        if not _str_map(parts) or not _str_map(meanings):
             return None
         return cls(
             {str(k): str(v) for k, v in files.items()},
             {str(f): {str(k): str(v) for k, v in d.items()} for f, d in documents.items()},
             parts={str(k): str(v) for k, v in parts.items()},
+            meanings={str(k): str(v) for k, v in meanings.items()},
         )
 
 
@@ -175,6 +182,7 @@ def spec_digests(
     file_sha = {name: hashlib.sha256(data).hexdigest() for name, data in (*spec, *logs)}
     docs: dict[str, dict[str, str]] = {name: {} for name, _ in spec}
     parts: dict[str, str] = {}
+    meanings: dict[str, str] = {}
     for file, kind, name, data in documents:
         in_file = docs.setdefault(file, {})
         key = base = document_key(kind, name)
@@ -183,10 +191,29 @@ def spec_digests(
             n += 1
             key = f"{base} #{n}"
         in_file[key] = document_digest(data)
+        meaning = _meaning(data)
+        meanings[key] = document_digest(meaning)
         if kind in RUN_PART_LEFT_OUT:
             left_out = RUN_PART_LEFT_OUT[kind]
-            parts[key] = document_digest({k: v for k, v in data.items() if k not in left_out})
-    return SpecDigests(file_sha, docs, root, tuple(paths), parts)
+            parts[key] = document_digest({k: v for k, v in meaning.items() if k not in left_out})
+    return SpecDigests(file_sha, docs, root, tuple(paths), parts, meanings)
+
+
+def _meaning(data: Mapping[str, Any]) -> dict[str, Any]:
+    """A document without its free text: its `description`, and those of the mappings in its
+    lists (a model's fields; a model has no other field of that name)."""
+
+    def bare(value: Any) -> Any:
+        if isinstance(value, list):
+            return [
+                {k: v for k, v in item.items() if k != "description"}
+                if isinstance(item, Mapping)
+                else item
+                for item in value
+            ]
+        return value
+
+    return {k: bare(v) for k, v in data.items() if k != "description"}
 
 
 def _kind_and_name(key: str) -> tuple[str, str]:
@@ -199,23 +226,27 @@ def differing_documents(
     old: SpecDigests,
     new: SpecDigests,
     counts: Callable[[str, str], bool],
-    parts: frozenset[str] = frozenset(),
+    by: Literal["run", "meaning"] | None = None,
 ) -> list[str]:
     """What changed from `old` to `new` among the documents `counts(kind, name)` is true
     of (wherever they stand), as `Kind 'name' changed` (`added`, `removed`) in the new
     project's order, then `log <name> changed` for every log that changed; empty when what
     counts is the same. Comments, layout and moving a document to another file do not
-    count. A document of a kind in `parts` counts by its run part when both digests have
-    one (by all of it when `old` was stored before there were parts)."""
+    count. `by="meaning"` compares documents by their meaning (descriptions do not count),
+    `by="run"` by their run part where they have one and by their meaning elsewhere; each
+    document by all of it when `old` was stored before there were parts."""
 
-    def flat(d: SpecDigests) -> dict[str, str]:
-        whole = {key: sha for docs in d.documents.values() for key, sha in docs.items()}
-        if not parts or not old.parts:
-            return whole
-        by_part = {k: v for k, v in d.parts.items() if _kind_and_name(k)[0] in parts}
-        return {key: by_part.get(key, sha) for key, sha in whole.items()}
+    def whole(d: SpecDigests) -> dict[str, str]:
+        return {key: sha for docs in d.documents.values() for key, sha in docs.items()}
 
-    before, after = flat(old), flat(new)
+    before, after = whole(old), whole(new)
+    choices = [(old.parts, new.parts)] if by == "run" else []
+    choices.append((old.meanings, new.meanings))
+    for key in set(before) & set(after) if by is not None else ():
+        for was, now in choices:
+            if key in was and key in now:
+                before[key], after[key] = was[key], now[key]
+                break
     out = []
     for key in [*after, *(key for key in before if key not in after)]:
         if before.get(key) == after.get(key) or not counts(*_kind_and_name(key)):
