@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -12,9 +14,9 @@ BoolArray = NDArray[np.bool_]
 IntArray = NDArray[np.int64]
 
 
-def constant(value: float) -> FloatArray:
-    """``value`` as a read-only 0-d ``float64`` array. A ufunc takes one at about half a Python
-    float's per-call cost (no scalar conversion), which counts where arrays are small."""
-    arr = np.array(value, np.float64)
+def constant(value: float, dtype: type[np.generic] = np.float64) -> NDArray[Any]:
+    """``value`` as a read-only 0-d array of ``dtype``. A ufunc takes one at about half a
+    Python float's per-call cost (no scalar conversion), which counts where arrays are small."""
+    arr = np.array(value, dtype)
     arr.setflags(write=False)
     return arr

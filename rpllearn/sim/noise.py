@@ -40,30 +40,25 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import NDArray
 
+from rpllearn.arrays import constant
+
 __all__ = ["SMALL", "NormalDraws"]
 
 #: Draws of fewer numbers than this are computed in Python floats.
 SMALL = 16
 
-
 # The constants as read-only 0-d arrays (ufuncs take them more cheaply than scalars).
-def _constant(value: int | float, dtype: type[np.generic]) -> NDArray[np.generic]:
-    arr = np.array(value, dtype)
-    arr.setflags(write=False)
-    return arr
-
-
 #: The radius's bits: the word's top 40, as the mantissa of a double in [1, 2).
-_SHIFT = _constant(12, np.uint64)
-_RADIUS_BITS = _constant(0x000FFFFFFFFFF000, np.uint64)
-_ONE_BITS = _constant(0x3FF0000000000000, np.uint64)
-_TWO = _constant(2.0, np.float64)
-_MINUS_TWO = _constant(-2.0, np.float32)
+_SHIFT = constant(12, np.uint64)
+_RADIUS_BITS = constant(0x000FFFFFFFFFF000, np.uint64)
+_ONE_BITS = constant(0x3FF0000000000000, np.uint64)
+_TWO = constant(2.0, np.float64)
+_MINUS_TWO = constant(-2.0, np.float32)
 #: The angle's bits: the word's low 23, as the mantissa of a float in [1, 2).
-_ANGLE_BITS = _constant(0x7FFFFF, np.uint32)
-_ONE_BITS32 = _constant(0x3F800000, np.uint32)
-_ONE32 = _constant(1.0, np.float32)
-_TWO_PI = _constant(2.0 * math.pi, np.float32)
+_ANGLE_BITS = constant(0x7FFFFF, np.uint32)
+_ONE_BITS32 = constant(0x3F800000, np.uint32)
+_ONE32 = constant(1.0, np.float32)
+_TWO_PI = constant(2.0 * math.pi, np.float32)
 #: The low 32-bit half of each word in a view of the words as uint32.
 _LOW = 0 if sys.byteorder == "little" else 1
 
@@ -90,7 +85,7 @@ class NormalDraws:
         self._angle: NDArray[np.uint32] = np.empty(pairs, np.uint32)  # (pairs,) as float32
         self._trig: NDArray[np.float32] = np.empty(pairs, np.float32)  # (pairs,)
         # One scale for all is folded into the radius, one a row into the trigonometry.
-        self._uniform = _constant(rows[0], np.float32) if len(rows) == 1 else None
+        self._uniform = constant(rows[0], np.float32) if len(rows) == 1 else None
         self._rows: NDArray[np.float32] | None = (
             None if len(rows) == 1 else np.array(self._scale, np.float32)
         )
